@@ -1,0 +1,3 @@
+from roscert.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,58 @@
+"""The ``roscert`` command: thin argument parsing over the library.
+
+Each command group lives in its own module ``roscert.cli._<name>`` exposing
+``register(subparsers)``; the module adds its sub-parser and sets ``func`` to a function
+``(args) -> int``. Heavy imports happen inside those functions so that ``roscert --help`` is fast.
+
+Exit codes: 0 success, 1 a claim failed (e.g. a certificate check), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from roscert.errors import InputError, RoscertError
+
+# Command modules, in the order `roscert --help` lists them.
+_COMMAND_MODULES: tuple[str, ...] = ()
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports bad arguments as one line and exit code 2 (its default too)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"roscert: error: {message}\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="roscert", description="Certified robot programs (ROSCoq in Python).")
+    from roscert import __version__
+
+    parser.add_argument("--version", action="version", version=f"roscert {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in _COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args))
+    except InputError as exc:
+        sys.stderr.write(f"roscert: error: {exc}\n")
+        return 2
+    except RoscertError as exc:
+        sys.stderr.write(f"roscert: {type(exc).__name__}: {exc}\n")
+        return 1
+    except KeyboardInterrupt:
+        sys.stderr.write("roscert: interrupted\n")
+        return 130

@@ -1,0 +1,1 @@
+"""roscert.robots.train."""
