@@ -9,6 +9,7 @@ from roscert.loe._core import (
     Message,
     Topic,
     Trace,
+    Violation,
     mk_delayed_mesg,
     mk_imm_mesg,
 )
@@ -22,6 +23,7 @@ __all__ = [
     "Message",
     "Topic",
     "Trace",
+    "Violation",
     "mk_delayed_mesg",
     "mk_imm_mesg",
 ]

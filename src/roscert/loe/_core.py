@@ -200,3 +200,17 @@ def _as_fraction(value: Any, name: str) -> Fraction:
         raise InputError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
                          field=name, allowed="int or fractions.Fraction")
     return Fraction(value)
+
+
+@dataclass(frozen=True, slots=True)
+class Violation:
+    """A broken axiom or spec, as every checker reports it: which ``axiom`` (its ROSCoq name,
+    e.g. ``"eventSpacing"``), which ``events`` are involved, and ``reason`` in plain words."""
+
+    axiom: str
+    events: tuple[EventRef, ...]
+    reason: str
+
+    def __str__(self) -> str:
+        evs = ", ".join(f"{r.loc}#{r.index}" for r in self.events)
+        return f"{self.axiom} [{evs}]: {self.reason}"
