@@ -1,0 +1,537 @@
+"""Transport-agnostic node runner: run a roscert ``SoftwareAgent`` on a message bus.
+
+This is the Python counterpart of the ROSCoq shims (spec §4.6 ``runSwNode``, §4.7 ``ROSCoqShim``):
+subscribe to every topic the agent reads, turn each incoming ROS message into a roscert
+:class:`~roscert.loe.Message` (delay 0), run the handler with its state threaded between messages,
+and publish each output after its requested delay. Two back ends plug in through :class:`Transport`:
+ROS 1 (:mod:`roscert.ros._ros1`, rospy against a real ``roscore``) and the ROS 2 wire over Cyclone
+DDS (``roscert.ros._dds``).
+
+Delay semantics (the Coq ``SwSemantics`` of spec §1.6, **not** the Haskell shim's chained delays):
+a receive dequeued at ``t_recv`` whose handler returns ``[m_0, …, m_{k−1}]`` sends ``m_i`` at
+
+    t_recv + procTime + Σ_{j≤i} delay(m_j)
+
+(cumulative from the end of the assumed processing time; errors do not accumulate). The due time is
+computed exactly in rationals and rounded once to the nearest nanosecond of the monotonic clock. If the
+handler itself takes longer than ``procTime`` the sends go out as soon as possible (late) and a runtime
+monitor (:mod:`roscert.ros._monitor`) reports the broken ``timingAcc`` assumption.
+
+Receives are *dequeues* (ROSCoq ``deqEvt``): incoming messages wait in a FIFO inbox and the next one is
+dequeued only after every send of the previous block has gone out, because ``SwSemantics`` admits no
+receive while outputs are pending. Queueing time therefore counts as delivery delay, as the spec says it
+must.
+
+Every receive and send is recorded by a :class:`TraceRecorder` as a :class:`~roscert.loe.Event` with an
+exact rational time (``Fraction(ns − epoch_ns, 10⁹)`` seconds of ``CLOCK_MONOTONIC``). Cause links:
+
+* a send's ``cause`` is its triggering receive (always known);
+* a receive's ``cause`` is the send that delivered it when that send was recorded by the *same*
+  recorder: sends are keyed by (publisher identity, ROS topic, per-publisher sequence number) and a
+  receive carries (publisher identity, ROS topic, per-connection arrival count) from its transport.
+  This relies on the link being FIFO and loss-free from the publisher's first message (TCPROS is FIFO
+  per connection; queues are sized so nothing is dropped; runners wait for their subscribers before the
+  first send). Messages from outside peers (``rostopic pub``, RViz) have no recorded send: their receive
+  has ``cause = None`` and :meth:`TraceRecorder.receive_info` keeps the sender's name.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import logging
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any, Generic, Protocol, TypeVar
+
+from roscert.agents import SoftwareAgent
+from roscert.errors import InputError, SpecError
+from roscert.loe import Event, EventKind, EventRef, Loc, Message, Topic, Trace, mk_imm_mesg
+
+_log = logging.getLogger("roscert.ros")
+
+S = TypeVar("S")
+
+NS_PER_S = 1_000_000_000
+
+RosData = Mapping[str, Any]
+"""A ROS message as transport-neutral plain data: a dict from field name to ``float``/``int``/``str``,
+a nested dict, or a list, with the field names of the ROS message definition. Header stamps are
+``{"sec": int, "nanosec": int}`` (ROS 2 names; the ROS 1 transport maps ``secs``/``nsecs``)."""
+
+
+@dataclass(frozen=True)
+class TopicBinding:
+    """One row of the topic table (spec §4.6 ``RosHaskImplementable``): the roscert ``topic``, the
+    ROS topic name ``ros_name`` (e.g. ``"/icreate_vel"``), the ROS type ``ros_type`` in ROS 1 spelling
+    (``"geometry_msgs/Vector3"``; the DDS back end maps it to ``geometry_msgs::msg::dds_::Vector3_``),
+    and the conversions ``to_ros`` (payload → :data:`RosData`) and ``from_ros`` (:data:`RosData` →
+    payload), ROSCoq's ``toImpl``/``fromImpl``."""
+
+    topic: Topic
+    ros_name: str
+    ros_type: str
+    to_ros: Callable[[Any], dict[str, Any]]
+    from_ros: Callable[[RosData], Any]
+
+    def __post_init__(self) -> None:
+        if not self.ros_name.startswith("/"):
+            raise InputError(f"ros_name must be an absolute ROS name, got {self.ros_name!r}",
+                             field="ros_name", allowed="a name starting with '/'")
+        if self.ros_type.count("/") != 1:
+            raise InputError(f"ros_type must be 'package/Type', got {self.ros_type!r}",
+                             field="ros_type", allowed="e.g. 'geometry_msgs/Twist'")
+
+
+@dataclass(frozen=True, slots=True)
+class ReceiveInfo:
+    """What a transport knows about one delivered message: ``sender`` (the publisher's identity, e.g.
+    the ROS 1 caller id; ``None`` if unknown), ``seq`` (the 0-based arrival count on this connection,
+    which equals the publisher's sequence number on a FIFO loss-free link; ``None`` if unknown) and
+    ``arrival_ns`` (monotonic clock reading in the transport's callback)."""
+
+    sender: str | None
+    seq: int | None
+    arrival_ns: int
+
+
+class Transport(Protocol):
+    """A message bus a :class:`NodeRunner` runs on (ROS 1, the ROS 2 DDS wire, …).
+
+    * ``now_ns()`` — the monotonic clock in nanoseconds (``time.monotonic_ns``, i.e.
+      ``CLOCK_MONOTONIC``, which is shared by all processes on one Linux machine);
+    * ``identity`` — the publisher identity receivers see as :attr:`ReceiveInfo.sender`;
+    * ``advertise(b)`` — declare a publisher for ``b.ros_name`` with type ``b.ros_type``;
+    * ``publish(b, data)`` — send one message; returns the per-(identity, topic) sequence number it had
+      (0, 1, 2, … in publish order);
+    * ``subscribe(b, callback)`` — deliver each message on ``b.ros_name`` as ``callback(data, info)``
+      (from any thread);
+    * ``wait_for_subscribers(b, count, timeout)`` — block until ``count`` subscribers are connected to
+      our publisher of ``b``; returns whether they are;
+    * ``close()`` — release everything; idempotent.
+    """
+
+    identity: str
+
+    def now_ns(self) -> int: ...
+
+    def advertise(self, binding: TopicBinding) -> None: ...
+
+    def publish(self, binding: TopicBinding, data: dict[str, Any]) -> int: ...
+
+    def subscribe(self, binding: TopicBinding,
+                  callback: Callable[[RosData, ReceiveInfo], None]) -> None: ...
+
+    def wait_for_subscribers(self, binding: TopicBinding, count: int, timeout: float) -> bool: ...
+
+    def close(self) -> None: ...
+
+
+# ---------------------------------------------------------------------------------------------
+# Clock and recorder
+
+
+@dataclass(frozen=True, slots=True)
+class Clock:
+    """Event time base: ``to_time(ns)`` is the exact rational ``(ns − epoch_ns) / 10⁹`` seconds of
+    the monotonic clock ``now_ns``. All runners of one run share one ``Clock`` so their events are on
+    one time axis (ROSCoq's global ``eTime``)."""
+
+    now_ns: Callable[[], int] = time.monotonic_ns
+    epoch_ns: int = field(default_factory=time.monotonic_ns)
+
+    def to_time(self, ns: int) -> Fraction:
+        if ns < self.epoch_ns:
+            raise InputError(f"clock reading {ns} ns precedes the epoch {self.epoch_ns} ns",
+                             field="ns", allowed=f">= {self.epoch_ns}")
+        return Fraction(ns - self.epoch_ns, NS_PER_S)
+
+    def to_ns(self, t: Fraction) -> int:
+        """The monotonic reading of event time ``t`` (seconds), rounded to the nearest nanosecond."""
+        return self.epoch_ns + round(t * NS_PER_S)
+
+
+@dataclass(frozen=True, slots=True)
+class SendKey:
+    """Identifies one publication on the wire: publisher identity, ROS topic, sequence number."""
+
+    sender: str
+    ros_name: str
+    seq: int
+
+
+@dataclass(frozen=True, slots=True)
+class RecordedReceive:
+    """Side information of a recorded receive: the wire key it arrived with (``None`` parts when the
+    transport could not tell), when it arrived (before queueing) and the ROS topic."""
+
+    sender: str | None
+    ros_name: str
+    seq: int | None
+    arrival: Fraction
+
+
+class TraceRecorder:
+    """Thread-safe builder of one run's :class:`~roscert.loe.Trace`.
+
+    Indices are assigned per location in recording order. Listeners (e.g. the runtime monitor) are
+    called synchronously with every new event; they must be quick.
+    """
+
+    def __init__(self, clock: Clock | None = None) -> None:
+        self.clock = clock or Clock()
+        self._lock = threading.Lock()
+        self._events: list[Event] = []
+        self._next_index: dict[Loc, int] = {}
+        self._sends: dict[SendKey, EventRef] = {}
+        self._receives: dict[EventRef, RecordedReceive] = {}
+        self._listeners: list[Callable[[Event], None]] = []
+
+    def add_listener(self, fn: Callable[[Event], None]) -> None:
+        """Call ``fn(event)`` for every event recorded from now on."""
+        with self._lock:
+            self._listeners.append(fn)
+
+    def record_receive(self, loc: Loc, ns: int, message: Message, *, ros_name: str,
+                       info: ReceiveInfo) -> Event:
+        """Record a receive (``deqEvt``) at monotonic time ``ns``; links its ``cause`` when the
+        delivering send was recorded here."""
+        t = self.clock.to_time(ns)
+        arrival = self.clock.to_time(max(info.arrival_ns, self.clock.epoch_ns))
+        with self._lock:
+            cause = None
+            if info.sender is not None and info.seq is not None:
+                cause = self._sends.get(SendKey(info.sender, ros_name, info.seq))
+            idx = self._next_index.get(loc, 0)
+            self._next_index[loc] = idx + 1
+            ev = Event(loc, idx, t, EventKind.RECEIVE, message, None, cause)
+            self._events.append(ev)
+            self._receives[ev.ref] = RecordedReceive(info.sender, ros_name, info.seq, arrival)
+            listeners = tuple(self._listeners)
+        for fn in listeners:
+            fn(ev)
+        return ev
+
+    def record_send(self, loc: Loc, ns: int, message: Message, *, start_index: int,
+                    cause: EventRef | None, key: SendKey | None) -> Event:
+        """Record a send (``sendEvt``) at monotonic time ``ns`` with its position ``start_index`` in
+        the handler's output block and its triggering receive ``cause``; ``key`` is how receivers
+        will identify it on the wire."""
+        t = self.clock.to_time(ns)
+        with self._lock:
+            idx = self._next_index.get(loc, 0)
+            self._next_index[loc] = idx + 1
+            ev = Event(loc, idx, t, EventKind.SEND, message, start_index, cause)
+            self._events.append(ev)
+            if key is not None:
+                self._sends[key] = ev.ref
+            listeners = tuple(self._listeners)
+        for fn in listeners:
+            fn(ev)
+        return ev
+
+    def receive_info(self, ref: EventRef) -> RecordedReceive | None:
+        """Wire information about the receive ``ref`` (sender name, topic, sequence, arrival)."""
+        with self._lock:
+            return self._receives.get(ref)
+
+    def send_ref(self, key: SendKey) -> EventRef | None:
+        """The recorded send with wire key ``key``, if any."""
+        with self._lock:
+            return self._sends.get(key)
+
+    def events(self) -> list[Event]:
+        with self._lock:
+            return list(self._events)
+
+    def trace(self) -> Trace:
+        """The run so far as a :class:`~roscert.loe.Trace`. Receives whose send was recorded
+        *after* them (a race between threads of one process) are linked here."""
+        with self._lock:
+            out: list[Event] = []
+            for ev in self._events:
+                if ev.is_receive and ev.cause is None:
+                    info = self._receives.get(ev.ref)
+                    if info is not None and info.sender is not None and info.seq is not None:
+                        ref = self._sends.get(SendKey(info.sender, info.ros_name, info.seq))
+                        if ref is not None:
+                            ev = Event(ev.loc, ev.index, ev.time, ev.kind, ev.message,
+                                       ev.start_index, ref)
+                out.append(ev)
+        return Trace(out)
+
+
+# ---------------------------------------------------------------------------------------------
+# Scheduler
+
+
+class _Task:
+    __slots__ = ("due_ns", "fn", "cancelled")
+
+    def __init__(self, due_ns: int, fn: Callable[[int], None]) -> None:
+        self.due_ns = due_ns
+        self.fn = fn
+        self.cancelled = False
+
+    def cancel(self) -> None:
+        self.cancelled = True
+
+
+class Scheduler:
+    """One thread running callbacks at monotonic due times (a heap keyed by due time, ties in
+    submission order).
+
+    The thread sleeps on a condition variable until ``spin_ns`` before the due time (waking early if
+    an earlier task arrives), then spins on ``now_ns()`` — yielding the GIL each turn — until the due
+    time, which gives sub-millisecond accuracy on a loaded machine where a plain sleep overshoots by
+    0.1–1 ms. Each callback receives the clock reading at which it started (``fn(now_ns)``).
+    Callbacks run one at a time; an exception in one is logged and reported to ``on_error``.
+    """
+
+    def __init__(self, now_ns: Callable[[], int] = time.monotonic_ns, *,
+                 spin_ns: int = 2_000_000, name: str = "roscert-scheduler",
+                 on_error: Callable[[BaseException], None] | None = None) -> None:
+        if spin_ns < 0:
+            raise InputError(f"spin_ns must be >= 0, got {spin_ns}", field="spin_ns",
+                             allowed="integer >= 0 (nanoseconds)")
+        self.now_ns = now_ns
+        self.spin_ns = spin_ns
+        self._on_error = on_error
+        self._heap: list[tuple[int, int, _Task]] = []
+        self._counter = itertools.count()
+        self._cv = threading.Condition()
+        self._stopped = False
+        self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
+        self._thread.start()
+
+    def call_at(self, due_ns: int, fn: Callable[[int], None]) -> _Task:
+        """Run ``fn(now)`` at monotonic time ``due_ns`` (immediately if it has passed)."""
+        task = _Task(due_ns, fn)
+        with self._cv:
+            if self._stopped:
+                raise SpecError("scheduler is stopped", field="scheduler", allowed="a running scheduler")
+            heapq.heappush(self._heap, (due_ns, next(self._counter), task))
+            self._cv.notify()
+        return task
+
+    def call_soon(self, fn: Callable[[int], None]) -> _Task:
+        return self.call_at(self.now_ns(), fn)
+
+    def stop(self, timeout: float = 2.0) -> None:
+        """Stop the thread; pending tasks are dropped. Idempotent."""
+        with self._cv:
+            self._stopped = True
+            self._cv.notify()
+        if threading.current_thread() is not self._thread:
+            self._thread.join(timeout)
+
+    @property
+    def running(self) -> bool:
+        return self._thread.is_alive() and not self._stopped
+
+    def _loop(self) -> None:
+        while True:
+            with self._cv:
+                while True:
+                    if self._stopped:
+                        return
+                    if not self._heap:
+                        self._cv.wait()
+                        continue
+                    due = self._heap[0][0]
+                    wait_ns = due - self.now_ns() - self.spin_ns
+                    if wait_ns <= 0:
+                        break
+                    self._cv.wait(wait_ns / NS_PER_S)
+            # spin outside the lock so producers are never blocked by it
+            while self.now_ns() < due:
+                time.sleep(0)
+                with self._cv:
+                    if self._stopped:
+                        return
+                    if self._heap and self._heap[0][0] < due:
+                        due = self._heap[0][0]
+            with self._cv:
+                if not self._heap:
+                    continue
+                _, _, task = heapq.heappop(self._heap)
+            if task.cancelled:
+                continue
+            try:
+                task.fn(self.now_ns())
+            except BaseException as exc:  # noqa: BLE001 — reported, the loop must survive
+                _log.exception("scheduled task failed")
+                if self._on_error is not None:
+                    self._on_error(exc)
+
+
+# ---------------------------------------------------------------------------------------------
+# Node runner
+
+
+@dataclass(frozen=True, slots=True)
+class SendRecord:
+    """One executed send: requested and actual monotonic times (ns), for timing figures."""
+
+    requested_ns: int
+    actual_ns: int
+    event: Event
+
+
+class NodeRunner(Generic[S]):
+    """Run a :class:`~roscert.agents.SoftwareAgent` (ROSCoq ``RosSwNode``) as node ``loc`` on a
+    :class:`Transport`, with the semantics described in the module docstring.
+
+    ``bindings`` maps every topic the agent subscribes to or publishes to its :class:`TopicBinding`
+    (a missing one is a :class:`~roscert.errors.SpecError` naming the topic). ``recorder`` collects
+    the events (a fresh one on the transport's clock if omitted). ``on_failure`` is called once, with
+    the exception, when the handler or a conversion raises; the runner then stops processing (its
+    pending sends are dropped) so that a driver adapter can stop the robot.
+    """
+
+    def __init__(self, agent: SoftwareAgent[S], transport: Transport,
+                 bindings: Sequence[TopicBinding], *, loc: Loc = "SWNODE",
+                 recorder: TraceRecorder | None = None,
+                 on_failure: Callable[[BaseException], None] | None = None,
+                 spin_ns: int = 2_000_000) -> None:
+        by_topic = {b.topic: b for b in bindings}
+        for t in (*agent.subscribes, *agent.publishes):
+            if t not in by_topic:
+                raise SpecError(f"no topic binding for {t.name!r}", field="bindings",
+                                allowed=", ".join(b.topic.name for b in bindings) or "none given")
+        self.agent = agent
+        self.transport = transport
+        self.loc = loc
+        self.recorder = recorder or TraceRecorder(Clock(transport.now_ns))
+        self._bindings = by_topic
+        self._on_failure = on_failure
+        self._state: S = agent.initial_state
+        self._inbox: deque[tuple[Topic, RosData, ReceiveInfo]] = deque()
+        self._inbox_lock = threading.Lock()
+        self._busy = False
+        self._pending = 0
+        self._failed: BaseException | None = None
+        self._closed = False
+        self._proc_ns = round(agent.proc_time * NS_PER_S)
+        self.sends: list[SendRecord] = []
+        self.scheduler = Scheduler(transport.now_ns, spin_ns=spin_ns,
+                                   name=f"roscert-runner-{loc}", on_error=self._fail)
+        for t in agent.publishes:
+            transport.advertise(by_topic[t])
+        for t in agent.subscribes:
+            b = by_topic[t]
+            transport.subscribe(b, self._make_callback(t))
+
+    # -- public -------------------------------------------------------------------------------
+
+    @property
+    def state(self) -> S:
+        """The handler state after the last processed message."""
+        return self._state
+
+    @property
+    def failed(self) -> BaseException | None:
+        """The exception that stopped the runner, if any."""
+        return self._failed
+
+    @property
+    def idle(self) -> bool:
+        """No message is queued or being processed and no send is pending."""
+        with self._inbox_lock:
+            return not self._busy and not self._inbox
+
+    def wait_for_subscribers(self, topic: Topic, count: int = 1, timeout: float = 5.0) -> bool:
+        """Block until ``count`` subscribers listen to our publisher of ``topic``."""
+        return self.transport.wait_for_subscribers(self._bindings[topic], count, timeout)
+
+    def wait_idle(self, timeout: float) -> bool:
+        """Block until :attr:`idle` (or the timeout, seconds); returns whether idle."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.idle or self._failed is not None:
+                return self.idle
+            time.sleep(0.001)
+        return self.idle
+
+    def inject(self, topic: Topic, data: RosData, info: ReceiveInfo) -> None:
+        """Deliver a message as if it came from the transport (used by bag replay)."""
+        self._enqueue(topic, data, info)
+
+    def close(self) -> None:
+        """Stop the scheduler; pending sends are dropped. Does not close the transport."""
+        self._closed = True
+        self.scheduler.stop()
+
+    # -- internals ----------------------------------------------------------------------------
+
+    def _make_callback(self, topic: Topic) -> Callable[[RosData, ReceiveInfo], None]:
+        def callback(data: RosData, info: ReceiveInfo) -> None:
+            self._enqueue(topic, data, info)
+        return callback
+
+    def _enqueue(self, topic: Topic, data: RosData, info: ReceiveInfo) -> None:
+        if self._closed or self._failed is not None:
+            return
+        with self._inbox_lock:
+            self._inbox.append((topic, data, info))
+            start = not self._busy
+            self._busy = True
+        if start:
+            self.scheduler.call_soon(self._process_next)
+
+    def _fail(self, exc: BaseException) -> None:
+        if self._failed is not None:
+            return
+        self._failed = exc
+        _log.error("node %s failed: %r", self.loc, exc)
+        with self._inbox_lock:
+            self._inbox.clear()
+            self._busy = False
+        if self._on_failure is not None:
+            self._on_failure(exc)
+
+    def _process_next(self, now: int) -> None:
+        """Dequeue one message (the receive event) and schedule its output block."""
+        if self._failed is not None:
+            return
+        with self._inbox_lock:
+            if not self._inbox:
+                self._busy = False
+                return
+            topic, data, info = self._inbox.popleft()
+        binding = self._bindings[topic]
+        msg = mk_imm_mesg(topic, binding.from_ros(data))
+        recv = self.recorder.record_receive(self.loc, now, msg, ros_name=binding.ros_name, info=info)
+        self._state, outs = self.agent.step(self._state, msg)
+        if not outs:
+            self.scheduler.call_soon(self._process_next)
+            return
+        # exact cumulative due times, rounded once to the nanosecond (no accumulation)
+        base = Fraction(now) + self._proc_ns
+        acc = Fraction(0)
+        self._pending = len(outs)
+        for i, m in enumerate(outs):
+            acc += m.delay
+            due = round(base + acc * NS_PER_S)
+            data_out = self._bindings[m.topic].to_ros(m.payload)  # convert now: fail before sending
+            self.scheduler.call_at(due, self._make_send(due, i, m, data_out, recv.ref))
+
+    def _make_send(self, due: int, i: int, m: Message, data: dict[str, Any],
+                   cause: EventRef) -> Callable[[int], None]:
+        def send(_now: int) -> None:
+            if self._failed is not None or self._closed:
+                return
+            b = self._bindings[m.topic]
+            t = self.transport.now_ns()
+            seq = self.transport.publish(b, data)
+            ev = self.recorder.record_send(self.loc, t, m, start_index=i, cause=cause,
+                                           key=SendKey(self.transport.identity, b.ros_name, seq))
+            self.sends.append(SendRecord(due, t, ev))
+            self._pending -= 1
+            if self._pending == 0:
+                self._process_next(self.transport.now_ns())
+        return send

@@ -1,0 +1,183 @@
+"""The transport-agnostic runner core on an in-memory transport (the ROS back ends are tested
+against a real roscore in test_ros1.py)."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from fractions import Fraction
+from typing import Any
+
+import pytest
+
+from roscert.agents import PureHandler, SoftwareAgent
+from roscert.errors import SpecError
+from roscert.loe import EventKind, Topic
+from roscert.ros._runner import (
+    Clock,
+    NodeRunner,
+    ReceiveInfo,
+    RosData,
+    Scheduler,
+    TopicBinding,
+    TraceRecorder,
+)
+
+IN = Topic("IN", int)
+OUT = Topic("OUT", int)
+
+
+class MemoryTransport:
+    """Delivers published data synchronously to local subscribers, counting per topic."""
+
+    def __init__(self, identity: str = "/mem") -> None:
+        self.identity = identity
+        self.subs: dict[str, list[Callable[[RosData, ReceiveInfo], None]]] = {}
+        self.published: list[tuple[str, dict[str, Any], int]] = []
+        self.seq: dict[str, int] = {}
+        self.lock = threading.Lock()
+
+    def now_ns(self) -> int:
+        return time.monotonic_ns()
+
+    def advertise(self, binding: TopicBinding) -> None:
+        self.seq.setdefault(binding.ros_name, 0)
+
+    def publish(self, binding: TopicBinding, data: dict[str, Any]) -> int:
+        with self.lock:
+            seq = self.seq.get(binding.ros_name, 0)
+            self.seq[binding.ros_name] = seq + 1
+            self.published.append((binding.ros_name, data, self.now_ns()))
+        for cb in self.subs.get(binding.ros_name, []):
+            cb(data, ReceiveInfo(self.identity, seq, self.now_ns()))
+        return seq
+
+    def subscribe(self, binding: TopicBinding,
+                  callback: Callable[[RosData, ReceiveInfo], None]) -> None:
+        self.subs.setdefault(binding.ros_name, []).append(callback)
+
+    def wait_for_subscribers(self, binding: TopicBinding, count: int, timeout: float) -> bool:
+        return len(self.subs.get(binding.ros_name, [])) >= count
+
+    def close(self) -> None:
+        self.subs.clear()
+
+
+def _int_binding(topic: Topic, name: str) -> TopicBinding:
+    return TopicBinding(topic, name, "std_msgs/Int64", lambda p: {"data": p},
+                        lambda d: int(d["data"]))
+
+
+def _agent(program: Any, proc_time: Fraction = Fraction(0)) -> SoftwareAgent[None]:
+    return SoftwareAgent(PureHandler(IN, OUT, program), None, (IN,), (OUT,), proc_time,
+                         Fraction(1, 100))
+
+
+def test_cumulative_delays_and_trace() -> None:
+    tr = MemoryTransport()
+    delays = [Fraction(1, 100), Fraction(2, 100), Fraction(0), Fraction(3, 100)]
+    agent = _agent(lambda x: [(d, x + i) for i, d in enumerate(delays)], Fraction(1, 200))
+    rec = TraceRecorder(Clock(tr.now_ns))
+    runner = NodeRunner(agent, tr, [_int_binding(IN, "/in"), _int_binding(OUT, "/out")],
+                        recorder=rec)
+    tr.publish(_int_binding(IN, "/in"), {"data": 7})
+    assert runner.wait_idle(2.0)
+    runner.close()
+    evs = list(rec.trace().at("SWNODE"))
+    assert [e.kind for e in evs] == [EventKind.RECEIVE] + [EventKind.SEND] * 4
+    assert [e.message.payload for e in evs[1:]] == [7, 8, 9, 10]
+    assert [e.start_index for e in evs[1:]] == [0, 1, 2, 3]
+    assert all(e.cause == evs[0].ref for e in evs[1:])
+    t0 = evs[0].time
+    acc = Fraction(0)
+    for e, d in zip(evs[1:], delays, strict=True):
+        acc += d
+        want = t0 + Fraction(1, 200) + acc
+        # cumulative from the end of processing, within 2 ms even on a loaded machine
+        assert abs(e.time - want) < Fraction(2, 1000), (e.time, want)
+        assert e.time >= want - Fraction(1, 10**6)
+
+
+def test_receives_queue_behind_pending_sends() -> None:
+    tr = MemoryTransport()
+    agent = _agent(lambda x: [(Fraction(2, 100), x)])
+    b_in = _int_binding(IN, "/in")
+    runner = NodeRunner(agent, tr, [b_in, _int_binding(OUT, "/out")])
+    tr.publish(b_in, {"data": 1})
+    tr.publish(b_in, {"data": 2})
+    assert runner.wait_idle(2.0)
+    runner.close()
+    evs = list(runner.recorder.trace().at("SWNODE"))
+    assert [(e.kind, e.message.payload) for e in evs] == [
+        (EventKind.RECEIVE, 1), (EventKind.SEND, 1), (EventKind.RECEIVE, 2), (EventKind.SEND, 2)]
+    # the second receive is dequeued only after the first block's send
+    assert evs[2].time >= evs[1].time
+    assert evs[3].time - evs[2].time >= Fraction(2, 100) - Fraction(1, 10**6)
+    # receives carry the wire key of the test peer's publications, which this recorder did not
+    # record as sends: cause stays None, the sender is kept
+    info = runner.recorder.receive_info(evs[2].ref)
+    assert info is not None and info.sender == "/mem" and info.seq == 1
+
+
+def test_receive_cause_links_to_recorded_send() -> None:
+    tr = MemoryTransport()
+    rec = TraceRecorder(Clock(tr.now_ns))
+    mid = Topic("MID", int)
+    first = SoftwareAgent(PureHandler(IN, mid, lambda x: [(Fraction(0), x * 2)]), None, (IN,),
+                          (mid,), Fraction(0), Fraction(1, 100))
+    second = SoftwareAgent(PureHandler(mid, OUT, lambda x: [(Fraction(0), x + 1)]), None,
+                           (mid,), (OUT,), Fraction(0), Fraction(1, 100))
+    b_in, b_mid, b_out = (_int_binding(IN, "/in"), _int_binding(mid, "/mid"),
+                          _int_binding(OUT, "/out"))
+    r1 = NodeRunner(first, tr, [b_in, b_mid], loc="A", recorder=rec)
+    r2 = NodeRunner(second, tr, [b_mid, b_out], loc="B", recorder=rec)
+    tr.publish(b_in, {"data": 5})
+    deadline = time.monotonic() + 2
+    while len(rec.events()) < 4 and time.monotonic() < deadline:
+        time.sleep(0.001)
+    r1.close()
+    r2.close()
+    trace = rec.trace()
+    a_send = trace.at("A")[1]
+    b_recv = trace.at("B")[0]
+    assert b_recv.cause == a_send.ref
+    assert trace.at("B")[1].message.payload == 11
+
+
+def test_handler_exception_calls_on_failure() -> None:
+    tr = MemoryTransport()
+    failures: list[BaseException] = []
+
+    def boom(x: int) -> list[tuple[Fraction, int]]:
+        raise ValueError("bad input")
+
+    b_in = _int_binding(IN, "/in")
+    runner = NodeRunner(_agent(boom), tr, [b_in, _int_binding(OUT, "/out")],
+                        on_failure=failures.append)
+    tr.publish(b_in, {"data": 1})
+    deadline = time.monotonic() + 2
+    while not failures and time.monotonic() < deadline:
+        time.sleep(0.001)
+    runner.close()
+    assert isinstance(runner.failed, ValueError) and failures == [runner.failed]
+
+
+def test_missing_binding_is_spec_error() -> None:
+    with pytest.raises(SpecError, match="OUT"):
+        NodeRunner(_agent(lambda x: []), MemoryTransport(), [_int_binding(IN, "/in")])
+
+
+def test_scheduler_orders_by_due_time() -> None:
+    sched = Scheduler()
+    got: list[tuple[str, int, int]] = []
+    now = time.monotonic_ns()
+    for name, off in [("c", 30), ("a", 10), ("b", 20)]:
+        due = now + off * 1_000_000
+        sched.call_at(due, lambda t, n=name, d=due: got.append((n, d, t)))
+    deadline = time.monotonic() + 2
+    while len(got) < 3 and time.monotonic() < deadline:
+        time.sleep(0.005)
+    sched.stop()
+    assert [g[0] for g in got] == ["a", "b", "c"]
+    assert all(0 <= t - d < 2_000_000 for _, d, t in got)
