@@ -58,3 +58,16 @@ class SpecError(RoscertError):
 
 class VerificationError(RoscertError):
     """The verifier could not establish a claim (budget exhausted, solver unknown, …)."""
+
+
+class UndecidableError(RoscertError, TypeError):
+    """An exact decision was asked of computable reals where only an ε-approximate one exists
+    (``<``, ``==``, ``bool`` on a :class:`roscert.reals.Real`; use ``lt_eps`` or ``approx``).
+
+    It is also a :class:`TypeError`, as Python raises for unorderable types."""
+
+
+class BranchUndecided(RoscertError):
+    """An interval (arb ball) decision could not be settled: the ball straddles the branch point
+    (a sign test on a ball containing 0, a polar angle on a ball touching the negative x-axis, …).
+    Region branch-and-bound catches it and splits the box."""
