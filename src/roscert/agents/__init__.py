@@ -8,6 +8,8 @@ from roscert.agents._device import (
     VelocityEnvelope,
 )
 from roscert.agents._handler import Handler, PureHandler, SoftwareAgent
+from roscert.agents._semantics import check_sw_semantics, check_sw_semantics_legacy
+from roscert.loe._utils import proc_out_msgs
 
 __all__ = [
     "DeviceEnvelope",
@@ -18,4 +20,7 @@ __all__ = [
     "QInterval",
     "SoftwareAgent",
     "VelocityEnvelope",
+    "check_sw_semantics",
+    "check_sw_semantics_legacy",
+    "proc_out_msgs",
 ]

@@ -1,5 +1,13 @@
 """The Logic of Events: topics, messages, events, traces, and the (corrected) axioms as checkers."""
 
+from roscert.loe._axioms import (
+    EventAxiomChecker,
+    MinGap,
+    caused_by,
+    check_event_axioms,
+    check_event_axioms_stream,
+    iter_trace_by_time,
+)
 from roscert.loe._core import (
     Event,
     EventKind,
@@ -13,17 +21,63 @@ from roscert.loe._core import (
     mk_delayed_mesg,
     mk_imm_mesg,
 )
+from roscert.loe._network import (
+    AccDelDelay,
+    ReliableDeliveryChecker,
+    TopicInfo,
+    check_reliable_delivery,
+    check_reliable_delivery_stream,
+    possible_send_recv_pair,
+    valid_recv_mesg,
+    valid_send_mesg,
+)
+from roscert.loe._utils import (
+    SwNode,
+    filter_payloads_upto_index,
+    filter_payloads_upto_time,
+    holds_upto_next_event,
+    last_payload_and_time,
+    latest_evt,
+    min_delay_for_index,
+    num_prev_evts,
+    prev_processed_events,
+    proc_out_msgs,
+)
 
 __all__ = [
+    "AccDelDelay",
     "Event",
+    "EventAxiomChecker",
     "EventKind",
     "EventRef",
     "Header",
     "Loc",
     "Message",
+    "MinGap",
+    "ReliableDeliveryChecker",
+    "SwNode",
     "Topic",
+    "TopicInfo",
     "Trace",
     "Violation",
+    "caused_by",
+    "check_event_axioms",
+    "check_event_axioms_stream",
+    "check_reliable_delivery",
+    "check_reliable_delivery_stream",
+    "filter_payloads_upto_index",
+    "filter_payloads_upto_time",
+    "holds_upto_next_event",
+    "iter_trace_by_time",
+    "last_payload_and_time",
+    "latest_evt",
+    "min_delay_for_index",
     "mk_delayed_mesg",
     "mk_imm_mesg",
+    "num_prev_evts",
+    "possible_send_recv_pair",
+    "prev_processed_events",
+    "proc_out_msgs",
+    "valid_recv_mesg",
+    "valid_send_mesg",
 ]

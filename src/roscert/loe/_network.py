@@ -1,0 +1,247 @@
+"""The network model (spec §1.2 ``TopicInfo``, §1.7): which sends and receives can be paired, and
+the ``EOReliableDelivery`` axioms as a streaming checker.
+
+Pairing uses the trace's own record of causality: a receive's ``Event.cause`` names the send that
+delivered it. ROSCoq's ``causedBy Es Er`` between locations is exactly that link.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+from fractions import Fraction
+
+from roscert.errors import InputError
+from roscert.loe._axioms import iter_trace_by_time
+from roscert.loe._core import Event, EventKind, EventRef, Loc, Message, Topic, Trace, Violation
+
+AccDelDelay = Callable[[Loc, Loc, Fraction], bool]
+"""ROSCoq ``accDelDelay``: ``(sender, receiver, delay_seconds) -> acceptable?``."""
+
+
+@dataclass(frozen=True, slots=True)
+class TopicInfo:
+    """ROSCoq ``TopicInfo``: the topics a location ``subscribed`` to and those it ``published``."""
+
+    subscribed: frozenset[Topic] | tuple[Topic, ...] = ()
+    published: frozenset[Topic] | tuple[Topic, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "subscribed", frozenset(self.subscribed))
+        object.__setattr__(self, "published", frozenset(self.published))
+
+
+def valid_recv_mesg(info: TopicInfo, m: Message) -> bool:
+    """ROSCoq ``validRecvMesg``: ``m``'s topic is one ``info`` subscribes to."""
+    return m.topic in info.subscribed
+
+
+def valid_send_mesg(info: TopicInfo, m: Message) -> bool:
+    """ROSCoq ``validSendMesg``: ``m``'s topic is one ``info`` publishes."""
+    return m.topic in info.published
+
+
+def _info(topic_info: Mapping[Loc, TopicInfo], loc: Loc) -> TopicInfo:
+    try:
+        return topic_info[loc]
+    except KeyError:
+        raise InputError(f"no TopicInfo for location {loc!r}", field="topic_info",
+                         allowed=", ".join(map(repr, topic_info))) from None
+
+
+def _pair_failure(es: Event, er: Event, topic_info: Mapping[Loc, TopicInfo],
+                  acc_del_delay: AccDelDelay) -> str | None:
+    """Why ``PossibleSendRecvPair(es, er)`` fails, or ``None`` if it holds."""
+    ms, mr = es.message, er.message
+    if ms.topic != mr.topic or ms.payload != mr.payload:
+        return (f"received {mr.topic.name}:{mr.payload!r} but sent {ms.topic.name}:"
+                f"{ms.payload!r}")
+    if not valid_recv_mesg(_info(topic_info, er.loc), mr):
+        return f"{er.loc!r} does not subscribe to {mr.topic.name!r}"
+    if not valid_send_mesg(_info(topic_info, es.loc), ms):
+        return f"{es.loc!r} does not publish {ms.topic.name!r}"
+    delay = er.time - es.time
+    if not acc_del_delay(es.loc, er.loc, delay):
+        return f"delivery delay {delay} s from {es.loc!r} to {er.loc!r} is not acceptable"
+    return None
+
+
+def possible_send_recv_pair(es: Event, er: Event, topic_info: Mapping[Loc, TopicInfo],
+                            acc_del_delay: AccDelDelay) -> bool:
+    """ROSCoq ``PossibleSendRecvPair(Es, Er)``: same topic and payload (headers may differ),
+    ``Er``'s topic subscribed at its location, ``Es``'s topic published at its location, and
+    ``accDelDelay(eLoc Es, eLoc Er, eTime Er − eTime Es)``."""
+    return _pair_failure(es, er, topic_info, acc_del_delay) is None
+
+
+class ReliableDeliveryChecker:
+    """Incremental ``EOReliableDelivery`` checker (see :func:`check_reliable_delivery_stream`)."""
+
+    def __init__(self, topic_info: Mapping[Loc, TopicInfo], acc_del_delay: AccDelDelay, *,
+                 horizon: Fraction | None = None, grace: Fraction | None = None,
+                 resolve: Callable[[EventRef], Event | None] | None = None) -> None:
+        for name, v in (("horizon", horizon), ("grace", grace)):
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, Fraction))
+                                  or v < 0):
+                raise InputError(f"{name} must be a rational >= 0, got {v!r}", field=name,
+                                 allowed="Fraction >= 0 (seconds) or None")
+        self._info = topic_info
+        self._acc = acc_del_delay
+        self._horizon = None if horizon is None else Fraction(horizon)
+        self._grace = None if grace is None else Fraction(grace)
+        self._resolve = resolve
+        self._last_index: dict[Loc, int] = {}
+        self._window: dict[EventRef, Event] = {}
+        self._order: deque[Event] = deque()
+        self._undelivered: dict[EventRef, Event] = {}
+        self._delivered_early: set[EventRef] = set()
+        self._waiting: dict[EventRef, list[Event]] = {}
+        # FIFO: per (sender, receiver), the sender index and receive of the latest delivery.
+        self._fifo: dict[tuple[Loc, Loc], tuple[int, EventRef]] = {}
+        self._max_time = Fraction(0)
+        self.violations: list[Violation] = []
+
+    def _bad(self, axiom: str, events: tuple[EventRef, ...], reason: str) -> None:
+        self.violations.append(Violation(axiom, events, reason))
+
+    def feed(self, e: Event) -> None:
+        """Check one event (each location's events must arrive in index order)."""
+        last = self._last_index.get(e.loc, -1)
+        if e.index < last:
+            raise InputError(f"events at {e.loc!r} arrive out of index order ({last} then "
+                             f"{e.index})", field="events",
+                             allowed="each location's events in index order")
+        self._last_index[e.loc] = e.index
+        if e.time > self._max_time:
+            self._max_time = e.time
+        if e.kind is EventKind.SEND:
+            if self._resolve is None:
+                self._window[e.ref] = e
+                if self._horizon is not None:
+                    self._order.append(e)
+                    self._evict()
+            ref = e.ref
+            if ref in self._delivered_early:
+                self._delivered_early.discard(ref)
+            else:
+                self._undelivered[ref] = e
+            for r in self._waiting.pop(ref, ()):
+                self._pair(e, r)
+            return
+        if e.kind is not EventKind.RECEIVE:
+            return
+        if not valid_recv_mesg(_info(self._info, e.loc), e.message):
+            self._bad("noSpamRecv", (e.ref,),
+                      f"{e.loc!r} received on {e.message.topic.name!r}, which it does not "
+                      "subscribe to")
+        cause = e.cause
+        if cause is None:
+            self._bad("recvSend", (e.ref,), "receive has no recorded send (Event.cause)")
+            return
+        if cause.loc != e.loc:
+            key = (cause.loc, e.loc)
+            prev = self._fifo.get(key)
+            if prev is not None:
+                if cause.index == prev[0]:
+                    self._bad("noDuplicateDelivery", (cause, prev[1], e.ref),
+                              f"send {cause.loc!r}#{cause.index} delivered twice to {e.loc!r}")
+                elif cause.index < prev[0]:
+                    self._bad("orderRespectingDelivery",
+                              (EventRef(cause.loc, prev[0]), cause, prev[1], e.ref),
+                              f"{cause.loc!r} sent #{prev[0]} before #{cause.index} but "
+                              f"{e.loc!r} received them in the other order")
+            self._fifo[key] = (cause.index, e.ref)
+        if self._resolve is not None:
+            s = self._resolve(cause)
+            if s is None:
+                self._bad("recvSend", (e.ref, cause),
+                          f"recorded send {cause.loc!r}#{cause.index} is not in the trace")
+            else:
+                self._pair(s, e)
+            return
+        if cause.index > self._last_index.get(cause.loc, -1):
+            self._waiting.setdefault(cause, []).append(e)
+            return
+        s = self._window.get(cause)
+        if s is None:
+            what = ("older than the stated horizon or missing" if self._horizon is not None
+                    else "not a send in the trace")
+            self._bad("horizon" if self._horizon is not None else "recvSend", (e.ref, cause),
+                      f"recorded send {cause.loc!r}#{cause.index} is {what}")
+            return
+        self._pair(s, e)
+
+    def _pair(self, s: Event, r: Event) -> None:
+        if s.kind is not EventKind.SEND:
+            self._bad("recvSend", (r.ref, s.ref), "the recorded cause is not a send")
+            return
+        why = _pair_failure(s, r, self._info, self._acc)
+        if why is not None:
+            self._bad("recvSend", (s.ref, r.ref), f"not a PossibleSendRecvPair: {why}")
+            return
+        if (self._undelivered.pop(s.ref, None) is None
+                and s.index > self._last_index.get(s.loc, -1)):
+            # Delivered before the send was fed (only in a trace that breaks globalCausal).
+            self._delivered_early.add(s.ref)
+
+    def _evict(self) -> None:
+        assert self._horizon is not None
+        cutoff = self._max_time - self._horizon
+        order, window = self._order, self._window
+        while order and order[0].time < cutoff:
+            old = order.popleft()
+            if window.get(old.ref) is old:
+                del window[old.ref]
+
+    def finish(self) -> list[Violation]:
+        """Report sends never (validly) received and receives whose send never arrived."""
+        end = self._max_time
+        for ref, s in self._undelivered.items():
+            if self._grace is not None and s.time > end - self._grace:
+                continue
+            self._bad("eventualDelivery", (ref,),
+                      f"send on {s.message.topic.name!r} from {s.loc!r} at {s.time} s is never "
+                      "received")
+        for cause, rs in self._waiting.items():
+            for r in rs:
+                self._bad("recvSend", (r.ref, cause),
+                          f"recorded send {cause.loc!r}#{cause.index} is not in the trace")
+        self._undelivered.clear()
+        self._waiting.clear()
+        return self.violations
+
+
+def check_reliable_delivery_stream(events: Iterable[Event], topic_info: Mapping[Loc, TopicInfo],
+                                   acc_del_delay: AccDelDelay, *, horizon: Fraction | None = None,
+                                   grace: Fraction | None = None) -> list[Violation]:
+    """Check ROSCoq's ``EOReliableDelivery`` (spec §1.7) on a stream of events:
+
+    * ``recvSend`` — every receive has a recorded send (``Event.cause``) forming a
+      ``PossibleSendRecvPair`` with it (a receive without cause is a violation);
+    * ``eventualDelivery`` — every send is validly received at least once (multicast allowed);
+      sends in the last ``grace`` seconds of the trace are excused, the run ended too early;
+    * ``noSpamRecv`` — every receive's topic is subscribed at its location;
+    * ``orderRespectingDelivery`` — FIFO per (sender, receiver) pair of distinct locations;
+    * ``noDuplicateDelivery`` — no send causes two receives at one other location.
+
+    ``events``: each location's events in index order (for bounded memory, in time order).
+    ``topic_info``: ``validTopics`` per location; ``acc_del_delay``: ``accDelDelay``.
+    ``horizon`` (seconds): the longest acceptable delivery delay; sends older than that are
+    forgotten, so memory stays flat. FIFO is checked on consecutive deliveries per pair, which is
+    exact: the sender indices seen by one receiver must strictly increase.
+    """
+    chk = ReliableDeliveryChecker(topic_info, acc_del_delay, horizon=horizon, grace=grace)
+    for e in events:
+        chk.feed(e)
+    return chk.finish()
+
+
+def check_reliable_delivery(trace: Trace, topic_info: Mapping[Loc, TopicInfo],
+                            acc_del_delay: AccDelDelay, *, grace: Fraction | None = None
+                            ) -> list[Violation]:
+    """:func:`check_reliable_delivery_stream` on a whole :class:`Trace` (links resolved in it)."""
+    chk = ReliableDeliveryChecker(topic_info, acc_del_delay, grace=grace, resolve=trace.get)
+    for e in iter_trace_by_time(trace):
+        chk.feed(e)
+    return chk.finish()
