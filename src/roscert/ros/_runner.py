@@ -179,7 +179,11 @@ class TraceRecorder:
     """Thread-safe builder of one run's :class:`~roscert.loe.Trace`.
 
     Indices are assigned per location in recording order. Listeners (e.g. the runtime monitor) are
-    called synchronously with every new event; they must be quick.
+    called synchronously with every new event as ``fn(event, key)``, where ``key`` is the send's
+    wire key, or the key a receive arrived with (``None`` if the transport could not tell); they
+    must be quick. A receive can be recorded a few microseconds *before* the send that delivered it
+    (the receiving thread may run before the publishing thread records), so its ``cause`` may still
+    be ``None`` when listeners see it: they match keys themselves, and :meth:`trace` links it.
     """
 
     def __init__(self, clock: Clock | None = None) -> None:
@@ -189,10 +193,10 @@ class TraceRecorder:
         self._next_index: dict[Loc, int] = {}
         self._sends: dict[SendKey, EventRef] = {}
         self._receives: dict[EventRef, RecordedReceive] = {}
-        self._listeners: list[Callable[[Event], None]] = []
+        self._listeners: list[Callable[[Event, SendKey | None], None]] = []
 
-    def add_listener(self, fn: Callable[[Event], None]) -> None:
-        """Call ``fn(event)`` for every event recorded from now on."""
+    def add_listener(self, fn: Callable[[Event, SendKey | None], None]) -> None:
+        """Call ``fn(event, key)`` for every event recorded from now on."""
         with self._lock:
             self._listeners.append(fn)
 
@@ -212,8 +216,10 @@ class TraceRecorder:
             self._events.append(ev)
             self._receives[ev.ref] = RecordedReceive(info.sender, ros_name, info.seq, arrival)
             listeners = tuple(self._listeners)
+        key = (SendKey(info.sender, ros_name, info.seq)
+               if info.sender is not None and info.seq is not None else None)
         for fn in listeners:
-            fn(ev)
+            fn(ev, key)
         return ev
 
     def record_send(self, loc: Loc, ns: int, message: Message, *, start_index: int,
@@ -231,7 +237,7 @@ class TraceRecorder:
                 self._sends[key] = ev.ref
             listeners = tuple(self._listeners)
         for fn in listeners:
-            fn(ev)
+            fn(ev, key)
         return ev
 
     def receive_info(self, ref: EventRef) -> RecordedReceive | None:

@@ -1,0 +1,242 @@
+"""Runtime monitor (ModelPlex-style): watch a live run's assumptions and void its certificate.
+
+A certificate for a CPS holds only for executions that satisfy its assumptions. Three of them can be
+observed on a live run, and the monitor checks each event as it is recorded (a
+:class:`~roscert.ros._runner.TraceRecorder` listener), in exact rational arithmetic:
+
+* ``accDelDelay`` — every receive whose delivering send was recorded (``cause`` known) has delivery
+  delay ``δ = t_recv − t_send`` within ``delivery`` (for the iCreate:
+  ``|δ − expectedDelivDelay| ≤ delivDelayVar``, i.e. ``[expected − var, expected + var]``); and,
+  via :meth:`RuntimeMonitor.poll`, no send on a watched topic stays undelivered past the bound's
+  upper end. ``δ`` includes inbox queueing, which ``SwSemantics`` charges to delivery (see
+  :mod:`roscert.ros._runner`). Receives from outside peers (no recorded send) cannot be checked
+  and are counted in :attr:`MonitorVerdict.unchecked_receives`.
+* ``timingAcc`` — every send of a monitored software agent happens within ``timingAcc`` of
+  ``t_recv + procTime + Σ_{j≤i} d_j`` (``SwSemantics``, spec §1.6);
+* ``odomEnvelope`` — every odometry sample lies in the caller's envelope (e.g. the verifier's
+  reachability box).
+
+On the first breach the monitor logs which assumption broke, calls ``stop`` (normally
+:meth:`DriverAdapter.stop`, which publishes a zero ``Twist``) and the verdict becomes void. Later
+breaches are still collected.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any, Protocol
+
+from roscert.agents import QInterval, SoftwareAgent
+from roscert.errors import InputError
+from roscert.loe import Event, EventRef, Loc, Topic
+from roscert.ros._convert import OdomSample
+from roscert.ros._runner import SendKey
+
+_log = logging.getLogger("roscert.ros.monitor")
+
+
+class OdomEnvelope(Protocol):
+    """An odometry envelope: ``breach(t, sample)`` is ``None`` when the sample is admitted at event
+    time ``t`` (seconds), else a short reason."""
+
+    def breach(self, t: Fraction, sample: OdomSample) -> str | None: ...
+
+
+@dataclass(frozen=True, slots=True)
+class OdomBox:
+    """A time-independent box on the odometry pose: ``x``, ``y`` in metres, optional ``theta`` in
+    radians (closed intervals of exact rationals)."""
+
+    x: QInterval
+    y: QInterval
+    theta: QInterval | None = None
+
+    def breach(self, t: Fraction, sample: OdomSample) -> str | None:
+        for name, iv, v in (("x", self.x, sample.x), ("y", self.y, sample.y),
+                            ("theta", self.theta, sample.theta)):
+            if iv is not None and not iv.contains(v):
+                return f"odometry {name} = {float(v):.6g} outside [{float(iv.lo):.6g}, {float(iv.hi):.6g}]"
+        return None
+
+
+@dataclass(frozen=True, slots=True)
+class MonitorBounds:
+    """What the monitor checks. ``delivery`` — admissible delivery delays (seconds) or ``None``;
+    ``send_tolerance`` — overrides each agent's ``timingAcc`` (seconds) if given; ``odometry`` — the
+    envelope or ``None``; ``watched_topics`` — topics whose every send must be received by a
+    recorded location within ``delivery.hi`` (checked by :meth:`RuntimeMonitor.poll`)."""
+
+    delivery: QInterval | None = None
+    send_tolerance: Fraction | None = None
+    odometry: OdomEnvelope | None = None
+    watched_topics: tuple[Topic, ...] = ()
+
+    @staticmethod
+    def icreate_delivery(expected: Fraction, variation: Fraction) -> QInterval:
+        """The iCreate ``accDelDelay``: ``|δ − expectedDelivDelay| ≤ delivDelayVar``."""
+        if expected <= 0 or variation <= 0:
+            raise InputError("expectedDelivDelay and delivDelayVar must be > 0",
+                             field="delivery", allowed="rationals > 0 (seconds)")
+        return QInterval(max(Fraction(0), expected - variation), expected + variation)
+
+
+@dataclass(frozen=True, slots=True)
+class Breach:
+    """One broken assumption: its name (``accDelDelay``, ``timingAcc``, ``odomEnvelope``), the event
+    concerned (``None`` for an odometry sample), the time (seconds), and a reason in plain words."""
+
+    assumption: str
+    event: EventRef | None
+    time: Fraction
+    reason: str
+
+    def __str__(self) -> str:
+        at = f" at {self.event.loc}#{self.event.index}" if self.event else ""
+        return f"{self.assumption}{at} (t = {float(self.time):.6f} s): {self.reason}"
+
+
+@dataclass(frozen=True, slots=True)
+class MonitorVerdict:
+    """The monitor's result for one run: ``valid`` is ``False`` once any assumption broke (the
+    certificate does not apply to this run); ``breaches`` lists them in order; counters say how much
+    was checked (``checked_receives``, ``checked_sends``, ``checked_odometry``) and how many receives
+    could not be (``unchecked_receives``: no recorded send)."""
+
+    valid: bool
+    breaches: tuple[Breach, ...]
+    checked_receives: int
+    checked_sends: int
+    checked_odometry: int
+    unchecked_receives: int
+
+    @property
+    def first(self) -> Breach | None:
+        return self.breaches[0] if self.breaches else None
+
+
+class RuntimeMonitor:
+    """Check events and odometry against ``bounds`` (module docstring). ``agents`` maps each
+    monitored software agent's location to its :class:`SoftwareAgent` (for ``procTime`` and
+    ``timingAcc``); ``stop(reason)`` is called once, on the first breach."""
+
+    def __init__(self, bounds: MonitorBounds, *, agents: Mapping[Loc, SoftwareAgent[Any]] = {},
+                 stop: Callable[[str], None] | None = None) -> None:
+        self.bounds = bounds
+        self._agents = dict(agents)
+        self._stop = stop
+        self._lock = threading.Lock()
+        self._breaches: list[Breach] = []
+        self._send_time: dict[EventRef, Fraction] = {}
+        self._key_send: dict[SendKey, EventRef] = {}
+        self._awaiting: dict[SendKey, Event] = {}  # receives recorded before their send
+        self._undelivered: dict[EventRef, Fraction] = {}
+        self._block: dict[Loc, tuple[Fraction, Fraction]] = {}  # loc -> (t_recv + P, Σ d so far)
+        self._watched = {t.name for t in bounds.watched_topics}
+        self._n_recv = self._n_send = self._n_odom = self._n_unchecked = 0
+        self._last_t = Fraction(0)
+
+    # -- inputs ---------------------------------------------------------------------------------
+
+    def on_event(self, ev: Event, key: SendKey | None = None) -> None:
+        """:class:`TraceRecorder` listener (``key``: the wire key, see ``add_listener``)."""
+        broken: list[Breach] = []
+        with self._lock:
+            self._last_t = max(self._last_t, ev.time)
+            if ev.is_send:
+                self._send_time[ev.ref] = ev.time
+                if key is not None:
+                    self._key_send[key] = ev.ref
+                    early = self._awaiting.pop(key, None)
+                    if early is not None:
+                        self._check_delivery(early, ev.ref, broken)
+                if ev.message.topic.name in self._watched:
+                    self._undelivered[ev.ref] = ev.time
+                agent = self._agents.get(ev.loc)
+                block = self._block.get(ev.loc)
+                if agent is not None and block is not None:
+                    base, acc = block
+                    acc += ev.message.delay
+                    self._block[ev.loc] = (base, acc)
+                    want = base + acc
+                    tol = (self.bounds.send_tolerance if self.bounds.send_tolerance is not None
+                           else agent.timing_acc)
+                    self._n_send += 1
+                    if abs(ev.time - want) > tol:
+                        broken.append(Breach("timingAcc", ev.ref, ev.time,
+                                        f"send {ev.start_index} at {float(ev.time):.6f} s, due "
+                                        f"{float(want):.6f} s ± {float(tol):.6g} s "
+                                        f"(off by {float(ev.time - want) * 1e3:+.3f} ms)"))
+            else:
+                agent = self._agents.get(ev.loc)
+                if agent is not None:
+                    self._block[ev.loc] = (ev.time + agent.proc_time, Fraction(0))
+                cause = ev.cause
+                if cause is None and key is not None:
+                    cause = self._key_send.get(key)
+                if cause is not None and cause in self._send_time:
+                    self._check_delivery(ev, cause, broken)
+                elif key is not None:
+                    self._awaiting[key] = ev
+                else:
+                    self._n_unchecked += 1
+        for b in broken:
+            self._report(b)
+
+    def _check_delivery(self, recv: Event, send: EventRef, out: list[Breach]) -> None:
+        t_send = self._send_time[send]
+        self._undelivered.pop(send, None)
+        self._n_recv += 1
+        d = self.bounds.delivery
+        delta = recv.time - t_send
+        if d is not None and not d.contains(delta):
+            out.append(Breach("accDelDelay", recv.ref, recv.time,
+                              f"delivery delay {float(delta) * 1e3:.3f} ms outside "
+                              f"[{float(d.lo) * 1e3:.3f}, {float(d.hi) * 1e3:.3f}] ms"))
+
+    def on_odometry(self, t: Fraction, sample: OdomSample) -> None:
+        """Check one odometry sample received at event time ``t`` (seconds)."""
+        env = self.bounds.odometry
+        if env is None:
+            return
+        with self._lock:
+            self._n_odom += 1
+            self._last_t = max(self._last_t, t)
+        why = env.breach(t, sample)
+        if why is not None:
+            self._report(Breach("odomEnvelope", None, t, why))
+
+    def poll(self, t: Fraction) -> None:
+        """At time ``t`` (seconds), report watched sends still undelivered past ``delivery.hi``."""
+        d = self.bounds.delivery
+        if d is None:
+            return
+        late: list[Breach] = []
+        with self._lock:
+            for ref, ts in list(self._undelivered.items()):
+                if t - ts > d.hi:
+                    del self._undelivered[ref]
+                    late.append(Breach("accDelDelay", ref, t,
+                                       f"not delivered {float(t - ts) * 1e3:.3f} ms after the send "
+                                       f"(bound {float(d.hi) * 1e3:.3f} ms)"))
+        for b in late:
+            self._report(b)
+
+    # -- result ---------------------------------------------------------------------------------
+
+    def _report(self, b: Breach) -> None:
+        with self._lock:
+            first = not self._breaches
+            self._breaches.append(b)
+        _log.error("assumption broken, certificate void for this run: %s", b)
+        if first and self._stop is not None:
+            self._stop(f"monitor: {b}")
+
+    def verdict(self) -> MonitorVerdict:
+        with self._lock:
+            return MonitorVerdict(not self._breaches, tuple(self._breaches), self._n_recv,
+                                  self._n_send, self._n_odom,
+                                  self._n_unchecked + len(self._awaiting))

@@ -1,0 +1,228 @@
+"""ROS 1 back end: a :class:`~roscert.ros._runner.Transport` over rospy and a real ``roscore``.
+
+rospy (Debian's ros_comm) allows one ``init_node`` per process, so one :class:`Ros1Transport` per
+process is the ROS node; every roscert location run in that process (controller, driver adapter,
+simulated robot, monitor) publishes and subscribes through it. Messages between them still go through
+TCPROS on loopback, exactly as between separate nodes (rospy has no intra-process shortcut).
+
+The master is found from ``ROS_MASTER_URI`` (rospy's own rule); set ``ROS_IP=127.0.0.1`` to stay on
+loopback.
+
+Sequence numbers: publications are counted per ROS topic in this process (0, 1, …, the order of
+``publish`` calls); on the receiving side each (caller id, topic) pair is counted in arrival order.
+Subscribers use an unbounded queue so rospy drops nothing, and TCPROS is FIFO per connection, so the
+two counts agree whenever the connection existed before the publisher's first message (the runners
+wait for their subscribers before the first send). The receive side takes the sender's caller id from
+rospy's connection header.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from roscert.errors import InputError, SpecError
+from roscert.ros._runner import ReceiveInfo, RosData, TopicBinding
+
+_SEQ_LOCK = threading.Lock()
+_SEQ: dict[str, int] = {}  # per-process publication counters, shared by every transport object
+
+
+def _rospy() -> Any:
+    try:
+        import rospy
+    except ImportError as exc:  # pragma: no cover - depends on the machine
+        raise SpecError("rospy is not importable; install Debian's python3-rospy and add "
+                        "/usr/lib/python3/dist-packages via a .pth (see scripts/test)",
+                        field="rospy", allowed="Debian ros_comm 1.15") from exc
+    return rospy
+
+
+def message_class(ros_type: str) -> Any:
+    """The rospy (genpy) class of ``ros_type`` (``"geometry_msgs/Twist"``)."""
+    import roslib.message
+
+    cls = roslib.message.get_message_class(ros_type)
+    if cls is None:
+        raise InputError(f"unknown ROS 1 message type {ros_type!r}", field="ros_type",
+                         allowed="an installed message type, e.g. geometry_msgs/Twist")
+    return cls
+
+
+def to_native(cls: Any, data: Mapping[str, Any]) -> Any:
+    """Build a genpy message of class ``cls`` from neutral data (header stamps ``sec``/``nanosec``
+    become ``genpy.Time``; ``seq`` is left for rospy to fill)."""
+    import genpy
+
+    msg = cls()
+    for name, typ in zip(cls.__slots__, cls._slot_types, strict=True):
+        if name not in data:
+            continue
+        v = data[name]
+        if typ == "time" or typ == "duration":
+            t = genpy.Time if typ == "time" else genpy.Duration
+            setattr(msg, name, t(int(v["sec"]), int(v["nanosec"])))
+        elif isinstance(v, Mapping):
+            setattr(msg, name, to_native(type(getattr(msg, name)), v))
+        else:
+            setattr(msg, name, v)
+    return msg
+
+
+def from_native(msg: Any) -> dict[str, Any]:
+    """Neutral data of a genpy message (``std_msgs/Header`` loses ``seq``; times become
+    ``{"sec", "nanosec"}``)."""
+    out: dict[str, Any] = {}
+    for name, typ in zip(msg.__slots__, msg._slot_types, strict=True):
+        v = getattr(msg, name)
+        if typ == "time" or typ == "duration":
+            out[name] = {"sec": int(v.secs), "nanosec": int(v.nsecs)}
+        elif typ == "std_msgs/Header":
+            out[name] = {"stamp": {"sec": int(v.stamp.secs), "nanosec": int(v.stamp.nsecs)},
+                         "frame_id": v.frame_id}
+        elif hasattr(v, "_slot_types"):
+            out[name] = from_native(v)
+        elif isinstance(v, tuple):
+            out[name] = list(v)
+        else:
+            out[name] = v
+    return out
+
+
+class Ros1Transport:
+    """The process's ROS 1 node (rospy) as a :class:`~roscert.ros._runner.Transport`.
+
+    ``node_name`` is used when this call initialises rospy (``anonymous`` appends a unique suffix); if
+    rospy is already initialised in this process, that node is reused. Signal handlers are not
+    installed (``disable_signals``) so the caller keeps control of Ctrl-C. ``master_timeout`` (seconds)
+    bounds the wait for ``roscore``.
+    """
+
+    def __init__(self, node_name: str = "roscert", *, anonymous: bool = False,
+                 master_timeout: float = 10.0) -> None:
+        rospy = _rospy()
+        self._rospy = rospy
+        if not rospy.core.is_initialized():
+            _wait_for_master(master_timeout)
+            rospy.init_node(node_name, anonymous=anonymous, disable_signals=True)
+        self.identity: str = rospy.get_name()
+        self._pubs: dict[str, Any] = {}
+        self._subs: list[Any] = []
+        self._classes: dict[str, Any] = {}
+        self._closed = False
+
+    @staticmethod
+    def now_ns() -> int:
+        return time.monotonic_ns()
+
+    def _class(self, binding: TopicBinding) -> Any:
+        cls = self._classes.get(binding.ros_type)
+        if cls is None:
+            cls = self._classes[binding.ros_type] = message_class(binding.ros_type)
+        return cls
+
+    def advertise(self, binding: TopicBinding) -> None:
+        if binding.ros_name in self._pubs:
+            return
+        cls = self._class(binding)
+        # queue_size: asynchronous publishing (rospy's writer thread per connection), large enough
+        # that a burst of delayed sends is never dropped
+        self._pubs[binding.ros_name] = self._rospy.Publisher(binding.ros_name, cls, queue_size=1000)
+        with _SEQ_LOCK:
+            _SEQ.setdefault(binding.ros_name, 0)
+
+    def publish(self, binding: TopicBinding, data: dict[str, Any]) -> int:
+        pub = self._pubs.get(binding.ros_name)
+        if pub is None:
+            raise SpecError(f"topic {binding.ros_name!r} was not advertised", field="ros_name",
+                            allowed=", ".join(self._pubs) or "no advertised topic")
+        msg = to_native(self._class(binding), data)
+        with _SEQ_LOCK:  # counter and publish under one lock: seq order = wire order
+            seq = _SEQ[binding.ros_name]
+            _SEQ[binding.ros_name] = seq + 1
+            pub.publish(msg)
+        return seq
+
+    def publish_native(self, ros_name: str, msg: Any) -> int:
+        """Publish an already built genpy message on an advertised topic (fast path)."""
+        pub = self._pubs[ros_name]
+        with _SEQ_LOCK:
+            seq = _SEQ[ros_name]
+            _SEQ[ros_name] = seq + 1
+            pub.publish(msg)
+        return seq
+
+    def subscribe(self, binding: TopicBinding,
+                  callback: Callable[[RosData, ReceiveInfo], None]) -> None:
+        counts: dict[str, int] = {}
+        lock = threading.Lock()
+
+        def on_msg(msg: Any) -> None:
+            arrival = time.monotonic_ns()
+            sender = getattr(msg, "_connection_header", {}).get("callerid")
+            with lock:
+                key = sender or ""
+                seq = counts.get(key, 0)
+                counts[key] = seq + 1
+            callback(from_native(msg), ReceiveInfo(sender, seq if sender else None, arrival))
+
+        # queue_size=None: unbounded, rospy never drops (the FIFO/no-loss link of EOReliableDelivery)
+        self._subs.append(self._rospy.Subscriber(binding.ros_name, self._class(binding), on_msg,
+                                                 queue_size=None))
+
+    def wait_for_subscribers(self, binding: TopicBinding, count: int, timeout: float) -> bool:
+        pub = self._pubs[binding.ros_name]
+        deadline = time.monotonic() + timeout
+        while pub.get_num_connections() < count:
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.005)
+        return True
+
+    def wait_for_publishers(self, binding: TopicBinding, count: int, timeout: float) -> bool:
+        """Block until ``count`` publishers are connected to our subscriptions of ``binding``."""
+        deadline = time.monotonic() + timeout
+        subs = [s for s in self._subs if s.resolved_name == binding.ros_name]
+        while not subs or min(s.get_num_connections() for s in subs) < count:
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.005)
+        return True
+
+    def close(self) -> None:
+        """Unregister this object's publishers and subscribers (the rospy node stays up: it can be
+        initialised only once per process)."""
+        if self._closed:
+            return
+        self._closed = True
+        for s in self._subs:
+            s.unregister()
+        for p in self._pubs.values():
+            p.unregister()
+        self._subs.clear()
+        self._pubs.clear()
+
+    def shutdown(self, reason: str = "roscert done") -> None:
+        """Close and shut the process's rospy node down (irreversible for this process)."""
+        self.close()
+        self._rospy.signal_shutdown(reason)
+
+
+def _wait_for_master(timeout: float) -> None:
+    """Poll the master at ``ROS_MASTER_URI`` until it answers; an :class:`InputError` otherwise."""
+    import rosgraph
+
+    deadline = time.monotonic() + timeout
+    master = rosgraph.Master("/roscert_probe")
+    while True:
+        try:
+            master.getPid()
+            return
+        except Exception as exc:  # noqa: BLE001 — socket/XML-RPC errors all mean "not up yet"
+            if time.monotonic() >= deadline:
+                raise InputError(f"no ROS master at {rosgraph.get_master_uri()} after {timeout} s",
+                                 field="ROS_MASTER_URI",
+                                 allowed="the URI of a running roscore") from exc
+            time.sleep(0.1)
