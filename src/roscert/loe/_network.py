@@ -115,12 +115,12 @@ class ReliableDeliveryChecker:
         self._last_index[e.loc] = e.index
         if e.time > self._max_time:
             self._max_time = e.time
+        if self._resolve is None:
+            self._window[e.ref] = e
+            if self._horizon is not None:
+                self._order.append(e)
+                self._evict()
         if e.kind is EventKind.SEND:
-            if self._resolve is None:
-                self._window[e.ref] = e
-                if self._horizon is not None:
-                    self._order.append(e)
-                    self._evict()
             ref = e.ref
             if ref in self._delivered_early:
                 self._delivered_early.discard(ref)

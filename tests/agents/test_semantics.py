@@ -1,0 +1,135 @@
+from __future__ import annotations
+
+import dataclasses
+from fractions import Fraction as F
+
+import pytest
+
+from roscert.agents import (
+    PureHandler,
+    SoftwareAgent,
+    check_sw_semantics,
+    check_sw_semantics_legacy,
+    proc_out_msgs,
+)
+from roscert.errors import InputError
+from roscert.loe import Event, EventKind, EventRef, Message, Topic, mk_delayed_mesg, mk_imm_mesg
+
+SENSOR = Topic("psensor", bool)
+MOTOR = Topic("motor", F)
+R, S = EventKind.RECEIVE, EventKind.SEND
+P, A = F(1, 4), F(1, 10)
+
+
+def program(side: bool) -> list[tuple[F, F]]:
+    v = F(-1) if side else F(1)
+    return [(F(0), v), (F(1, 2), v / 2), (F(1, 3), F(0))]
+
+
+AGENT = SoftwareAgent(PureHandler(SENSOR, MOTOR, program), None, (SENSOR,), (MOTOR,), P, A)
+
+
+def block(start: int, t: F, side: bool, jitter: tuple[F, ...] = (F(0), F(0), F(0))
+          ) -> list[Event]:
+    """A receive and its three sends at t + P + Σd + jitter."""
+    r = Event("ctrl", start, t, R, mk_imm_mesg(SENSOR, side))
+    evs, acc = [r], F(0)
+    for i, (d, p) in enumerate(program(side)):
+        acc += d
+        evs.append(Event("ctrl", start + 1 + i, t + P + acc + jitter[i], S,
+                         mk_delayed_mesg(MOTOR, p, d), start_index=i, cause=r.ref))
+    return evs
+
+
+def good() -> list[Event]:
+    return block(0, F(1), True, (F(1, 10), F(-1, 10), F(0))) + block(4, F(10), False)
+
+
+def reasons(evs: list[Event], **kw: object) -> list[str]:
+    return [v.reason for v in check_sw_semantics(AGENT, evs, "ctrl", **kw)]  # type: ignore[arg-type]
+
+
+def test_good_blocks_pass() -> None:
+    assert check_sw_semantics(AGENT, good(), "ctrl") == []
+
+
+def test_errors_do_not_accumulate() -> None:
+    # Each send is within timingAcc of the absolute schedule t_r + P + Σ_{j≤i} d_j.
+    evs = block(0, F(1), True, (A, A, A))
+    assert check_sw_semantics(AGENT, evs, "ctrl") == []
+    evs = block(0, F(1), True, (F(0), F(0), A + F(1, 100)))
+    (v,) = check_sw_semantics(AGENT, evs, "ctrl")
+    assert v.axiom == "SwSemantics" and v.events == (EventRef("ctrl", 0), EventRef("ctrl", 3))
+
+
+@pytest.mark.parametrize(
+    ("mutate", "fragment"),
+    [
+        (lambda evs: evs[1:], "(a) send before any receive"),
+        (lambda evs: [dataclasses.replace(e, message=mk_delayed_mesg(MOTOR, F(2), F(0)))
+                      if e.index == 1 else e for e in evs], "the handler's output"),
+        # Header is part of the message: same payload, wrong delay.
+        (lambda evs: [dataclasses.replace(e, message=mk_imm_mesg(MOTOR, F(-1, 2)))
+                      if e.index == 2 else e for e in evs], "the handler's output"),
+        (lambda evs: [dataclasses.replace(e, start_index=0) if e.index == 2 else e for e in evs],
+         "start index"),
+        (lambda evs: [e for e in evs if e.index != 3] , "never sent"),
+        (lambda evs: [dataclasses.replace(e, cause=EventRef("ctrl", 4)) if e.index == 1 else e
+                      for e in evs], "cause link"),
+    ],
+)
+def test_mutations(mutate, fragment: str) -> None:  # type: ignore[no-untyped-def]
+    evs = mutate(good())
+    # Re-index densely after deletions so only the intended clause breaks.
+    got = reasons(evs)
+    assert any(fragment in r for r in got), got
+
+
+def test_missing_output_at_end_and_until() -> None:
+    evs = good()[:-1]
+    assert any("never sent" in r for r in reasons(evs))
+    # The trace ends before the last output is due: not yet a violation.
+    assert reasons(evs, until=F(10) + P + F(5, 6)) == []
+    assert reasons(evs, until=F(10) + P + F(5, 6) + A) != []
+
+
+def test_state_is_threaded() -> None:
+    # A counter agent: answers the n-th input with n.
+    class Counter:
+        def handle(self, state: int, msg: Message) -> tuple[int, list[Message]]:
+            return state + 1, [mk_imm_mesg(MOTOR, F(state + 1))]
+
+    agent = SoftwareAgent(Counter(), 0, (SENSOR,), (MOTOR,), P, A)
+    evs: list[Event] = []
+    for k in range(3):
+        r = Event("c", 2 * k, F(1 + k), R, mk_imm_mesg(SENSOR, True))
+        evs += [r, Event("c", 2 * k + 1, r.time + P, S, mk_imm_mesg(MOTOR, F(k + 1)),
+                         start_index=0, cause=r.ref)]
+    assert check_sw_semantics(agent, evs, "c") == []
+    assert proc_out_msgs(agent, evs, 4) == [mk_imm_mesg(MOTOR, F(3))]
+    assert proc_out_msgs(agent, evs, 99) == []
+    wrong = evs[:-1] + [dataclasses.replace(evs[-1], message=mk_imm_mesg(MOTOR, F(1)))]
+    assert len(check_sw_semantics(agent, wrong, "c")) == 1
+
+
+def test_foreign_events_rejected() -> None:
+    with pytest.raises(InputError) as ei:
+        check_sw_semantics(AGENT, good(), "elsewhere")
+    assert ei.value.field == "local_events"
+
+
+def test_legacy_single_send() -> None:
+    ctrl = SoftwareAgent(PureHandler(SENSOR, MOTOR, lambda side: [(F(0), F(-1) if side else F(1))]),
+                         None, (SENSOR,), (MOTOR,), proc_time=F(1), timing_acc=F(1, 3))
+    r0 = Event("c", 0, F(2), R, mk_imm_mesg(SENSOR, True))
+    s0 = Event("c", 1, F(5, 2), S, mk_imm_mesg(MOTOR, F(-1)), start_index=0)
+    r1 = Event("c", 2, F(10), R, mk_imm_mesg(SENSOR, False))
+    s1 = Event("c", 3, F(21, 2), S, mk_imm_mesg(MOTOR, F(1)), start_index=0)
+    assert check_sw_semantics_legacy(ctrl, [r0, s0, r1, s1], "c") == []
+    late = dataclasses.replace(s1, time=F(11))  # t_send < t_recv + procTime is strict
+    vs = check_sw_semantics_legacy(ctrl, [r0, s0, r1, late], "c")
+    assert {v.axiom for v in vs} == {"possibleDeqSendOncePair"} and len(vs) == 2
+    wrong = dataclasses.replace(s0, message=mk_imm_mesg(MOTOR, F(1)))
+    assert len(check_sw_semantics_legacy(ctrl, [r0, wrong, r1, s1], "c")) == 2
+    assert check_sw_semantics_legacy(ctrl, [r0, s0, r1], "c", until=F(21, 2)) == []
+    assert len(check_sw_semantics_legacy(ctrl, [r0, s0, r1], "c")) == 1

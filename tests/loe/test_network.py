@@ -1,0 +1,104 @@
+from __future__ import annotations
+
+import dataclasses
+from fractions import Fraction as F
+
+import pytest
+from loe_traces import MOTOR, PSENSOR, TOPIC_INFO, acc_del_delay, build_events
+
+from roscert.errors import InputError
+from roscert.loe import (
+    Event,
+    EventRef,
+    TopicInfo,
+    Trace,
+    check_reliable_delivery,
+    check_reliable_delivery_stream,
+    iter_trace_by_time,
+    mk_imm_mesg,
+    possible_send_recv_pair,
+)
+
+
+def axioms(evs: list[Event], **kw: object) -> tuple[set[str], set[str]]:
+    tr = Trace(evs)
+    whole = {v.axiom for v in check_reliable_delivery(tr, TOPIC_INFO, acc_del_delay, **kw)}  # type: ignore[arg-type]
+    streamed = {v.axiom for v in check_reliable_delivery_stream(
+        iter_trace_by_time(tr), TOPIC_INFO, acc_del_delay, horizon=F(1), **kw)}  # type: ignore[arg-type]
+    return whole, streamed
+
+
+def at(evs: list[Event], loc: str, i: int) -> Event:
+    return next(e for e in evs if (e.loc, e.index) == (loc, i))
+
+
+def swap(evs: list[Event], loc: str, i: int, **kw: object) -> list[Event]:
+    return [dataclasses.replace(e, **kw) if (e.loc, e.index) == (loc, i) else e for e in evs]
+
+
+def test_valid_run_is_reliable() -> None:
+    assert axioms(build_events(3)) == (set(), set())
+
+
+def test_possible_send_recv_pair_parts() -> None:
+    evs = build_events(1)
+    s, r = at(evs, "ctrl", 2), at(evs, "motor", 1)
+    assert possible_send_recv_pair(s, r, TOPIC_INFO, acc_del_delay)
+    # Headers may differ (the send had a delay, the receive's copy has none) ...
+    assert s.message.header != r.message.header
+    # ... but payloads may not; nor may the delay be unacceptable.
+    other = dataclasses.replace(r, message=mk_imm_mesg(MOTOR, F(7)))
+    assert not possible_send_recv_pair(s, other, TOPIC_INFO, acc_del_delay)
+    late = dataclasses.replace(r, time=s.time + 1)
+    assert not possible_send_recv_pair(s, late, TOPIC_INFO, acc_del_delay)
+    info = {**TOPIC_INFO, "ctrl": TopicInfo((PSENSOR,), ())}
+    assert not possible_send_recv_pair(s, r, info, acc_del_delay)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "axiom"),
+    [
+        (lambda evs: swap(evs, "motor", 0, cause=None), "recvSend"),
+        (lambda evs: swap(evs, "motor", 0, message=mk_imm_mesg(MOTOR, F(5))), "recvSend"),
+        (lambda evs: swap(evs, "motor", 0, cause=EventRef("ctrl", 0)), "recvSend"),
+        # One send delivered twice to the motor.
+        (lambda evs: swap(evs, "motor", 1, cause=EventRef("ctrl", 1)), "noDuplicateDelivery"),
+        (lambda evs: swap(evs, "ctrl", 0, message=mk_imm_mesg(MOTOR, F(1))), "noSpamRecv"),
+    ],
+)
+def test_mutations(mutate, axiom: str) -> None:  # type: ignore[no-untyped-def]
+    whole, streamed = axioms(mutate(build_events(2)))
+    assert axiom in whole
+    assert axiom in streamed
+
+
+def test_undelivered_send_and_grace() -> None:
+    evs = [e for e in build_events(2) if (e.loc, e.index) != ("motor", 3)]
+    whole, streamed = axioms(evs)
+    assert "eventualDelivery" in whole and "eventualDelivery" in streamed
+    # The lost send is the last one; a grace period covering it excuses it.
+    assert axioms(evs, grace=F(1)) == (set(), set())
+    # The first round's send is not covered by the grace period.
+    evs = [e for e in build_events(2) if (e.loc, e.index) != ("motor", 0)]
+    evs = [dataclasses.replace(e, index=e.index - 1) if e.loc == "motor" else e for e in evs]
+    whole, _ = axioms(evs, grace=F(1))
+    assert "eventualDelivery" in whole
+
+
+def test_fifo_violation() -> None:
+    evs = build_events(1)
+    m0, m1 = at(evs, "motor", 0), at(evs, "motor", 1)
+    # The motor receives ctrl#2's message first, then ctrl#1's.
+    swapped = [e for e in evs if e.loc != "motor"] + [
+        dataclasses.replace(m1, index=0, time=m0.time, cause=m1.cause),
+        dataclasses.replace(m0, index=1, time=m1.time, cause=m0.cause),
+    ]
+    whole, streamed = axioms(swapped)
+    assert "orderRespectingDelivery" in whole and "orderRespectingDelivery" in streamed
+
+
+def test_unknown_location_is_input_error() -> None:
+    with pytest.raises(InputError) as ei:
+        check_reliable_delivery(Trace(build_events(1)), {"ctrl": TOPIC_INFO["ctrl"]},
+                                acc_del_delay)
+    assert ei.value.field == "topic_info"
