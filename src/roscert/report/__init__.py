@@ -1,1 +1,50 @@
-"""roscert.report."""
+"""roscert.report: what people look at — certificate pages, plots and sequence diagrams.
+
+The report renders what it is given and computes no bound (design §2): boxes come from
+``roscert.verify``, trajectories from ``roscert.sim``, traces from any back end (``loe.Trace``).
+
+* :func:`sequence_svg` — message-sequence diagram of a ``loe.Trace`` (SVG text);
+* :func:`trajectory_png`, :func:`position_time_png` — matplotlib plots (PNG bytes);
+* :func:`write_report` / :func:`render_html` — the self-contained ``index.html`` of a
+  certificate (:class:`PageData`), written atomically with ``certificate.json``;
+* input types: :class:`Interval`, :class:`PoseBox`, :class:`Polyline`, :class:`NumberRow`,
+  :class:`Spread`, :class:`CampaignSummary`, :class:`Picture`, :class:`PageData`;
+  claim labels :data:`LABELS` (proved / checked / tested / refuted / vacuous).
+"""
+
+from roscert.report._atomic import write_atomic
+from roscert.report._model import (
+    LABELS,
+    CampaignSummary,
+    Interval,
+    NumberRow,
+    PageData,
+    Picture,
+    Polyline,
+    PoseBox,
+    Spread,
+    normalize_label,
+)
+from roscert.report._page import LABEL_MEANING, render_html, write_report
+from roscert.report._plots import position_time_png, trajectory_png
+from roscert.report._sequence import sequence_svg
+
+__all__ = [
+    "LABELS",
+    "LABEL_MEANING",
+    "CampaignSummary",
+    "Interval",
+    "NumberRow",
+    "PageData",
+    "Picture",
+    "Polyline",
+    "PoseBox",
+    "Spread",
+    "normalize_label",
+    "position_time_png",
+    "render_html",
+    "sequence_svg",
+    "trajectory_png",
+    "write_atomic",
+    "write_report",
+]
