@@ -1,1 +1,46 @@
-"""roscert.robots.train."""
+"""The ROSCoq train example (spec §3), certified: ``TrainParams``, the CPS (``train_cps``), the
+device specs ``ProximitySensor`` and ``SlowMotorQ``, the controller ``controller_program``."""
+
+from roscert.robots.train._params import (
+    CONTROLLER_TIMINGS,
+    MOTOR_POLICIES,
+    TrainParams,
+    load_params,
+    params_from_mapping,
+)
+from roscert.robots.train._specs import (
+    BASEMOTOR,
+    LEFT,
+    MOTOR,
+    PSENSOR,
+    RIGHT,
+    SWCONTROLLER,
+    ProximitySensor,
+    SlowMotorQ,
+    controller,
+    controller_program,
+    proxsensor,
+    sensor_view,
+    train_cps,
+)
+
+__all__ = [
+    "BASEMOTOR",
+    "CONTROLLER_TIMINGS",
+    "LEFT",
+    "MOTOR",
+    "MOTOR_POLICIES",
+    "PSENSOR",
+    "RIGHT",
+    "SWCONTROLLER",
+    "ProximitySensor",
+    "SlowMotorQ",
+    "TrainParams",
+    "controller",
+    "controller_program",
+    "load_params",
+    "params_from_mapping",
+    "proxsensor",
+    "sensor_view",
+    "train_cps",
+]
