@@ -1,0 +1,112 @@
+"""A simulated differential-drive robot as a live ROS node: ``/cmd_vel`` in, ``/odom`` out.
+
+The plant is the simulator's (:mod:`roscert.sim` plants resolving a :class:`~roscert.physics.
+VelocityActuator` ``HwAgent`` spec), driven in real time: when a ``Twist`` with a *new* command
+arrives at event time ``tm`` (repeats of the command in force, as a keep-alive driver sends them, are
+not new commands), each velocity signal continues from its current value ``f(tm)`` with the signal the
+plant picks inside ``changesTo(f, tm, ·, target, reacTime, ε(cmd))``. The pose is the unicycle
+integral of those exact piecewise-linear signals (:class:`roscert.physics.UnicyclePath`, heading
+exact, position evaluated in floats for publishing). ``nav_msgs/Odometry`` is published at
+``rate_hz`` in frame ``odom`` (origin = initial pose), child ``base_link``; no tf.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from fractions import Fraction
+from typing import Any
+
+from roscert.errors import InputError
+from roscert.geometry import Polar2D
+from roscert.loe import Topic
+from roscert.physics import PiecewisePolynomial, UnicyclePath, VelocityActuator
+from roscert.ros._convert import OdomSample, bind, float_to_rational, odometry_sample, twist_polar2d
+from roscert.ros._runner import NS_PER_S, Clock, ReceiveInfo, RosData, Scheduler, Transport
+from roscert.sim import Plant
+
+ODOM = Topic("ODOM", OdomSample)
+TWIST_IN = Topic("CMD_VEL", Polar2D)
+
+
+class SimRobot:
+    """Live unicycle plant obeying ``actuator`` (``reacTime``, ``motorPrec``), choices by ``plant``.
+
+    ``clock`` is the run's event clock (time 0 = the robot at rest at the origin). ``cmd_vel`` and
+    ``odom`` are the ROS names; ``rate_hz`` the odometry rate (exact rational, Hz).
+    """
+
+    def __init__(self, transport: Transport, actuator: VelocityActuator, plant: Plant, *,
+                 clock: Clock, cmd_vel: str = "/cmd_vel", odom: str = "/odom",
+                 rate_hz: Fraction | int = 20) -> None:
+        if len(actuator.signals) != 2:
+            raise InputError("the simulated robot needs a (linear, angular) actuator",
+                             field="actuator.signals", allowed="two signals: linear, angular")
+        if rate_hz <= 0:
+            raise InputError(f"rate_hz must be > 0, got {rate_hz}", field="rate_hz",
+                             allowed="rational > 0 (Hz)")
+        self.transport = transport
+        self.actuator = actuator
+        self.plant = plant
+        self.clock = clock
+        self._lock = threading.Lock()
+        assert actuator.initial_values is not None
+        v0, w0 = actuator.initial_values
+        self._lin = PiecewisePolynomial.constant(v0)
+        self._omega = PiecewisePolynomial.constant(w0)
+        self._path = UnicyclePath(self._lin, self._omega.integral(0))
+        self._target: Any = actuator.initial_cmd
+        self.commands: list[tuple[Fraction, Polar2D[Fraction]]] = []
+        self._odom = bind(ODOM, odom, odometry_sample())
+        self._twist = bind(TWIST_IN, cmd_vel, twist_polar2d())
+        transport.advertise(self._odom)
+        transport.subscribe(self._twist, self._on_twist)
+        self._period_ns = round(NS_PER_S / Fraction(rate_hz))
+        self._sched = Scheduler(transport.now_ns, spin_ns=0, name="roscert-simrobot")
+        self._next = transport.now_ns()
+        self._sched.call_at(self._next, self._tick)
+
+    @property
+    def signals(self) -> tuple[PiecewisePolynomial, PiecewisePolynomial]:
+        """The linear (m/s) and angular (rad/s) velocity signals so far (absolute event time)."""
+        with self._lock:
+            return self._lin, self._omega
+
+    def _on_twist(self, data: RosData, info: ReceiveInfo) -> None:
+        cmd = self._twist.from_ros(data)
+        tm = self.clock.to_time(info.arrival_ns)
+        with self._lock:
+            if cmd == self._target:
+                return  # a keep-alive repeat, not a new command
+            k = len(self.commands)
+            before = [self._lin(tm), self._omega(tm)]
+            phases = self.actuator.phases_for(tm, None, cmd, before)
+            names = self.actuator.signals
+            lin_tail = self.plant.actuate(("cmd", k, names[0]), names[0], phases[names[0]],
+                                          before[0])
+            om_tail = self.plant.actuate(("cmd", k, names[1]), names[1], phases[names[1]],
+                                         before[1])
+            self._lin = self._lin.restricted_after(tm, lin_tail)
+            self._omega = self._omega.restricted_after(tm, om_tail)
+            self._path = UnicyclePath(self._lin, self._omega.integral(0))
+            self._target = cmd
+            self.commands.append((tm, cmd))
+
+    def pose_at(self, t: Fraction) -> OdomSample:
+        """The plant's state at event time ``t`` (heading and velocities exact, position from
+        float64 evaluation converted exactly)."""
+        with self._lock:
+            path, lin, om = self._path, self._lin, self._omega
+        xs, ys = path.at_float([float(t)])
+        return OdomSample(float_to_rational(float(xs[0])), float_to_rational(float(ys[0])),
+                          path.heading(t), lin(t), om(t), time.time_ns())
+
+    def _tick(self, now: int) -> None:
+        s = self.pose_at(self.clock.to_time(now))
+        self.transport.publish(self._odom, self._odom.to_ros(s))
+        self._next += self._period_ns
+        if self._sched.running:
+            self._sched.call_at(max(self._next, now + 1), self._tick)
+
+    def close(self) -> None:
+        self._sched.stop()
