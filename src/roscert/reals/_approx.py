@@ -48,7 +48,7 @@ def lt_eps(a: Operand, b: Operand, eps: int | Fraction) -> bool:
     """
     x, y = coerce(a, "a"), coerce(b, "b")
     e = _check_eps(eps)
-    t = _target_bits(e / 2)  # a ball of radius ≤ 2^-t ≤ eps/4
+    t = _target_bits(e / 4)  # a ball of radius ≤ 2^-t ≤ eps/4
     if x.is_exact and y.is_exact:
         return bool(x.exact_value < y.exact_value)  # type: ignore[operator]
     d = y - x

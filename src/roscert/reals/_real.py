@@ -4,7 +4,7 @@ A :class:`Real` is a node of an expression DAG whose leaves are exact rationals 
 constants (π, e).  Asked for a precision ε it is evaluated at one working precision per pass, every
 node once, bottom-up over a cached topological order; each node keeps the ball of the most precise
 pass so far.  The working precision is raised adaptively (from the radius actually obtained) until
-the root's ball has radius ≤ ε/2, then its midpoint is rounded to a rational within ε.  No floats.
+the root's ball has radius ≤ ε; its exact (dyadic) midpoint is then a rational within ε.  No floats.
 
 Design notes (why):
 
@@ -91,7 +91,8 @@ class Real:
     on computable reals); use :func:`roscert.reals.lt_eps` or compare rationals from ``approx``.
     """
 
-    __slots__ = ("_kind", "_op", "_fn", "_a", "_b", "_q", "_fq", "_ball", "_prec", "_order")
+    __slots__ = ("_kind", "_op", "_fn", "_a", "_b", "_q", "_fq", "_ball", "_prec", "_order",
+                 "_mark")
 
     _kind: int
     _op: str
@@ -103,6 +104,7 @@ class Real:
     _ball: Arb
     _prec: int
     _order: list[Real] | None
+    _mark: int
 
     def __new__(cls, value: Real | int | Fraction) -> Real:
         if isinstance(value, Real):
@@ -157,7 +159,7 @@ class Real:
         t = _target_bits(eps)
         if self._q is not None:
             return self._q
-        return _round_mid(self._enclose(t), t)
+        return _midpoint(self._enclose(t))
 
     def _topo(self) -> list[Real]:
         order = self._order
@@ -166,16 +168,18 @@ class Real:
         return order
 
     def _enclose(self, t: int, extra_cap: int = PRECISION_CAP_EXTRA_BITS) -> Arb:
-        """A ball around the value with radius ≤ 2^-t (t may be negative)."""
+        """A finite ball around the value with radius ≤ 2^-t (t may be negative)."""
+        lim = arb((1, -t))
         b = self._ball
-        if b is not None and _rad_ok(b, t):
+        if b is not None and b.rad() <= lim and b.is_finite():
             return b
         order = self._topo()
         if b is None:
-            p = t + 32 if t <= 192 else _PROBE_BITS
-            _run(order, max(p, 32))
+            # small requests: try directly; large ones: a cheap probe pass measures magnitude and
+            # accuracy loss, so that the next pass is (almost always) the last one
+            _run(order, t + 32 if t <= 192 else _PROBE_BITS)
             b = self._ball
-            if _rad_ok(b, t):
+            if b.rad() <= lim and b.is_finite():
                 return b
         refinements = 0
         while True:
@@ -197,7 +201,7 @@ class Real:
                 nxt = cap
             _run(order, nxt)
             b = self._ball
-            if _rad_ok(b, t):
+            if b.rad() <= lim and b.is_finite():
                 return b
 
     # -- arithmetic ---------------------------------------------------------------------------
@@ -291,6 +295,7 @@ def _blank() -> Real:
     r._ball = None
     r._prec = _NEVER
     r._order = None
+    r._mark = 0
     return r
 
 
@@ -302,6 +307,7 @@ def _init_exact(r: Real, q: Fraction) -> None:
     r._b = None
     r._q = q
     r._order = None
+    r._mark = 0
     den = q.denominator
     if den & (den - 1) == 0:  # dyadic: arb holds it exactly, whatever the precision
         r._fq = None
@@ -358,28 +364,32 @@ def coerce(value: object, field: str = "value") -> Real:
 
 # -- evaluation engine ------------------------------------------------------------------------
 
+_epoch = [0]
+
+
 def _topological(root: Real) -> list[Real]:
-    """Children before parents, each node once; iterative (deep DAGs need no recursion)."""
+    """Children before parents, each node once; iterative (deep DAGs need no recursion).
+    Exact dyadic leaves, valid at every precision, are left out."""
+    _epoch[0] += 1
+    mark = _epoch[0]
     order: list[Real] = []
-    seen: set[int] = set()
-    stack: list[tuple[Real, bool]] = [(root, False)]
+    stack = [root]
     while stack:
-        node, done = stack.pop()
-        if done:
-            order.append(node)
+        n = stack[-1]
+        if n._mark == mark:
+            stack.pop()
             continue
-        key = id(node)
-        if key in seen:
+        a = n._a
+        if a is not None and a._mark != mark and a._prec != _ALWAYS:
+            stack.append(a)
             continue
-        seen.add(key)
-        if node._prec == _ALWAYS:
-            order.append(node)
+        b = n._b
+        if b is not None and b._mark != mark and b._prec != _ALWAYS:
+            stack.append(b)
             continue
-        stack.append((node, True))
-        if node._b is not None:
-            stack.append((node._b, False))
-        if node._a is not None:
-            stack.append((node._a, False))
+        n._mark = mark
+        order.append(n)
+        stack.pop()
     return order
 
 
@@ -411,7 +421,7 @@ def _log2_upper(v: Arb) -> int:
     if v.is_zero():
         return -(1 << 60)
     m, e = v.mid().man_exp()
-    return int(e) + int(m).bit_length()
+    return int(e) + int(m.bit_length())
 
 
 def _magnitude(b: Arb) -> int:
@@ -421,40 +431,62 @@ def _magnitude(b: Arb) -> int:
     return _log2_upper(b.abs_upper())
 
 
-def _rad_ok(b: Arb, t: int) -> bool:
-    return bool(b.is_finite()) and _log2_upper(b.rad()) <= -t
-
-
 def _target_bits(eps: object) -> int:
-    """The least ``t`` with ``2^-t ≤ eps/2`` for a positive rational ``eps``."""
-    if isinstance(eps, float):
-        raise InputError(f"eps: floats are not accepted (got {eps!r}); use Fraction('...')",
-                         field="eps", allowed="positive int or Fraction")
-    if isinstance(eps, bool) or not isinstance(eps, (int, Fraction)):
-        raise InputError(f"eps must be a positive rational, got {type(eps).__name__}",
-                         field="eps", allowed="positive int or Fraction")
-    if eps <= 0:
-        raise InputError(f"eps must be positive, got {eps}", field="eps",
-                         allowed="positive int or Fraction")
-    # least t with 2^t ≥ 2/eps = big/small; it is t0 or t0 + 1 (bit lengths bracket the ratio)
-    small, big = eps.numerator, 2 * eps.denominator
+    """The least ``t`` with ``2^-t ≤ eps`` for a positive rational ``eps``."""
+    if type(eps) is not Fraction or eps.numerator <= 0:  # the common case skips the checks
+        if isinstance(eps, float):
+            raise InputError(f"eps: floats are not accepted (got {eps!r}); use Fraction('...')",
+                             field="eps", allowed="positive int or Fraction")
+        if isinstance(eps, bool) or not isinstance(eps, (int, Fraction)):
+            raise InputError(f"eps must be a positive rational, got {type(eps).__name__}",
+                             field="eps", allowed="positive int or Fraction")
+        if eps <= 0:
+            raise InputError(f"eps must be positive, got {eps}", field="eps",
+                             allowed="positive int or Fraction")
+    assert isinstance(eps, (int, Fraction))
+    # least t with 2^t ≥ 1/eps = big/small; it is t0 or t0 + 1 (bit lengths bracket the ratio)
+    small, big = eps.numerator, eps.denominator
     t = big.bit_length() - small.bit_length()
     fits = (small << t >= big) if t >= 0 else (small >= big << -t)
     return t if fits else t + 1
 
 
-def _round_mid(b: Arb, t: int) -> Fraction:
-    """Round the (exact dyadic) midpoint of ``b`` to a multiple of 2^-(t-1); with rad(b) ≤ 2^-t
-    the result is within 2^-(t-1) ≤ eps of every point of ``b``."""
-    m, e = b.mid().man_exp()
-    mi, ei = int(m), int(e)
-    k = t - 1
-    shift = ei + k
-    if shift >= 0:
-        return Fraction(mi << ei) if ei >= 0 else Fraction(mi, 1 << -ei)
-    half = 1 << (-shift - 1)
-    num = (mi + half) >> (-shift)
-    return Fraction(num, 1 << k) if k >= 0 else Fraction(num << -k)
+def _dyadic(num: int, k: int) -> Fraction:
+    """``num / 2^k`` as a Fraction without a big gcd (the only common factors are twos)."""
+    if num == 0:
+        return Fraction(0)
+    tz = (num & -num).bit_length() - 1
+    if k <= tz:
+        return Fraction(num >> k if k >= 0 else num << -k)
+    num >>= tz
+    k -= tz
+    return _coprime(num, 1 << k)
+
+
+def _coprime_fallback(num: int, den: int) -> Fraction:
+    return Fraction(num, den)
+
+
+# Fraction's gcd on a 30,000-bit dyadic costs a millisecond; numerator and denominator are
+# coprime by construction, so use the constructor that skips it where Python has one.
+_coprime: Callable[[int, int], Fraction] = getattr(Fraction, "_from_coprime_ints",
+                                                   _coprime_fallback)
+if _coprime is _coprime_fallback:
+    try:
+        Fraction(3, 4, _normalize=False)  # type: ignore[call-arg]
+
+        def _coprime_311(num: int, den: int) -> Fraction:
+            return Fraction(num, den, _normalize=False)  # type: ignore[call-arg]
+
+        _coprime = _coprime_311
+    except TypeError:  # pragma: no cover - neither private constructor exists
+        pass
+
+
+def _midpoint(b: Arb) -> Fraction:
+    """The exact (dyadic) midpoint of ``b``; within rad(b) of every point of ``b``."""
+    m, ex = b.mid().man_exp()
+    return _dyadic(int(m), -int(ex))
 
 
 # -- failure diagnosis ------------------------------------------------------------------------
