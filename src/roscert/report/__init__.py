@@ -7,11 +7,20 @@ The report renders what it is given and computes no bound (design §2): boxes co
 * :func:`trajectory_png`, :func:`position_time_png` — matplotlib plots (PNG bytes);
 * :func:`write_report` / :func:`render_html` — the self-contained ``index.html`` of a
   certificate (:class:`PageData`), written atomically with ``certificate.json``;
+* :func:`polyline_from_execution`, :func:`trajectory_from_path`, :func:`series_from_signal` —
+  sample a simulated run (``cps.Execution``), a planar path or a 1-D signal into a polyline;
 * input types: :class:`Interval`, :class:`PoseBox`, :class:`Polyline`, :class:`NumberRow`,
   :class:`Spread`, :class:`CampaignSummary`, :class:`Picture`, :class:`PageData`;
   claim labels :data:`LABELS` (proved / checked / tested / refuted / vacuous).
 """
 
+from roscert.report._adapters import (
+    SampledPlanarPath,
+    SampledSignal,
+    polyline_from_execution,
+    series_from_signal,
+    trajectory_from_path,
+)
 from roscert.report._atomic import write_atomic
 from roscert.report._model import (
     LABELS,
@@ -39,11 +48,16 @@ __all__ = [
     "Picture",
     "Polyline",
     "PoseBox",
+    "SampledPlanarPath",
+    "SampledSignal",
     "Spread",
     "normalize_label",
+    "polyline_from_execution",
     "position_time_png",
     "render_html",
     "sequence_svg",
+    "series_from_signal",
+    "trajectory_from_path",
     "trajectory_png",
     "write_atomic",
     "write_report",
