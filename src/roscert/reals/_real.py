@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from fractions import Fraction
-from typing import Any, Final, NoReturn, TypeAlias
+from typing import Any, Final, NoReturn, TypeAlias, cast
 
 from flint import arb, ctx, fmpq, fmpz
 
@@ -472,11 +472,12 @@ def _coprime_fallback(num: int, den: int) -> Fraction:
 _coprime: Callable[[int, int], Fraction] = getattr(Fraction, "_from_coprime_ints",
                                                    _coprime_fallback)
 if _coprime is _coprime_fallback:
+    _fraction_any: Any = Fraction  # Python 3.11's private keyword is not in the stubs
     try:
-        Fraction(3, 4, _normalize=False)  # type: ignore[call-arg]
+        _fraction_any(3, 4, _normalize=False)
 
         def _coprime_311(num: int, den: int) -> Fraction:
-            return Fraction(num, den, _normalize=False)  # type: ignore[call-arg]
+            return cast(Fraction, _fraction_any(num, den, _normalize=False))
 
         _coprime = _coprime_311
     except TypeError:  # pragma: no cover - neither private constructor exists
