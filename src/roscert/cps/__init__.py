@@ -1,1 +1,27 @@
-"""roscert.cps."""
+"""A cyber-physical system: locations → agents, topics, the network model and the physical
+model, validated at build time; ``CPS.check(execution)`` runs every checker (spec §1.8)."""
+
+from roscert.cps._parts import (
+    Agent,
+    DelayBounds,
+    DeviceAgent,
+    ExternalAgent,
+    ExternalSend,
+    NetworkModel,
+    PhysicalModel,
+)
+from roscert.cps._system import CPS, CheckReport, CPSBuilder, Execution
+
+__all__ = [
+    "CPS",
+    "Agent",
+    "CPSBuilder",
+    "CheckReport",
+    "DelayBounds",
+    "DeviceAgent",
+    "Execution",
+    "ExternalAgent",
+    "ExternalSend",
+    "NetworkModel",
+    "PhysicalModel",
+]

@@ -1,0 +1,189 @@
+"""The parts a CPS is built from: device and external agents, the network model, the physical
+model protocol (spec §1.6–§1.8)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Hashable, Mapping, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any, Protocol, runtime_checkable
+
+from roscert.agents import DeviceSpec, QInterval, SoftwareAgent
+from roscert.errors import SpecError
+from roscert.loe import Event, Loc, Message, Topic, Violation
+
+Q = Fraction
+
+
+def _q(value: Any, name: str) -> Fraction:
+    if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
+        raise SpecError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
+                        field=name, allowed="int or fractions.Fraction")
+    return Fraction(value)
+
+
+def _identity(physics: Any) -> Any:
+    return physics
+
+
+@dataclass(frozen=True)
+class DeviceAgent:
+    """A device (hardware) agent (ROSCoq ``DeviceSemantics view dev``): a :class:`DeviceSpec`,
+    the ``view`` (``DeviceView``: physics → what the spec reads, e.g. ``{"linear": ic.lin_vel,
+    "angular": ic.omega}``), the topics it ``subscribes``/``publishes``, and ``drives``: which
+    signal of the physical model each actuated signal of the spec's envelope is (e.g.
+    ``{"linear": "lin_vel", "angular": "omega"}``), used by the simulator's plants."""
+
+    spec: DeviceSpec
+    subscribes: tuple[Topic, ...] = ()
+    publishes: tuple[Topic, ...] = ()
+    view: Callable[[Any], Any] = _identity
+    drives: Mapping[str, str] = field(default_factory=dict)
+
+    def check(self, physics: Any, local_events: Sequence[Event]) -> list[Violation]:
+        """The device spec on one run: ``spec.check(view(physics), local_events)``."""
+        return self.spec.check(self.view(physics), local_events)
+
+
+@dataclass(frozen=True)
+class ExternalSend:
+    """One timed send of an external agent: ``message`` sent at a time in ``window`` (seconds;
+    a point interval for a fixed time)."""
+
+    window: QInterval
+    message: Message
+
+    @staticmethod
+    def at(time: Fraction | int, message: Message) -> ExternalSend:
+        return ExternalSend(QInterval.point(_q(time, "time")), message)
+
+
+@dataclass(frozen=True)
+class ExternalAgent:
+    """An external agent (ROSCoq ``externalCmdSemantics``): its local trace is exactly the
+    listed sends, in order, each at a time in its window, and nothing else."""
+
+    sends: tuple[ExternalSend, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sends", tuple(self.sends))
+        for a, b in zip(self.sends, self.sends[1:], strict=False):
+            if b.window.lo < a.window.lo:
+                raise SpecError("external sends must be listed in time order",
+                                field="sends", allowed="non-decreasing window starts")
+
+    @property
+    def subscribes(self) -> tuple[Topic, ...]:
+        return ()
+
+    @property
+    def publishes(self) -> tuple[Topic, ...]:
+        return tuple(dict.fromkeys(s.message.topic for s in self.sends))
+
+    def check(self, local_events: Sequence[Event]) -> list[Violation]:
+        out: list[Violation] = []
+        for i, e in enumerate(local_events):
+            if i >= len(self.sends):
+                out.append(Violation("externalSemantics", (e.ref,),
+                                     f"event {i} is extra: only {len(self.sends)} sends are listed"))
+                continue
+            s = self.sends[i]
+            if not e.is_send:
+                out.append(Violation("externalSemantics", (e.ref,), "an external agent only sends"))
+            elif (e.message.topic, e.message.payload) != (s.message.topic, s.message.payload):
+                out.append(Violation("externalSemantics", (e.ref,),
+                                     f"sent {e.message.payload!r} on {e.message.topic}, listed "
+                                     f"{s.message.payload!r} on {s.message.topic}"))
+            if not s.window.contains(e.time):
+                out.append(Violation("externalSemantics", (e.ref,),
+                                     f"sent at {e.time}, outside its window {s.window}"))
+        if len(local_events) < len(self.sends):
+            out.append(Violation("externalSemantics", (),
+                                 f"only {len(local_events)} of {len(self.sends)} listed sends "
+                                 f"happened"))
+        return out
+
+
+Agent = SoftwareAgent[Any] | DeviceAgent | ExternalAgent
+"""What a location runs."""
+
+
+@dataclass(frozen=True)
+class DelayBounds:
+    """Acceptable delivery delays ``δ`` (seconds) between ``lo`` and ``hi``; either end may be open
+    (e.g. the train's ``δ < 1``). ``δ`` must be positive: a receive follows its send in time."""
+
+    lo: Fraction
+    hi: Fraction
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "lo", _q(self.lo, "delay.lo"))
+        object.__setattr__(self, "hi", _q(self.hi, "delay.hi"))
+        if self.lo < 0 or (self.lo == 0 and not self.lo_open):
+            raise SpecError(f"delivery delay lower bound {self.lo} allows a zero delay",
+                            field="delay.lo", allowed="lo > 0, or lo = 0 with lo_open=True")
+        if self.hi < self.lo or (self.hi == self.lo and (self.lo_open or self.hi_open)):
+            raise SpecError(f"empty delay range lo={self.lo}, hi={self.hi}", field="delay.hi",
+                            allowed=f"> {self.lo}")
+
+    @staticmethod
+    def around(expected: Fraction | int, variation: Fraction | int) -> DelayBounds:
+        """``|δ − expected| ≤ variation`` (the iCreate's ``expectedDelivDelay``, ``delivDelayVar``)."""
+        e, v = _q(expected, "expected"), _q(variation, "variation")
+        return DelayBounds(e - v, e + v)
+
+    @staticmethod
+    def below(hi: Fraction | int) -> DelayBounds:
+        """``0 < δ < hi`` (the train's ``δ < 1``)."""
+        return DelayBounds(Q(0), _q(hi, "hi"), lo_open=True, hi_open=True)
+
+    def contains(self, d: Fraction) -> bool:
+        above = d > self.lo if self.lo_open else d >= self.lo
+        under = d < self.hi if self.hi_open else d <= self.hi
+        return above and under
+
+    def __str__(self) -> str:
+        return f"{'(' if self.lo_open else '['}{self.lo}, {self.hi}{')' if self.hi_open else ']'}"
+
+
+@dataclass(frozen=True)
+class NetworkModel:
+    """The network (ROSCoq ``Connectivity.accDelDelay`` + ``EOReliableDelivery`` + ``minGap``).
+
+    ``delay`` bounds every link; ``links`` overrides it per ``(sender, receiver)`` pair.
+    ``min_gap`` (seconds > 0) is ``minGap``: every event is after it and events at one location
+    are at least that far apart. ``reliable`` selects ``EOReliableDelivery`` (eventual delivery,
+    ``recvSend``, ``noSpamRecv``, FIFO per link), the model of both paper examples.
+    """
+
+    delay: DelayBounds
+    min_gap: Fraction
+    links: Mapping[tuple[Hashable, Hashable], DelayBounds] = field(default_factory=dict)
+    reliable: bool = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "min_gap", _q(self.min_gap, "min_gap"))
+        if self.min_gap <= 0:
+            raise SpecError(f"min_gap must be > 0, got {self.min_gap}", field="min_gap",
+                            allowed="rational > 0 (seconds)")
+
+    def bounds(self, sender: Loc, receiver: Loc) -> DelayBounds:
+        """The delay bounds on the link ``sender → receiver``."""
+        return self.links.get((sender, receiver), self.delay)
+
+    def acc_del_delay(self, sender: Loc, receiver: Loc, delta: Fraction) -> bool:
+        """ROSCoq ``accDelDelay sender receiver δ``."""
+        return self.bounds(sender, receiver).contains(delta)
+
+
+@runtime_checkable
+class PhysicalModel(Protocol):
+    """A physical model (ROSCoq ``PhysicalModel``) as the simulator needs it: the actuated signals
+    with their values at time 0, and how signals assemble into a physics evolution (e.g. velocity
+    signals → an ``ICreate`` record with heading and position)."""
+
+    def initial_signals(self) -> Mapping[str, Fraction]: ...
+
+    def assemble(self, signals: Mapping[str, Any]) -> Any: ...
