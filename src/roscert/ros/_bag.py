@@ -1,0 +1,244 @@
+"""Bag recording of live runs: rosbag1 ``.bag``, rosbag2 directories and single ``.mcap`` files.
+
+The format is chosen by the path: ``*.bag`` → rosbag1 (``rosbags.rosbag1``, ROS 1 serialisation,
+readable by Debian's ``rosbag``); ``*.mcap`` → one MCAP file (``mcap`` library, ROS 2 CDR with
+``ros2msg`` schemas, as ``ros2 bag`` writes it); anything else → a rosbag2 directory
+(``rosbags.rosbag2``, sqlite3 storage, CDR). Messages are the neutral
+:data:`~roscert.ros._runner.RosData` of the runner; types come from the ``rosbags`` type stores
+(Noetic for ROS 1, Humble for ROS 2).
+
+:class:`RecordingTransport` taps a transport: every message published through it, and every message
+received from an outside peer (another identity), is kept once with its wall-clock time
+(``time.time_ns()``, the ROS time of a bag) and written by :meth:`RecordingTransport.write`.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from roscert.errors import InputError
+from roscert.ros._runner import ReceiveInfo, RosData, TopicBinding, Transport
+
+
+@dataclass(frozen=True, slots=True)
+class BagMessage:
+    """One recorded message: ROS topic, ROS 1 type name, wall-clock time (ns), neutral data."""
+
+    ros_name: str
+    ros_type: str
+    time_ns: int
+    data: dict[str, Any]
+
+
+def bag_format(path: str | Path) -> str:
+    """``"rosbag1"``, ``"mcap"`` or ``"rosbag2"`` by the path's extension."""
+    p = str(path)
+    if p.endswith(".bag"):
+        return "rosbag1"
+    if p.endswith(".mcap"):
+        return "mcap"
+    return "rosbag2"
+
+
+def _store(ros1: bool) -> Any:
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
+
+
+def _typename(ros_type: str) -> str:
+    pkg, name = ros_type.split("/")
+    return f"{pkg}/msg/{name}"
+
+
+def _to_bag(ts: Any, typename: str, data: Mapping[str, Any]) -> Any:
+    import numpy as np
+    from rosbags.typesys.base import Nodetype
+
+    if typename not in ts.fielddefs:
+        raise InputError(f"type {typename!r} is not in the rosbags type store", field="ros_type",
+                         allowed="a standard ROS message type")
+    _, fields = ts.fielddefs[typename]
+    kwargs: dict[str, Any] = {}
+    for name, (nt, detail) in fields:
+        v = data.get(name)
+        if nt == Nodetype.NAME:
+            kwargs[name] = _to_bag(ts, detail, v or {})
+        elif nt == Nodetype.BASE:
+            base = detail[0]
+            kwargs[name] = v if v is not None else ("" if base == "string" else 0)
+        else:
+            kwargs[name] = np.array(v if v is not None else [], dtype=np.float64)
+    return ts.types[typename](**kwargs)
+
+
+def _from_bag(msg: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for name in msg.__dataclass_fields__:
+        if name == "__msgtype__":
+            continue
+        v = getattr(msg, name)
+        if hasattr(v, "__dataclass_fields__"):
+            out[name] = _from_bag(v)
+        elif hasattr(v, "tolist"):
+            out[name] = v.tolist()
+        else:
+            out[name] = v
+    if msg.__msgtype__ == "std_msgs/msg/Header":
+        out.pop("seq", None)  # neutral headers carry no seq (ROS 2 has none)
+    return out
+
+
+def write_bag(path: str | Path, messages: Iterable[BagMessage]) -> int:
+    """Write ``messages`` to ``path`` in the format its extension names; returns the count."""
+    fmt = bag_format(path)
+    msgs = sorted(messages, key=lambda m: m.time_ns)
+    path = Path(path)
+    if path.exists():
+        raise InputError(f"{path} exists", field="record", allowed="a path that does not exist")
+    if fmt == "mcap":
+        return _write_mcap(path, msgs)
+    ts = _store(fmt == "rosbag1")
+    if fmt == "rosbag1":
+        from rosbags.rosbag1 import Writer as Writer1
+
+        with Writer1(path) as w1:
+            conns1: dict[str, Any] = {}
+            for m in msgs:
+                tn = _typename(m.ros_type)
+                if m.ros_name not in conns1:
+                    conns1[m.ros_name] = w1.add_connection(m.ros_name, tn, typestore=ts)
+                w1.write(conns1[m.ros_name], m.time_ns,
+                         ts.serialize_ros1(_to_bag(ts, tn, m.data), tn))
+        return len(msgs)
+    from rosbags.rosbag2 import Writer as Writer2
+
+    with Writer2(path, version=8) as w2:
+        conns2: dict[str, Any] = {}
+        for m in msgs:
+            tn = _typename(m.ros_type)
+            if m.ros_name not in conns2:
+                conns2[m.ros_name] = w2.add_connection(m.ros_name, tn, typestore=ts)
+            w2.write(conns2[m.ros_name], m.time_ns, ts.serialize_cdr(_to_bag(ts, tn, m.data), tn))
+    return len(msgs)
+
+
+def _write_mcap(path: Path, msgs: list[BagMessage]) -> int:
+    from mcap.writer import Writer
+
+    ts = _store(False)
+    with path.open("wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2", library="roscert")
+        channels: dict[str, int] = {}
+        for m in msgs:
+            tn = _typename(m.ros_type)
+            if m.ros_name not in channels:
+                msgdef, _ = ts.generate_msgdef(tn, ros_version=2)
+                sid = w.register_schema(name=tn, encoding="ros2msg", data=msgdef.encode())
+                channels[m.ros_name] = w.register_channel(topic=m.ros_name, message_encoding="cdr",
+                                                          schema_id=sid)
+            w.add_message(channel_id=channels[m.ros_name], log_time=m.time_ns,
+                          publish_time=m.time_ns,
+                          data=bytes(ts.serialize_cdr(_to_bag(ts, tn, m.data), tn)))
+        w.finish()
+    return len(msgs)
+
+
+def _ros1_type(typename: str) -> str:
+    pkg, _, name = typename.split("/")
+    return f"{pkg}/{name}"
+
+
+def read_bag(path: str | Path) -> list[BagMessage]:
+    """All messages of a bag written by :func:`write_bag` (or by ROS tools), in time order."""
+    fmt = bag_format(path)
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path} does not exist", field="path", allowed="an existing bag")
+    out: list[BagMessage] = []
+    if fmt == "mcap":
+        from mcap.reader import make_reader
+
+        ts = _store(False)
+        with path.open("rb") as f:
+            for schema, channel, message in make_reader(f).iter_messages():
+                assert schema is not None
+                msg = ts.deserialize_cdr(message.data, schema.name)
+                out.append(BagMessage(channel.topic, _ros1_type(schema.name), message.log_time,
+                                      _from_bag(msg)))
+        return out
+    if fmt == "rosbag1":
+        from rosbags.rosbag1 import Reader as Reader1
+
+        ts = _store(True)
+        with Reader1(path) as r1:
+            for conn, t, raw in r1.messages():
+                msg = ts.deserialize_ros1(raw, conn.msgtype)
+                out.append(BagMessage(conn.topic, _ros1_type(conn.msgtype), t, _from_bag(msg)))
+        return out
+    from rosbags.rosbag2 import Reader as Reader2
+
+    ts = _store(False)
+    with Reader2(path) as r2:
+        for conn, t, raw in r2.messages():
+            msg = ts.deserialize_cdr(raw, conn.msgtype)
+            out.append(BagMessage(conn.topic, _ros1_type(conn.msgtype), t, _from_bag(msg)))
+    return out
+
+
+class RecordingTransport:
+    """A :class:`~roscert.ros._runner.Transport` that forwards to ``inner`` and keeps every message
+    on the wire once (our publications, and receptions from other identities)."""
+
+    def __init__(self, inner: Transport) -> None:
+        self.inner = inner
+        self.identity = inner.identity
+        self._lock = threading.Lock()
+        self.messages: list[BagMessage] = []
+        self._seen: set[tuple[str | None, str, int | None]] = set()
+
+    def now_ns(self) -> int:
+        return self.inner.now_ns()
+
+    def advertise(self, binding: TopicBinding) -> None:
+        self.inner.advertise(binding)
+
+    def publish(self, binding: TopicBinding, data: dict[str, Any]) -> int:
+        seq = self.inner.publish(binding, data)
+        with self._lock:
+            self.messages.append(BagMessage(binding.ros_name, binding.ros_type, time.time_ns(),
+                                            data))
+        return seq
+
+    def subscribe(self, binding: TopicBinding,
+                  callback: Callable[[RosData, ReceiveInfo], None]) -> None:
+        def tap(data: RosData, info: ReceiveInfo) -> None:
+            if info.sender != self.identity:
+                key = (info.sender, binding.ros_name, info.seq)
+                with self._lock:
+                    new = info.seq is None or key not in self._seen
+                    self._seen.add(key)
+                    if new:
+                        self.messages.append(BagMessage(binding.ros_name, binding.ros_type,
+                                                        time.time_ns(), dict(data)))
+            callback(data, info)
+
+        self.inner.subscribe(binding, tap)
+
+    def wait_for_subscribers(self, binding: TopicBinding, count: int, timeout: float) -> bool:
+        return self.inner.wait_for_subscribers(binding, count, timeout)
+
+    def close(self) -> None:
+        self.inner.close()
+
+    def write(self, path: str | Path) -> int:
+        """Write everything recorded so far to ``path`` (format by extension)."""
+        with self._lock:
+            msgs = list(self.messages)
+        return write_bag(path, msgs)
