@@ -58,7 +58,7 @@ def _typename(ros_type: str) -> str:
 
 def _to_bag(ts: Any, typename: str, data: Mapping[str, Any]) -> Any:
     import numpy as np
-    from rosbags.typesys.base import Nodetype
+    from rosbags.interfaces import Nodetype
 
     if typename not in ts.fielddefs:
         raise InputError(f"type {typename!r} is not in the rosbags type store", field="ros_type",
