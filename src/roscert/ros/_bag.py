@@ -146,7 +146,7 @@ def _write_mcap(path: Path, msgs: list[BagMessage]) -> int:
             w.add_message(channel_id=channels[m.ros_name], log_time=m.time_ns,
                           publish_time=m.time_ns,
                           data=bytes(ts.serialize_cdr(_to_bag(ts, tn, m.data), tn)))
-        w.finish()
+        w.finish()  # type: ignore[no-untyped-call]
     return len(msgs)
 
 
