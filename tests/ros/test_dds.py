@@ -389,3 +389,57 @@ def test_node_runner_over_dds_with_goal_from_another_process(domain: int) -> Non
         want = evs[0].time + acc
         assert e.cause == evs[0].ref
         assert want - Fraction(1, 10**6) <= e.time < want + Fraction(5, 1000), (e.time, want)
+
+
+def _drive_straight(c: Cart2D[Fraction]) -> list[tuple[Fraction, Polar2D[Fraction]]]:
+    # a small test controller: drive along x at 1/2 m/s and stop after x/v seconds
+    v = Fraction(1, 2)
+    return [(Fraction(0), Polar2D(v, Fraction(0))), (c.x / v, Polar2D(Fraction(0), Fraction(0)))]
+
+
+def test_live_loop_over_dds_goal_from_another_process(domain: int) -> None:
+    """Controller + driver adapter + simulated robot + monitor (the ROS 1 LiveLoop, unchanged) on
+    the DDS transport; the goal is published by a separate process; the robot reaches the target
+    region and the run is one trace whose assumptions the monitor checked."""
+    from roscert.agents import QInterval
+    from roscert.physics import VelocityActuator, polar_components
+    from roscert.ros._loop import LiveLoop, LoopNames
+    from roscert.ros._monitor import MonitorBounds, OdomBox
+    from roscert.sim import make_plant
+
+    target_t, vel_t = Topic("TARGETPOS", Cart2D), Topic("VELOCITY", Polar2D)
+    agent = SoftwareAgent(PureHandler(target_t, vel_t, _drive_straight), None, (target_t,),
+                          (vel_t,), Fraction(1, 1000), Fraction(5, 1000))
+    act = VelocityActuator(vel_t, ("linear", "angular"), polar_components, Fraction(1, 20),
+                           lambda cmd: (Fraction(0), Fraction(0)), Polar2D(Fraction(0), Fraction(0)))
+    names = LoopNames(goal="/d2/goal", velocity="/d2/icreate_vel", cmd_vel="/d2/cmd_vel",
+                      odom="/d2/odom", heartbeat="/d2/heartbeat")
+    with DdsTransport("live") as tr:
+        loop = LiveLoop(tr, agent, target_topic=target_t, velocity_topic=vel_t, actuator=act,
+                        plant=make_plant("nominal"), names=names,
+                        bounds=MonitorBounds(delivery=QInterval(Fraction(0), Fraction(1, 20)),
+                                             odometry=OdomBox(QInterval(-1, 1), QInterval(-1, 1))))
+        peer = _roscert("pub", "/d2/goal", "geometry_msgs/PoseStamped",
+                        json.dumps({"header": {"frame_id": "map"},
+                                    "pose": {"position": {"x": 0.25, "y": 0.0}}}),
+                        "--domain", str(domain))
+        _, err = peer.communicate(timeout=20)
+        assert peer.returncode == 0, err
+        assert _wait(lambda: len(loop.trace().at("MOVABLEBASE")) == 2, 5.0)
+        time.sleep(0.25)  # past the stop's reaction time (1/20 s) and a few odometry samples
+        loop.poll()
+        loop.close()
+    trace = loop.trace()
+    sw = list(trace.at("SWNODE"))
+    assert [e.kind for e in sw] == [EventKind.RECEIVE, EventKind.SEND, EventKind.SEND]
+    assert sw[0].message.payload == Cart2D(Fraction(1, 4), Fraction(0)) and sw[0].cause is None
+    hw = list(trace.at("MOVABLEBASE"))
+    assert [e.message.payload for e in hw] == [Polar2D(Fraction(1, 2), 0), Polar2D(0, 0)]
+    assert [e.cause for e in hw] == [sw[1].ref, sw[2].ref]  # linked across DDS by identity + seq
+    end = loop.odometry[-1][1]
+    assert abs(end.x - Fraction(1, 4)) < Fraction(2, 100) and abs(end.y) < Fraction(1, 100)
+    assert end.v == 0
+    v = loop.verdict()
+    assert v.valid, v.breaches
+    assert v.checked_receives == 2 and v.checked_sends == 2 and v.checked_odometry > 5
+    assert v.unchecked_receives == 1  # the goal from the outside process
