@@ -32,6 +32,7 @@ from roscert.ros._dds import (
     DOMAIN_ENV,
     DdsTransport,
     check_loopback_config,
+    connect,
     dds_topic_name,
     domain_id_from_env,
     ensure_loopback_env,
@@ -246,6 +247,18 @@ def test_no_participant_without_loopback_config(monkeypatch: pytest.MonkeyPatch)
     monkeypatch.setenv(CONFIG_ENV, "<CycloneDDS/>")
     with pytest.raises(InputError, match="no <Domain>"):
         DdsTransport("x", domain_id=3)
+
+
+def test_connect_installs_loopback_config_when_unset(monkeypatch: pytest.MonkeyPatch,
+                                                    domain: int) -> None:
+    monkeypatch.delenv(CONFIG_ENV)
+    with connect("cli", domain_id=domain + 1) as tr:  # another domain: no cross-talk with others
+        assert os.environ[CONFIG_ENV] == loopback_config() and tr.domain_id == domain + 1
+    monkeypatch.setenv(CONFIG_ENV, loopback_config().replace("<AllowMulticast>false",
+                                                             "<AllowMulticast>true"))
+    with pytest.raises(InputError, match="AllowMulticast"):
+        connect("cli", domain_id=domain + 1)
+    assert os.environ[CONFIG_ENV] != loopback_config()  # a set configuration is never overridden
 
 
 def test_domain_ids() -> None:

@@ -510,3 +510,13 @@ class DdsTransport:
                             sub.callback(from_idl(s), rinfo)
                         except Exception:  # noqa: BLE001 — one bad callback must not stop delivery
                             _log.exception("DDS delivery on %s failed", sub.binding.ros_name)
+
+
+def connect(name: str = "roscert", *, domain_id: int | None = None,
+            latched: Iterable[str] = ()) -> DdsTransport:
+    """The DDS transport for a command-line run or a script (``roscert run … --dds``): installs
+    :func:`loopback_config` in ``CYCLONEDDS_URI`` when it is unset — a set one is checked, never
+    overridden, and a non-loopback one is refused — then opens a :class:`DdsTransport` on
+    ``domain_id`` (default ``ROS_DOMAIN_ID``, else 0)."""
+    ensure_loopback_env()
+    return DdsTransport(name, domain_id=domain_id, latched=latched)
