@@ -1,1 +1,70 @@
-"""roscert.ros."""
+"""Run roscert software agents on ROS: the ROS 1 back end (rospy, real ``roscore``), the ROS 2 wire
+(Cyclone DDS), message conversions, delay scheduling, the Twist keep-alive driver adapter, a live
+simulated robot, bag recording and the runtime monitor. See ``docs/ros-mapping.md``."""
+
+from roscert.ros._bag import BagMessage, RecordingTransport, bag_format, read_bag, write_bag
+from roscert.ros._convert import (
+    Codec,
+    OdomSample,
+    bind,
+    float_to_rational,
+    odometry_sample,
+    pose_stamped_cart2d,
+    rational_to_float,
+    twist_polar2d,
+    vector3_cart2d,
+    vector3_polar2d,
+)
+from roscert.ros._driver import DriverAdapter, Heartbeat
+from roscert.ros._loop import LiveLoop, LoopNames, RosExample
+from roscert.ros._monitor import Breach, MonitorBounds, MonitorVerdict, OdomBox, RuntimeMonitor
+from roscert.ros._ros1 import Ros1Transport
+from roscert.ros._runner import (
+    Clock,
+    NodeRunner,
+    ReceiveInfo,
+    RosData,
+    Scheduler,
+    TopicBinding,
+    TraceRecorder,
+    Transport,
+)
+from roscert.ros._simrobot import SimRobot
+
+__all__ = [
+    "BagMessage",
+    "Breach",
+    "Clock",
+    "Codec",
+    "DriverAdapter",
+    "Heartbeat",
+    "LiveLoop",
+    "LoopNames",
+    "MonitorBounds",
+    "MonitorVerdict",
+    "NodeRunner",
+    "OdomBox",
+    "OdomSample",
+    "ReceiveInfo",
+    "RecordingTransport",
+    "Ros1Transport",
+    "RosData",
+    "RosExample",
+    "RuntimeMonitor",
+    "Scheduler",
+    "SimRobot",
+    "TopicBinding",
+    "TraceRecorder",
+    "Transport",
+    "bag_format",
+    "bind",
+    "float_to_rational",
+    "odometry_sample",
+    "pose_stamped_cart2d",
+    "rational_to_float",
+    "read_bag",
+    "twist_polar2d",
+    "vector3_cart2d",
+    "vector3_polar2d",
+    "write_bag",
+]

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
-from roscert.agents import SoftwareAgent
+from roscert.agents import QInterval, SoftwareAgent
 from roscert.errors import SpecError
 from roscert.loe import Topic, Trace
 from roscert.physics import VelocityActuator
@@ -106,3 +106,17 @@ class LiveLoop:
         self.driver.close()
         if self.robot is not None:
             self.robot.close()
+
+
+@dataclass(frozen=True)
+class RosExample:
+    """What an example CPS hands to ``roscert run … --ros1``: the controller ``agent``, its target
+    and velocity topics, the robot's ``actuator`` spec (``HwAgent``, for ``--sim-robot``) and the
+    network assumption ``delivery`` (admissible delivery delays, seconds) the monitor checks.
+    An example exposes it as ``ros_example() -> RosExample`` (e.g. ``roscert.robots.icreate``)."""
+
+    agent: SoftwareAgent[Any]
+    target_topic: Topic
+    velocity_topic: Topic
+    actuator: VelocityActuator
+    delivery: QInterval | None

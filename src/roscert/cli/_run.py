@@ -1,0 +1,108 @@
+"""``roscert run EXAMPLE --ros1 [--sim-robot] [--record FILE] [--trace FILE]``: run a certified
+controller live on ROS 1 (a running ``roscore`` at ``ROS_MASTER_URI``), all nodes in this process.
+
+Then drive it from any ROS tool, e.g.::
+
+    rostopic pub -1 /move_base_simple/goal geometry_msgs/PoseStamped \\
+        '{header: {frame_id: map}, pose: {position: {x: 1.0, y: 1.0}, orientation: {w: 1.0}}}'
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from fractions import Fraction
+from typing import Any
+
+from roscert.errors import InputError
+
+
+def register(sub: Any) -> None:
+    p = sub.add_parser("run", help="run an example's controller live on ROS 1",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("example", choices=["icreate"], help="the example CPS")
+    p.add_argument("--ros1", action="store_true", required=True,
+                   help="use ROS 1 (rospy) against ROS_MASTER_URI")
+    p.add_argument("--sim-robot", action="store_true",
+                   help="also run a simulated robot (/cmd_vel in, /odom out)")
+    p.add_argument("--plant", default="nominal", help="simulated robot's plant (nominal, random)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random plant")
+    p.add_argument("--record", metavar="FILE", help="bag: *.bag, *.mcap, or a rosbag2 directory")
+    p.add_argument("--trace", metavar="FILE", help="write the roscert trace as JSON Lines")
+    p.add_argument("--duration", type=float, default=0.0,
+                   help="stop after this many seconds (0: run until Ctrl-C)")
+    p.add_argument("--rate", default="10", help="driver keep-alive rate, Hz (rational)")
+    p.add_argument("--calibration", default="1", help="driver velocity factor (rational)")
+    p.add_argument("--odom-box", metavar="XLO,XHI,YLO,YHI",
+                   help="odometry envelope for the runtime monitor (metres)")
+    p.set_defaults(func=_run)
+
+
+def _q(text: str, name: str) -> Fraction:
+    try:
+        return Fraction(text)
+    except (ValueError, ZeroDivisionError) as exc:
+        raise InputError(f"{name} must be a rational, got {text!r}", field=name,
+                         allowed="e.g. 10, 21/20, 1.05") from exc
+
+
+def _icreate() -> Any:
+    """The iCreate example's live pieces from :mod:`roscert.robots.icreate`'s public API."""
+    import roscert.robots.icreate as ic
+
+    factory = getattr(ic, "ros_example", None)
+    if factory is None:
+        raise InputError("roscert.robots.icreate does not provide ros_example() yet",
+                         field="example", allowed="an example exposing ros_example() -> RosExample")
+    return factory()
+
+
+def _run(args: argparse.Namespace) -> int:
+    from roscert.agents import QInterval
+    from roscert.ros import LiveLoop, MonitorBounds, OdomBox, Ros1Transport
+    from roscert.ros._bag import RecordingTransport
+    from roscert.sim import make_plant
+
+    ex = _icreate()
+    box = None
+    if args.odom_box:
+        parts = args.odom_box.split(",")
+        if len(parts) != 4:
+            raise InputError("--odom-box needs 4 numbers", field="odom-box",
+                             allowed="XLO,XHI,YLO,YHI")
+        xs = [_q(v, "odom-box") for v in parts]
+        box = OdomBox(QInterval(xs[0], xs[1]), QInterval(xs[2], xs[3]))
+    transport: Any = Ros1Transport("roscert_run")
+    if args.record:
+        transport = RecordingTransport(transport)
+    loop = LiveLoop(transport, ex.agent, target_topic=ex.target_topic,
+                    velocity_topic=ex.velocity_topic,
+                    actuator=ex.actuator if args.sim_robot else None,
+                    plant=make_plant(args.plant, seed=args.seed) if args.sim_robot else None,
+                    bounds=MonitorBounds(delivery=ex.delivery, odometry=box),
+                    rate_hz=_q(args.rate, "rate"), calibration=_q(args.calibration, "calibration"))
+    print("roscert: running; publish a goal on /move_base_simple/goal", flush=True)
+    t_end = time.monotonic() + args.duration if args.duration > 0 else None
+    try:
+        while t_end is None or time.monotonic() < t_end:
+            time.sleep(0.05)
+            loop.poll()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        loop.close()
+    trace = loop.trace()
+    if args.trace:
+        from roscert.loe import write_jsonl
+
+        write_jsonl(trace, args.trace)
+    if args.record:
+        n = transport.write(args.record)
+        print(f"roscert: {n} messages recorded to {args.record}")
+    v = loop.verdict()
+    print(f"roscert: {len(trace)} events; monitor: "
+          f"{'assumptions held' if v.valid else 'CERTIFICATE VOID: ' + str(v.first)}")
+    if loop.odometry:
+        s = loop.odometry[-1][1]
+        print(f"roscert: final odometry x = {float(s.x):.4f} m, y = {float(s.y):.4f} m")
+    return 0 if v.valid else 1
