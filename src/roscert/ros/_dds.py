@@ -494,7 +494,12 @@ class DdsTransport:
                 subs = list(self._subs)
             for sub in subs:
                 while True:
-                    samples = sub.reader.take(N=64, condition=sub.condition)
+                    try:
+                        samples = sub.reader.take(N=64, condition=sub.condition)
+                    except Exception:  # noqa: BLE001 — only after close() deleted the reader
+                        if self._closed:
+                            return
+                        raise
                     if not samples:
                         break
                     arrival = time.monotonic_ns()
