@@ -1,5 +1,6 @@
 """The discrete-event simulator (the embedded default back end): plants, executions, campaigns."""
 
+from roscert.sim._campaign import CampaignResult, unicycle_campaign
 from roscert.sim._engine import InfeasibleRun, Simulator, simulate, simulate_many
 from roscert.sim._plants import (
     PLANTS,
@@ -14,6 +15,7 @@ from roscert.sim._plants import (
 __all__ = [
     "PLANTS",
     "AdversarialPlant",
+    "CampaignResult",
     "InfeasibleRun",
     "NominalPlant",
     "Objective",
@@ -23,4 +25,5 @@ __all__ = [
     "make_plant",
     "simulate",
     "simulate_many",
+    "unicycle_campaign",
 ]
