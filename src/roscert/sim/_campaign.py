@@ -46,7 +46,7 @@ class CampaignResult:
 def _ramp_value(t: np.ndarray, T: np.ndarray, a: np.ndarray, L: np.ndarray, h: np.ndarray,
                 tau: np.ndarray) -> np.ndarray:
     u = np.clip((t - T - h) / tau, 0.0, 1.0)
-    return a + (L - a) * u
+    return np.asarray(a + (L - a) * u)
 
 
 def _ramp_integral(t: np.ndarray, T: np.ndarray, a: np.ndarray, L: np.ndarray, h: np.ndarray,
@@ -55,7 +55,7 @@ def _ramp_integral(t: np.ndarray, T: np.ndarray, a: np.ndarray, L: np.ndarray, h
     s = np.clip(t - T - h, 0.0, None)
     inside = np.minimum(s, tau)
     ramp = inside * inside / (2 * tau) + np.clip(s - tau, 0.0, None)
-    return a * (t - T) + (L - a) * ramp
+    return np.asarray(a * (t - T) + (L - a) * ramp)
 
 
 def unicycle_campaign(commands: Sequence[tuple[float, float]],
@@ -82,9 +82,9 @@ def unicycle_campaign(commands: Sequence[tuple[float, float]],
     if reac_time <= 0:
         raise InputError(f"reac_time must be > 0, got {reac_time}", field="reac_time",
                          allowed="> 0 seconds")
-    for k, (lo, hi) in enumerate(times):
-        if not 0 <= lo <= hi <= t_end or (k and lo < times[k - 1][1]):
-            raise InputError(f"times[{k}] = ({lo}, {hi}) is not an ordered interval within "
+    for k, (t_lo, t_hi) in enumerate(times):
+        if not 0 <= t_lo <= t_hi <= t_end or (k and t_lo < times[k - 1][1]):
+            raise InputError(f"times[{k}] = ({t_lo}, {t_hi}) is not an ordered interval within "
                              f"[0, t_end]", field=f"times[{k}]",
                              allowed="0 <= lo <= hi <= t_end, disjoint and in order")
     rng = np.random.default_rng(seed)
