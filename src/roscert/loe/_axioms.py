@@ -72,17 +72,23 @@ def _gap_lookup(min_gap: MinGap | int) -> Callable[[Loc], Fraction]:
 
 
 class _LocState:
-    """What the checker remembers about one location: its latest event and, for
-    ``uniqueSendInfo``, the start indices already used per triggering receive."""
+    """What the checker remembers about one location: its latest event (and that event's time
+    as an integer pair, so the hot path compares integers rather than ``Fraction`` objects),
+    and, for ``uniqueSendInfo``, the start indices used per triggering receive."""
 
-    __slots__ = ("last", "gap", "starts", "starts_order", "tags")
+    __slots__ = ("last", "tn", "td", "gn", "gd", "starts", "starts_order", "tags")
 
     def __init__(self, gap: Fraction) -> None:
         self.last: Event | None = None
-        self.gap = gap
+        self.tn = 0
+        self.td = 1
+        self.gn, self.gd = gap.as_integer_ratio()
         self.starts: dict[int, set[int]] = {}
-        self.starts_order: deque[tuple[Fraction, int]] = deque()
-        self.tags: frozenset[EventRef] = frozenset()
+        self.starts_order: deque[tuple[int, int, int]] = deque()
+        self.tags: frozenset[tuple[Loc, int]] = frozenset()
+
+
+_EVICT_EVERY = 256  # evict the window in batches; memory stays within horizon + this many events
 
 
 class EventAxiomChecker:
@@ -91,9 +97,10 @@ class EventAxiomChecker:
 
     Contract on the input order: each location's events arrive in index order (locations may
     interleave arbitrarily). With a ``horizon`` the events should also arrive roughly in time
-    order, because events older than the latest time seen minus ``horizon`` are forgotten; a cause
-    link to a forgotten event is reported as ``horizon`` (the stated horizon was too short).
-    ``resolve`` replaces the window when the whole trace is at hand.
+    order, because events older than the latest time seen minus ``horizon`` are forgotten. A cause
+    link spanning more than ``horizon`` seconds, or to a forgotten event, is reported as
+    ``horizon``: the caller's stated bound on link spans is broken, and the link may be unchecked.
+    ``resolve`` replaces the window when the whole trace is at hand (no horizon then).
     """
 
     def __init__(self, min_gap: MinGap | int, *, horizon: Fraction | None = None,
@@ -105,14 +112,20 @@ class EventAxiomChecker:
                              allowed="Fraction >= 0 (seconds) or None")
         self._horizon = None if horizon is None else Fraction(horizon)
         self._resolve = resolve
+        # The horizon as an integer pair, only when links are looked up in the window.
+        self._hn: int | None = None
+        self._hd = 1
+        if self._horizon is not None and resolve is None:
+            self._hn, self._hd = self._horizon.as_integer_ratio()
         self._locs: dict[Loc, _LocState] = {}
-        self._window: dict[EventRef, Event] = {}
-        self._order: deque[Event] = deque()
-        self._max_time: Fraction | None = None
+        self._window: dict[tuple[Loc, int], Event] = {}
+        self._order: deque[tuple[int, int, tuple[Loc, int], Event]] = deque()
+        self._fed = 0
+        self._max_n, self._max_d = -1, 1
         # Forward links: the cause has not arrived yet. Only invalid or out-of-time-order input
         # produces them, so they cost nothing on valid streams.
-        self._pending: dict[EventRef, list[Event]] = {}
-        self._tagged: dict[EventRef, frozenset[EventRef]] = {}
+        self._pending: dict[tuple[Loc, int], list[Event]] = {}
+        self._tagged: dict[tuple[Loc, int], frozenset[tuple[Loc, int]]] = {}
         self.violations: list[Violation] = []
 
     # -- bookkeeping -------------------------------------------------------------------------
@@ -120,130 +133,151 @@ class EventAxiomChecker:
     def _bad(self, axiom: str, events: tuple[EventRef, ...], reason: str) -> None:
         self.violations.append(Violation(axiom, events, reason))
 
-    def _arrived(self, ref: EventRef) -> bool:
-        st = self._locs.get(ref.loc)
-        return st is not None and st.last is not None and ref.index <= st.last.index
+    def _cutoff(self) -> tuple[int, int]:
+        assert self._horizon is not None
+        cut = Fraction(self._max_n, self._max_d) - self._horizon
+        return cut.as_integer_ratio()
 
-    def _lookup(self, ref: EventRef) -> Event | None:
-        if self._resolve is not None:
-            return self._resolve(ref)
-        return self._window.get(ref)
-
-    def _remember(self, e: Event) -> None:
-        t = e.time
-        if self._max_time is None or t > self._max_time:
-            self._max_time = t
-        if self._resolve is not None:
-            return
-        self._window[e.ref] = e
-        if self._horizon is None:
-            return
-        self._order.append(e)
-        cutoff = self._max_time - self._horizon
+    def _evict(self) -> None:
+        cn, cd = self._cutoff()
         order, window = self._order, self._window
-        while order and order[0].time < cutoff:
-            old = order.popleft()
-            if window.get(old.ref) is old:
-                del window[old.ref]
+        while order:
+            tn, td, key, ev = order[0]
+            if not tn * cd < cn * td:
+                break
+            order.popleft()
+            if window.get(key) is ev:
+                del window[key]
+        for st in self._locs.values():
+            so = st.starts_order
+            while so and so[0][0] * cd < cn * so[0][1]:
+                st.starts.pop(so.popleft()[2], None)
 
     # -- the per-event work ------------------------------------------------------------------
 
     def feed(self, e: Event) -> None:
         """Check one event against everything seen before it."""
-        st = self._locs.get(e.loc)
+        loc = e.loc
+        st = self._locs.get(loc)
         if st is None:
-            st = self._locs[e.loc] = _LocState(self._gap_of(e.loc))
-        gap = st.gap
-        ref: EventRef | None = None
-        t = e.time
-        if not t > gap:
-            ref = e.ref
-            self._bad("eventSpacing", (ref,),
-                      f"time {t} s is not after minGap = {gap} s")
+            st = self._locs[loc] = _LocState(self._gap_of(loc))
+        tn, td = e.time.as_integer_ratio()
+        gn, gd = st.gn, st.gd
         prev = st.last
+        idx = e.index
         if prev is None:
-            if e.index != 0:
-                ref = ref or e.ref
-                self._bad("localIndexDense", (ref,),
-                          f"first event at {e.loc!r} has index {e.index}, indices 0..{e.index - 1} "
+            if not tn * gd > gn * td:
+                self._spacing_first(e, st)
+            if idx != 0:
+                self._bad("localIndexDense", (e.ref,),
+                          f"first event at {loc!r} has index {idx}, indices 0..{idx - 1} "
                           "are missing")
         else:
             pi = prev.index
-            if e.index == pi + 1:
-                pass
-            elif e.index == pi:
-                ref = ref or e.ref
-                self._bad("indexDistinct", (prev.ref, ref),
-                          f"two events at {e.loc!r} share index {pi}")
-                self._bad("locEvtIndex", (ref,),
-                          f"localEvts {e.loc!r} {pi} names another event")
-            elif e.index > pi:
-                ref = ref or e.ref
-                self._bad("localIndexDense", (prev.ref, ref),
-                          f"indices {pi + 1}..{e.index - 1} at {e.loc!r} are missing")
-            else:
-                raise InputError(f"events at {e.loc!r} arrive out of index order ({pi} then "
-                                 f"{e.index})", field="events",
-                                 allowed="each location's events in index order")
-            pt = prev.time
-            if e.index != pi:
-                if not pt < t:
-                    ref = ref or e.ref
-                    if pt == t:
-                        self._bad("timeDistinct", (prev.ref, ref),
-                                  f"two events at {e.loc!r} at the same time {t} s")
-                    self._bad("timeIndexConsistent", (prev.ref, ref),
-                              f"index {pi} < {e.index} but time {pt} s is not before {t} s")
-                if not (t - pt >= gap or pt - t >= gap):
-                    ref = ref or e.ref
-                    self._bad("eventSpacing", (prev.ref, ref),
-                              f"events at {e.loc!r} are {abs(t - pt)} s apart, minGap = {gap} s")
-        st.last = e
+            if idx != pi + 1:
+                self._index_jump(prev, e)
+            if idx != pi:
+                pn, pd = st.tn, st.td
+                diff = tn * pd - pn * td          # sign of t − t_prev (denominators > 0)
+                if diff <= 0:
+                    self._time_order(prev, e, diff == 0)
+                    if not tn * gd > gn * td:
+                        self._spacing_first(e, st)
+                if (diff if diff >= 0 else -diff) * gd < gn * td * pd:
+                    self._bad("eventSpacing", (prev.ref, e.ref),
+                              f"events at {loc!r} are {abs(e.time - prev.time)} s apart, "
+                              f"minGap = {Fraction(gn, gd)} s")
+        st.last, st.tn, st.td = e, tn, td
+        key = (loc, idx)
         tags = st.tags
         cause = e.cause
         if cause is not None:
-            if self._arrived(cause):
-                c = self._lookup(cause)
+            ckey = (cause.loc, cause.index)
+            cst = self._locs.get(ckey[0])
+            if cst is not None and cst.last is not None and ckey[1] <= cst.last.index:
+                c = self._resolve(cause) if self._resolve is not None else self._window.get(ckey)
                 if c is None:
                     self._missing(e, cause)
                 else:
-                    self._link(c, e)
+                    self._link(c, e, tn, td)
+                    if self._hn is not None:
+                        cn, cd = c.time.as_integer_ratio()
+                        if (tn * cd - cn * td) * self._hd > self._hn * td * cd:
+                            self._missing(e, cause)
                     if self._tagged:
-                        ctags = self._tagged.get(cause)
+                        ctags = self._tagged.get(ckey)
                         if ctags:
                             tags = tags | ctags
             else:
-                self._pending.setdefault(cause, []).append(e)
-                tags = tags | {e.ref}
+                self._pending.setdefault(ckey, []).append(e)
+                tags = tags | {key}
         if tags:
             st.tags = tags
-            self._tagged[e.ref] = tags
-        self._remember(e)
-        waiting = self._pending.pop(e.ref, None) if self._pending else None
-        if waiting:
-            for w in waiting:
-                self._link(e, w)
-                if w.ref in tags:
-                    self._bad("causalWf", (e.ref, w.ref),
-                              f"cause links form a cycle through {e.loc!r}#{e.index} and "
-                              f"{w.loc!r}#{w.index}")
-            if not self._pending:
-                # Tags only serve to close cycles through pending links; none is left.
-                self._tagged.clear()
-                for other in self._locs.values():
-                    other.tags = frozenset()
+            self._tagged[key] = tags
+        if tn * self._max_d > self._max_n * td:
+            self._max_n, self._max_d = tn, td
+        if self._resolve is None:
+            self._window[key] = e
+            if self._horizon is not None:
+                self._order.append((tn, td, key, e))
+                self._fed += 1
+                if self._fed % _EVICT_EVERY == 0:
+                    self._evict()
+        if self._pending:
+            waiting = self._pending.pop(key, None)
+            if waiting:
+                self._resolve_pending(e, waiting, tags)
+
+    def _spacing_first(self, e: Event, st: _LocState) -> None:
+        self._bad("eventSpacing", (e.ref,),
+                  f"time {e.time} s is not after minGap = {Fraction(st.gn, st.gd)} s")
+
+    def _index_jump(self, prev: Event, e: Event) -> None:
+        pi, idx = prev.index, e.index
+        if idx == pi:
+            self._bad("indexDistinct", (prev.ref, e.ref), f"two events at {e.loc!r} share index {pi}")
+            self._bad("locEvtIndex", (e.ref,), f"localEvts {e.loc!r} {pi} names another event")
+        elif idx > pi:
+            self._bad("localIndexDense", (prev.ref, e.ref),
+                      f"indices {pi + 1}..{idx - 1} at {e.loc!r} are missing")
+        else:
+            raise InputError(f"events at {e.loc!r} arrive out of index order ({pi} then {idx})",
+                             field="events", allowed="each location's events in index order")
+
+    def _time_order(self, prev: Event, e: Event, equal: bool) -> None:
+        if equal:
+            self._bad("timeDistinct", (prev.ref, e.ref),
+                      f"two events at {e.loc!r} at the same time {e.time} s")
+        self._bad("timeIndexConsistent", (prev.ref, e.ref),
+                  f"index {prev.index} < {e.index} but time {prev.time} s is not before "
+                  f"{e.time} s")
+
+    def _resolve_pending(self, e: Event, waiting: list[Event],
+                         tags: frozenset[tuple[Loc, int]]) -> None:
+        for w in waiting:
+            tn, td = w.time.as_integer_ratio()
+            self._link(e, w, tn, td)
+            if (w.loc, w.index) in tags:
+                self._bad("causalWf", (e.ref, w.ref),
+                          f"cause links form a cycle through {e.loc!r}#{e.index} and "
+                          f"{w.loc!r}#{w.index}")
+        if not self._pending:
+            # Tags only serve to close cycles through pending links; none is left.
+            self._tagged.clear()
+            for other in self._locs.values():
+                other.tags = frozenset()
 
     def _missing(self, e: Event, cause: EventRef) -> None:
         if self._resolve is None and self._horizon is not None:
             self._bad("horizon", (e.ref, cause),
-                      f"cause {cause.loc!r}#{cause.index} is older than the stated horizon "
-                      f"{self._horizon} s (or missing); the link cannot be checked")
+                      f"cause {cause.loc!r}#{cause.index} is missing or more than the stated "
+                      f"horizon {self._horizon} s older than its effect")
         else:
             self._bad("causedBy", (e.ref, cause),
                       f"cause {cause.loc!r}#{cause.index} is not in the trace")
 
-    def _link(self, c: Event, e: Event) -> None:
-        """Check the cause link ``c → e``."""
+    def _link(self, c: Event, e: Event, tn: int, td: int) -> None:
+        """Check the cause link ``c → e`` (``tn/td`` is ``e``'s time)."""
         if e.kind is _SEND:
             if c.kind is not _RECEIVE or c.loc != e.loc:
                 self._bad("causedBy", (c.ref, e.ref),
@@ -254,8 +288,8 @@ class EventAxiomChecker:
                 if used is None:
                     used = st.starts[c.index] = set()
                     if self._horizon is not None and self._resolve is None:
-                        st.starts_order.append((c.time, c.index))
-                        self._forget_starts(st)
+                        cn, cd = c.time.as_integer_ratio()
+                        st.starts_order.append((cn, cd, c.index))
                 if e.start_index in used:
                     self._bad("uniqueSendInfo", (c.ref, e.ref),
                               f"a second send with start index {e.start_index} for the same "
@@ -267,23 +301,17 @@ class EventAxiomChecker:
         if c.loc == e.loc and not c.index < e.index:
             self._bad("localCausal", (c.ref, e.ref),
                       f"cause has index {c.index}, not below {e.index} at {e.loc!r}")
-        if not c.time < e.time:
+        cn, cd = c.time.as_integer_ratio()
+        if not cn * td < tn * cd:
             self._bad("globalCausal", (c.ref, e.ref),
                       f"cause at {c.time} s is not before its effect at {e.time} s")
 
-    def _forget_starts(self, st: _LocState) -> None:
-        assert self._horizon is not None and self._max_time is not None
-        cutoff = self._max_time - self._horizon
-        order = st.starts_order
-        while order and order[0][0] < cutoff:
-            st.starts.pop(order.popleft()[1], None)
-
     def finish(self) -> list[Violation]:
         """Report links whose cause never arrived and return all violations found."""
-        for cause, waiting in self._pending.items():
+        for (loc, index), waiting in self._pending.items():
             for w in waiting:
-                self._bad("causedBy", (w.ref, cause),
-                          f"cause {cause.loc!r}#{cause.index} is not in the trace")
+                self._bad("causedBy", (w.ref, EventRef(loc, index)),
+                          f"cause {loc!r}#{index} is not in the trace")
         self._pending.clear()
         return self.violations
 
@@ -294,9 +322,10 @@ def check_event_axioms_stream(events: Iterable[Event], min_gap: MinGap | int, *,
 
     ``events``: each location's events in index order (interleaving free; for bounded memory,
     in time order). ``min_gap``: ``minGap`` in seconds, one value or a mapping per location.
-    ``horizon``: if given, the longest time a cause link may span (seconds); the checker then
-    keeps only the events of the last ``horizon`` seconds and its memory stays flat. Without
-    it every event is kept for link look-ups.
+    ``horizon``: if given, the longest time a cause link may span (seconds: delivery delay, or
+    processing plus header delays); the checker then keeps only the events of the last
+    ``horizon`` seconds and its memory stays flat; a longer link is reported as ``horizon``.
+    Without it every event is kept for link look-ups.
 
     Returns the violations (empty list = all axioms hold); at least one witness is reported for
     every violated axiom, and each reported one is a genuine violation.

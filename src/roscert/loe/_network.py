@@ -75,6 +75,9 @@ def possible_send_recv_pair(es: Event, er: Event, topic_info: Mapping[Loc, Topic
     return _pair_failure(es, er, topic_info, acc_del_delay) is None
 
 
+_EVICT_EVERY = 256  # evict the window in batches; memory stays within horizon + this many events
+
+
 class ReliableDeliveryChecker:
     """Incremental ``EOReliableDelivery`` checker (see :func:`check_reliable_delivery_stream`)."""
 
@@ -92,121 +95,157 @@ class ReliableDeliveryChecker:
         self._grace = None if grace is None else Fraction(grace)
         self._resolve = resolve
         self._last_index: dict[Loc, int] = {}
-        self._window: dict[EventRef, Event] = {}
-        self._order: deque[Event] = deque()
-        self._undelivered: dict[EventRef, Event] = {}
-        self._delivered_early: set[EventRef] = set()
-        self._waiting: dict[EventRef, list[Event]] = {}
+        self._window: dict[tuple[Loc, int], Event] = {}
+        self._order: deque[tuple[int, int, tuple[Loc, int], Event]] = deque()
+        self._fed = 0
+        self._undelivered: dict[tuple[Loc, int], Event] = {}
+        self._delivered_early: set[tuple[Loc, int]] = set()
+        self._waiting: dict[tuple[Loc, int], list[Event]] = {}
         # FIFO: per (sender, receiver), the sender index and receive of the latest delivery.
         self._fifo: dict[tuple[Loc, Loc], tuple[int, EventRef]] = {}
-        self._max_time = Fraction(0)
+        self._max_n, self._max_d = 0, 1
+        # validRecvMesg / validSendMesg per (location, topic), computed once: hashing a Topic
+        # (a dataclass) on every event would dominate the cost.
+        self._subs: dict[tuple[Loc, Topic], bool] = {}
+        self._pubs: dict[tuple[Loc, Topic], bool] = {}
         self.violations: list[Violation] = []
 
     def _bad(self, axiom: str, events: tuple[EventRef, ...], reason: str) -> None:
         self.violations.append(Violation(axiom, events, reason))
 
+    def _subscribed(self, loc: Loc, topic: Topic) -> bool:
+        key = (loc, topic)
+        ok = self._subs.get(key)
+        if ok is None:
+            ok = self._subs[key] = topic in _info(self._info, loc).subscribed
+        return ok
+
+    def _published(self, loc: Loc, topic: Topic) -> bool:
+        key = (loc, topic)
+        ok = self._pubs.get(key)
+        if ok is None:
+            ok = self._pubs[key] = topic in _info(self._info, loc).published
+        return ok
+
     def feed(self, e: Event) -> None:
         """Check one event (each location's events must arrive in index order)."""
-        last = self._last_index.get(e.loc, -1)
-        if e.index < last:
-            raise InputError(f"events at {e.loc!r} arrive out of index order ({last} then "
-                             f"{e.index})", field="events",
+        loc, idx = e.loc, e.index
+        last = self._last_index.get(loc, -1)
+        if idx < last:
+            raise InputError(f"events at {loc!r} arrive out of index order ({last} then "
+                             f"{idx})", field="events",
                              allowed="each location's events in index order")
-        self._last_index[e.loc] = e.index
-        if e.time > self._max_time:
-            self._max_time = e.time
+        self._last_index[loc] = idx
+        key = (loc, idx)
+        tn, td = e.time.as_integer_ratio()
+        if tn * self._max_d > self._max_n * td:
+            self._max_n, self._max_d = tn, td
         if self._resolve is None:
-            self._window[e.ref] = e
+            self._window[key] = e
             if self._horizon is not None:
-                self._order.append(e)
-                self._evict()
+                self._order.append((tn, td, key, e))
+                self._fed += 1
+                if self._fed % _EVICT_EVERY == 0:
+                    self._evict()
         if e.kind is EventKind.SEND:
-            ref = e.ref
-            if ref in self._delivered_early:
-                self._delivered_early.discard(ref)
+            if key in self._delivered_early:
+                self._delivered_early.discard(key)
             else:
-                self._undelivered[ref] = e
-            for r in self._waiting.pop(ref, ()):
-                self._pair(e, r)
+                self._undelivered[key] = e
+            if self._waiting:
+                for r in self._waiting.pop(key, ()):
+                    self._pair(e, r)
             return
         if e.kind is not EventKind.RECEIVE:
             return
-        if not valid_recv_mesg(_info(self._info, e.loc), e.message):
+        msg = e.message
+        if not self._subscribed(loc, msg.topic):
             self._bad("noSpamRecv", (e.ref,),
-                      f"{e.loc!r} received on {e.message.topic.name!r}, which it does not "
-                      "subscribe to")
+                      f"{loc!r} received on {msg.topic.name!r}, which it does not subscribe to")
         cause = e.cause
         if cause is None:
             self._bad("recvSend", (e.ref,), "receive has no recorded send (Event.cause)")
             return
-        if cause.loc != e.loc:
-            key = (cause.loc, e.loc)
-            prev = self._fifo.get(key)
-            if prev is not None:
-                if cause.index == prev[0]:
-                    self._bad("noDuplicateDelivery", (cause, prev[1], e.ref),
-                              f"send {cause.loc!r}#{cause.index} delivered twice to {e.loc!r}")
-                elif cause.index < prev[0]:
-                    self._bad("orderRespectingDelivery",
-                              (EventRef(cause.loc, prev[0]), cause, prev[1], e.ref),
-                              f"{cause.loc!r} sent #{prev[0]} before #{cause.index} but "
-                              f"{e.loc!r} received them in the other order")
-            self._fifo[key] = (cause.index, e.ref)
+        cloc, cidx = cause.loc, cause.index
+        if cloc != loc:
+            pair = (cloc, loc)
+            prev = self._fifo.get(pair)
+            if prev is not None and cidx <= prev[0]:
+                self._fifo_violation(cause, prev, e)
+            self._fifo[pair] = (cidx, EventRef(loc, idx))
         if self._resolve is not None:
             s = self._resolve(cause)
             if s is None:
                 self._bad("recvSend", (e.ref, cause),
-                          f"recorded send {cause.loc!r}#{cause.index} is not in the trace")
+                          f"recorded send {cloc!r}#{cidx} is not in the trace")
             else:
                 self._pair(s, e)
             return
-        if cause.index > self._last_index.get(cause.loc, -1):
-            self._waiting.setdefault(cause, []).append(e)
+        if cidx > self._last_index.get(cloc, -1):
+            self._waiting.setdefault((cloc, cidx), []).append(e)
             return
-        s = self._window.get(cause)
+        s = self._window.get((cloc, cidx))
         if s is None:
             what = ("older than the stated horizon or missing" if self._horizon is not None
-                    else "not a send in the trace")
+                    else "not in the trace")
             self._bad("horizon" if self._horizon is not None else "recvSend", (e.ref, cause),
-                      f"recorded send {cause.loc!r}#{cause.index} is {what}")
+                      f"recorded send {cloc!r}#{cidx} is {what}")
             return
         self._pair(s, e)
+
+    def _fifo_violation(self, cause: EventRef, prev: tuple[int, EventRef], e: Event) -> None:
+        if cause.index == prev[0]:
+            self._bad("noDuplicateDelivery", (cause, prev[1], e.ref),
+                      f"send {cause.loc!r}#{cause.index} delivered twice to {e.loc!r}")
+        else:
+            self._bad("orderRespectingDelivery",
+                      (EventRef(cause.loc, prev[0]), cause, prev[1], e.ref),
+                      f"{cause.loc!r} sent #{prev[0]} before #{cause.index} but {e.loc!r} "
+                      "received them in the other order")
 
     def _pair(self, s: Event, r: Event) -> None:
         if s.kind is not EventKind.SEND:
             self._bad("recvSend", (r.ref, s.ref), "the recorded cause is not a send")
             return
-        why = _pair_failure(s, r, self._info, self._acc)
-        if why is not None:
+        ms, mr = s.message, r.message
+        if (ms.topic is not mr.topic and ms.topic != mr.topic) or ms.payload != mr.payload \
+                or not self._subscribed(r.loc, mr.topic) or not self._published(s.loc, ms.topic) \
+                or not self._acc(s.loc, r.loc, r.time - s.time):
+            why = _pair_failure(s, r, self._info, self._acc)
             self._bad("recvSend", (s.ref, r.ref), f"not a PossibleSendRecvPair: {why}")
             return
-        if (self._undelivered.pop(s.ref, None) is None
+        skey = (s.loc, s.index)
+        if (self._undelivered.pop(skey, None) is None
                 and s.index > self._last_index.get(s.loc, -1)):
             # Delivered before the send was fed (only in a trace that breaks globalCausal).
-            self._delivered_early.add(s.ref)
+            self._delivered_early.add(skey)
 
     def _evict(self) -> None:
         assert self._horizon is not None
-        cutoff = self._max_time - self._horizon
+        cut = Fraction(self._max_n, self._max_d) - self._horizon
+        cn, cd = cut.as_integer_ratio()
         order, window = self._order, self._window
-        while order and order[0].time < cutoff:
-            old = order.popleft()
-            if window.get(old.ref) is old:
-                del window[old.ref]
+        while order:
+            tn, td, key, ev = order[0]
+            if not tn * cd < cn * td:
+                break
+            order.popleft()
+            if window.get(key) is ev:
+                del window[key]
 
     def finish(self) -> list[Violation]:
         """Report sends never (validly) received and receives whose send never arrived."""
-        end = self._max_time
-        for ref, s in self._undelivered.items():
+        end = Fraction(self._max_n, self._max_d)
+        for (loc, idx), s in self._undelivered.items():
             if self._grace is not None and s.time > end - self._grace:
                 continue
-            self._bad("eventualDelivery", (ref,),
-                      f"send on {s.message.topic.name!r} from {s.loc!r} at {s.time} s is never "
+            self._bad("eventualDelivery", (EventRef(loc, idx),),
+                      f"send on {s.message.topic.name!r} from {loc!r} at {s.time} s is never "
                       "received")
-        for cause, rs in self._waiting.items():
+        for (loc, idx), rs in self._waiting.items():
             for r in rs:
-                self._bad("recvSend", (r.ref, cause),
-                          f"recorded send {cause.loc!r}#{cause.index} is not in the trace")
+                self._bad("recvSend", (r.ref, EventRef(loc, idx)),
+                          f"recorded send {loc!r}#{idx} is not in the trace")
         self._undelivered.clear()
         self._waiting.clear()
         return self.violations
