@@ -177,7 +177,7 @@ class Real:
         if b is None:
             # small requests: try directly; large ones: a cheap probe pass measures magnitude and
             # accuracy loss, so that the next pass is (almost always) the last one
-            _run(order, t + 32 if t <= 192 else _PROBE_BITS)
+            _run(order, max(t + 32, 32) if t <= 192 else _PROBE_BITS)
             b = self._ball
             if b.rad() <= lim and b.is_finite():
                 return b
