@@ -1,8 +1,9 @@
 """``roscert eval EXPR --digits N``: a certified decimal value of a real expression.
 
 The printed decimal has ``N`` digits after the point and differs from the exact value by at most
-``10^-N`` (the rational from :func:`roscert.reals.approx` to within ``10^-N/2``, rounded to the
-nearest multiple of ``10^-N``).
+``10^-N``: a rational within ``10^-N·2^-16`` (:func:`roscert.reals.approx`) is rounded to the
+nearest multiple of ``10^-N``, so the digits are the correctly rounded ones unless the value lies
+within ``10^-N·2^-16`` of a rounding tie.
 """
 
 from __future__ import annotations
@@ -40,10 +41,10 @@ def format_decimal(x: Any, digits: int) -> str:
     from roscert.reals import approx
 
     scale = 10 ** digits
-    q = approx(x, Fraction(1, 2 * scale))
+    q = approx(x, Fraction(1, scale << 16))
     num = q.numerator * scale
     den = q.denominator
-    n = (2 * num + den) // (2 * den)  # nearest integer to q·10^N: error ≤ 10^-N/2 more
+    n = (2 * num + den) // (2 * den)  # nearest integer to q·10^N: at most 10^-N/2 more
     sign = "-" if n < 0 else ""
     s = str(fmpz(abs(n)))  # fmpz: no 4300-digit str() limit
     if digits == 0:

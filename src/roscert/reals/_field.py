@@ -220,10 +220,10 @@ class BallField:
         return self._at(lambda: a / b)
 
     def neg(self, a: Arb) -> Arb:
-        return -a
+        return self._at(a.__neg__)  # python-flint rounds even negation to ctx.prec
 
     def abs(self, a: Arb) -> Arb:
-        return abs(a)
+        return self._at(a.__abs__)
 
     def sqrt(self, a: Arb) -> Arb:
         if a < 0:

@@ -29,7 +29,7 @@ from roscert.reals._real import Real
 
 __all__ = ["FUNCTIONS", "parse_expr"]
 
-_MAX_DEPTH: Final = 200
+_MAX_DEPTH: Final = 100  # ~5 Python frames per level: far below the recursion limit
 _MAX_DECIMAL_EXPONENT: Final = 100000
 
 _TOKEN: Final = re.compile(
