@@ -172,10 +172,11 @@ def test_monitor_voids_on_late_send_and_odometry_breach(ros1: Ros1Transport) -> 
     assert _wait(lambda: not mon.verdict().valid)
     v = mon.verdict()
     assert v.first is not None and v.first.assumption == "timingAcc"
+    assert _wait(lambda: drv.stopped_reason is not None)  # stop() follows the verdict
     assert "monitor: timingAcc" in (drv.stopped_reason or "")
     assert _wait(lambda: len(rec.trace().at("MOVABLEBASE")) == 1)
     assert mon.verdict().checked_receives == 1  # the driver's receive, delay well within 100 ms
-    assert drv.current == Polar2D(0, 0)  # the late command arrived after the stop: ignored
+    assert drv.current == Polar2D(0, 0)  # stopped, whichever of command and stop came first
     mon.on_odometry(Fraction(1), OdomSample(Fraction(2), Fraction(0), Fraction(0), Fraction(0),
                                             Fraction(0), 0))
     assert [b.assumption for b in mon.verdict().breaches] == ["timingAcc", "odomEnvelope"]
