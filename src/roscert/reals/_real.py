@@ -169,7 +169,11 @@ class Real:
 
     def _enclose(self, t: int, extra_cap: int = PRECISION_CAP_EXTRA_BITS) -> Arb:
         """A finite ball around the value with radius ≤ 2^-t (t may be negative)."""
-        lim = arb((1, -t))
+        lim = _LIMITS.get(t)
+        if lim is None:
+            lim = _LIMITS[t] = arb((1, -t))
+            if len(_LIMITS) > 256:
+                _LIMITS.clear()
         b = self._ball
         if b is not None and b.rad() <= lim and b.is_finite():
             return b
@@ -365,6 +369,7 @@ def coerce(value: object, field: str = "value") -> Real:
 # -- evaluation engine ------------------------------------------------------------------------
 
 _epoch = [0]
+_LIMITS: dict[int, Arb] = {}  # exact 2^-t balls, reused across requests of the same precision
 
 
 def _topological(root: Real) -> list[Real]:
@@ -399,9 +404,9 @@ def _run(order: list[Real], p: int) -> None:
     ctx.prec = p
     try:
         for n in order:
-            if n._prec >= p:
-                continue
             k = n._kind
+            if n._prec >= p and (k != _CONST or n._prec == p):
+                continue  # cached; constants are re-rounded (arb caches them) to keep ops short
             if k == _UN:
                 n._ball = n._fn(n._a._ball)  # type: ignore[misc,union-attr]
             elif k == _BIN:
