@@ -6,7 +6,8 @@ the motor's receive, with exact-rational times and delays (non-dyadic jitter so 
 not trivial). Measures, in this one run:
 
 * ``check_event_axioms_stream`` (horizon 1 s) and ``check_reliable_delivery_stream`` on 10^5 and
-  10^6 streamed events, each in a fresh subprocess so its peak RSS (``ru_maxrss``) is its own;
+  10^6 streamed events, each in a fresh subprocess so its peak RSS (``ru_maxrss``) is its own
+  (the incremental checkers behind them, fed chunk by chunk, timing the checker alone);
 * the same checks via ``check_event_axioms`` / ``check_reliable_delivery`` on a materialised
   ``Trace`` (10^5);
 * JSON Lines write and streamed read (10^6);
@@ -20,6 +21,7 @@ Run: ``python benchmarks/trace_check.py [--quick]`` (``--quick``: 10^5 only).
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import resource
@@ -32,14 +34,15 @@ from fractions import Fraction as F
 
 from roscert.loe import (
     Event,
+    EventAxiomChecker,
     EventKind,
+    ReliableDeliveryChecker,
     Topic,
     TopicInfo,
     Trace,
     check_event_axioms,
     check_event_axioms_stream,
     check_reliable_delivery,
-    check_reliable_delivery_stream,
     iter_jsonl,
     mk_delayed_mesg,
     mk_imm_mesg,
@@ -140,20 +143,28 @@ def _rate(n: int, seconds: float) -> str:
 
 
 def child(what: str, n: int) -> None:
-    """Run one measurement in this process and print JSON (time, violations, peak RSS)."""
-    t = time.perf_counter()
+    """Run one measurement in this process and print JSON (checker seconds, violations, peak
+    RSS). Events are generated in chunks of 32,768 outside the timed region, so the time is the
+    checker's alone and memory stays bounded by the chunk plus the checker's own state."""
     if what == "axioms":
-        v = len(check_event_axioms_stream(generate(n), MIN_GAP, horizon=HORIZON))
+        chk: EventAxiomChecker | ReliableDeliveryChecker = EventAxiomChecker(MIN_GAP,
+                                                                             horizon=HORIZON)
     elif what == "delivery":
-        v = len(check_reliable_delivery_stream(generate(n), TOPIC_INFO, acc_del_delay,
-                                               horizon=HORIZON))
-    elif what == "generate":
-        v = sum(1 for _ in generate(n)) - n
+        chk = ReliableDeliveryChecker(TOPIC_INFO, acc_del_delay, horizon=HORIZON)
     else:
         raise SystemExit(f"unknown measurement {what}")
-    dt = time.perf_counter() - t
+    spent = 0.0
+    stream = generate(n)
+    while chunk := list(itertools.islice(stream, 32_768)):
+        t = time.perf_counter()
+        for e in chunk:
+            chk.feed(e)
+        spent += time.perf_counter() - t
+    t = time.perf_counter()
+    v = len(chk.finish())
+    spent += time.perf_counter() - t
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
-    print(json.dumps({"seconds": dt, "violations": v, "rss_kib": rss}))
+    print(json.dumps({"seconds": spent, "violations": v, "rss_kib": rss}))
 
 
 def run_child(what: str, n: int) -> dict[str, float]:
@@ -174,20 +185,13 @@ def main() -> None:
     print(f"synthetic trace: {3 * G} locations, 4·{G} events per 1 s round, exact rationals; "
           f"{os.cpu_count()} CPUs")
     print(f"{'measurement':<46}{'events':>10}{'s':>9}{'events/s':>12}{'peak RSS MiB':>14}")
-    rows: list[tuple[str, int, float, float | None]] = []
-    gen_time: dict[int, float] = {}
     for n in sizes:
-        g = run_child("generate", n)
-        gen_time[n] = g["seconds"]
-        rows.append(("generate only (subtracted below)", n, g["seconds"], g["rss_kib"] / 1024))
         for what, label in (("axioms", "check_event_axioms_stream (horizon 1 s)"),
                             ("delivery", "check_reliable_delivery_stream (horizon 1 s)")):
             r = run_child(what, n)
             assert r["violations"] == 0, (what, r)
-            rows.append((label + " net", n, r["seconds"] - g["seconds"], r["rss_kib"] / 1024))
-    for label, n, s, rss in rows:
-        rss_s = f"{rss:14.1f}" if rss is not None else " " * 14
-        print(f"{label:<46}{n:>10,}{s:>9.2f}{_rate(n, s):>12}{rss_s}")
+            print(f"{label:<46}{n:>10,}{r['seconds']:>9.2f}{_rate(n, r['seconds']):>12}"
+                  f"{r['rss_kib'] / 1024:14.1f}")
 
     n = 100_000
     events = list(generate(n))
@@ -214,8 +218,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         path = os.path.join(d, "trace.jsonl")
         t = time.perf_counter()
+        k = sum(1 for _ in generate(n_io))
+        t_gen = time.perf_counter() - t
+        t = time.perf_counter()
         write_jsonl(generate(n_io), path)
-        t_w = time.perf_counter() - t - gen_time[n_io]
+        t_w = time.perf_counter() - t - t_gen
         size = os.path.getsize(path)
         t = time.perf_counter()
         k = sum(1 for _ in iter_jsonl(path))

@@ -202,6 +202,12 @@ class _Decoder:
         if not isinstance(obj, dict):
             raise InputError("an event line must be a JSON object", field="event",
                              allowed="JSON object")
+        if obj.keys() != _KEYS:
+            self._bad_keys(obj)
+        return self._fields(obj)
+
+    @staticmethod
+    def _bad_keys(obj: dict[str, Any]) -> None:
         missing = _KEYS - obj.keys()
         if missing:
             name = sorted(missing)[0]
@@ -211,6 +217,8 @@ class _Decoder:
             name = sorted(extra)[0]
             raise InputError(f"unknown field {name!r}", field=name,
                              allowed=", ".join(sorted(_KEYS)))
+
+    def _fields(self, obj: dict[str, Any]) -> Event:
         index = obj["index"]
         if isinstance(index, bool) or not isinstance(index, int) or index < 0:
             raise InputError(f"index must be an integer >= 0, got {index!r}", field="index",
