@@ -6,7 +6,7 @@ from fractions import Fraction
 import pytest
 
 from roscert.errors import InputError
-from roscert.report import NumberRow, Polyline, PoseBox, position_time_png, trajectory_png
+from roscert.report import NumberRow, PlotBox, Polyline, position_time_png, trajectory_png
 
 F = Fraction
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -32,13 +32,13 @@ def straight_run(n: int, wobble: float = 0.0) -> tuple[tuple[float, float], ...]
     return tuple((0.1 * k * c + wobble * k / n, 0.1 * k * c - wobble * k / n) for k in range(n + 1))
 
 
-REST = PoseBox((F(69, 50), F(29, 20)), (F(-3, 100), F(3, 100)), instant="rest", frame="target",
+REST = PlotBox((F(69, 50), F(29, 20)), (F(-3, 100), F(3, 100)), instant="rest", frame="target",
                target=(1, 1), name="final pose", source="test")
-MT3 = PoseBox((F(137, 100), F(36, 25)), (F(-1, 40), F(1, 40)), instant="mt3", frame="target",
+MT3 = PlotBox((F(137, 100), F(36, 25)), (F(-1, 40), F(1, 40)), instant="mt3", frame="target",
               target=(1, 1))
-PAPER = PoseBox((F(27, 20), F(147, 100)), (F(-1, 25), F(1, 25)), instant="mt3", frame="target",
+PAPER = PlotBox((F(27, 20), F(147, 100)), (F(-1, 25), F(1, 25)), instant="mt3", frame="target",
                 target=(1, 1), name="paper's box", source="paper §2.5")
-WORLD = PoseBox(("0.98", "1.02"), ("0.97", "1.03"), instant="rest", name="world box $x$")
+WORLD = PlotBox(("0.98", "1.02"), ("0.97", "1.03"), instant="rest", name="world box $x$")
 
 
 @pytest.fixture(scope="module")
@@ -80,12 +80,12 @@ def test_position_time_png_size(train_png: bytes) -> None:
 
 
 def test_target_frame_corners_are_rotated_into_the_world() -> None:
-    c = PoseBox((1, 2), (-1, 1), instant="rest", frame="target", target=(0, 3)).corners()
+    c = PlotBox((1, 2), (-1, 1), instant="rest", frame="target", target=(0, 3)).corners()
     # target straight up: X' is world y, Y' is world -x
     expected = [(1.0, 1.0), (1.0, 2.0), (-1.0, 2.0), (-1.0, 1.0)]
     for (x, y), (ex, ey) in zip(c, expected, strict=True):
         assert x == pytest.approx(ex) and y == pytest.approx(ey)
-    world = PoseBox((1, 2), (3, 4), instant="mt3").corners()
+    world = PlotBox((1, 2), (3, 4), instant="mt3").corners()
     assert world == [(1.0, 3.0), (2.0, 3.0), (2.0, 4.0), (1.0, 4.0)]
 
 
@@ -93,10 +93,10 @@ def test_plot_arguments_are_checked() -> None:
     with pytest.raises(InputError, match="width"):
         trajectory_png([], width=10)
     with pytest.raises(InputError, match="box.target"):
-        PoseBox((1, 2), (0, 1), instant="rest", frame="target")
+        PlotBox((1, 2), (0, 1), instant="rest", frame="target")
     with pytest.raises(InputError, match="box.target"):
-        PoseBox((1, 2), (0, 1), instant="rest", frame="target", target=(0, 0))
+        PlotBox((1, 2), (0, 1), instant="rest", frame="target", target=(0, 0))
     with pytest.raises(InputError, match="exact"):
-        PoseBox((1.0, 2.0), (0, 1), instant="rest")
+        PlotBox((1.0, 2.0), (0, 1), instant="rest")
     with pytest.raises(InputError, match="bounds"):
         position_time_png([], bounds=[NumberRow("b", "t", "tested", (("a", (0, 1)), ("b", (0, 1))))])

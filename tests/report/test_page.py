@@ -15,7 +15,7 @@ from roscert.report import (
     NumberRow,
     PageData,
     Picture,
-    PoseBox,
+    PlotBox,
     Spread,
     render_html,
     write_report,
@@ -34,7 +34,7 @@ TINY_SVG = ('<svg xmlns="http://www.w3.org/2000/svg" width="10" height="10">'
 
 
 def page(**over: object) -> PageData:
-    rest = PoseBox((F(69, 50), F(29, 20)), (F(-3, 100), F(3, 100)), instant="rest",
+    rest = PlotBox((F(69, 50), F(29, 20)), (F(-3, 100), F(3, 100)), instant="rest",
                    frame="target", target=(1, 1), name="final pose at rest", source="verify")
     base: dict[str, object] = dict(
         title="iCreate moveToLoc", label="proved", property="the robot ends near the target",

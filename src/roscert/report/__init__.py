@@ -9,7 +9,9 @@ The report renders what it is given and computes no bound (design §2): boxes co
   certificate (:class:`PageData`), written atomically with ``certificate.json``;
 * :func:`polyline_from_execution`, :func:`trajectory_from_path`, :func:`series_from_signal` —
   sample a simulated run (``cps.Execution``), a planar path or a 1-D signal into a polyline;
-* input types: :class:`Interval`, :class:`PoseBox`, :class:`Polyline`, :class:`NumberRow`,
+* :func:`rows_from_reach`, :func:`plot_boxes_from_reach` — numbers-table rows and drawable boxes
+  of a ``verify`` reachability result, carrying the result's own label;
+* input types: :class:`Interval`, :class:`PlotBox`, :class:`Polyline`, :class:`NumberRow`,
   :class:`Spread`, :class:`CampaignSummary`, :class:`Picture`, :class:`PageData`;
   claim labels :data:`LABELS` (proved / checked / tested / refuted / vacuous).
 """
@@ -17,7 +19,11 @@ The report renders what it is given and computes no bound (design §2): boxes co
 from roscert.report._adapters import (
     SampledPlanarPath,
     SampledSignal,
+    plot_box_from_pose_box,
+    plot_boxes_from_reach,
     polyline_from_execution,
+    rows_from_pose_box,
+    rows_from_reach,
     series_from_signal,
     trajectory_from_path,
 )
@@ -29,8 +35,8 @@ from roscert.report._model import (
     NumberRow,
     PageData,
     Picture,
+    PlotBox,
     Polyline,
-    PoseBox,
     Spread,
     normalize_label,
 )
@@ -47,14 +53,18 @@ __all__ = [
     "PageData",
     "Picture",
     "Polyline",
-    "PoseBox",
+    "PlotBox",
     "SampledPlanarPath",
     "SampledSignal",
     "Spread",
     "normalize_label",
+    "plot_box_from_pose_box",
+    "plot_boxes_from_reach",
     "polyline_from_execution",
     "position_time_png",
     "render_html",
+    "rows_from_pose_box",
+    "rows_from_reach",
     "sequence_svg",
     "series_from_signal",
     "trajectory_from_path",

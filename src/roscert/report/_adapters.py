@@ -15,7 +15,14 @@ from fractions import Fraction
 from typing import Any, Protocol
 
 from roscert.errors import InputError
-from roscert.report._model import Polyline, PolylineKind
+from roscert.report._model import (
+    Interval,
+    NumberRow,
+    PlotBox,
+    Polyline,
+    PolylineKind,
+    normalize_label,
+)
 
 
 class SampledPlanarPath(Protocol):
@@ -94,3 +101,77 @@ def polyline_from_execution(execution: Any, *, until: Fraction | float | None = 
     raise InputError(f"cannot draw physics of type {type(phys).__name__}",
                      field="execution.physics",
                      allowed="a record with .position (planar path) or .pos_x (1-D signal)")
+
+
+# -- proved boxes from roscert.verify ------------------------------------------------------------
+
+_WORLD = (("x", "x"), ("y", "y"), ("theta", "θ"))
+_TARGET = (("xp", "X'"), ("yp", "Y'"), ("phi", "φ"))
+
+
+def _unwrap(result: Any, label: str | None) -> tuple[Any, str]:
+    """``(claim, label)`` from a ``verify.Proved`` (its own label wins: a caller cannot promote a
+    vacuous proof) or from a bare claim plus an explicit ``label``."""
+    if hasattr(result, "claim") and hasattr(result, "label"):
+        own = normalize_label(result.label, "result.label")
+        if label is not None and normalize_label(label) != own:
+            raise InputError(f"label {label!r} contradicts the result's own label {own!r}",
+                             field="label", allowed=f"{own!r} or None")
+        return result.claim, own
+    if label is None:
+        raise InputError("a bare claim needs its label", field="label",
+                         allowed="one of proved, checked, tested, refuted, vacuous")
+    return result, normalize_label(label)
+
+
+def rows_from_pose_box(box: Any, *, label: str, name: str = "", source: str = "") -> list[NumberRow]:
+    """Numbers-table rows for one ``roscert.verify.PoseBox`` (``instant``, ``time``, world
+    ``x``/``y``/``theta`` and, when present, target-frame ``xp``/``yp``/``phi``): one row per frame."""
+    rows = []
+    for frame, coords in (("world", _WORLD), ("target", _TARGET)):
+        present = [(shown, Interval.of(getattr(box, attr), shown)) for attr, shown in coords
+                   if getattr(box, attr, None) is not None]
+        if present:
+            rows.append(NumberRow(name=name or f"pose at {box.instant}", instant=box.instant,
+                                  label=label, coords=tuple(present), frame=frame, source=source,
+                                  time=getattr(box, "time", None)))
+    return rows
+
+
+def plot_box_from_pose_box(box: Any, *, label: str, frame: str = "target",
+                           reference: tuple[Any, Any] | None = None, name: str = "",
+                           source: str = "") -> PlotBox:
+    """The drawable rectangle of one ``roscert.verify.PoseBox``: world ``x``/``y``, or the
+    target-frame ``xp``/``yp`` rotated along ``reference`` (the schedule's reference vector)."""
+    if frame == "world":
+        return PlotBox(box.x, box.y, instant=box.instant, label=label, name=name, source=source)
+    if getattr(box, "xp", None) is None or getattr(box, "yp", None) is None:
+        raise InputError(f"box at {box.instant} has no target-frame coordinates", field="frame",
+                         allowed="'world' for a schedule without a reference")
+    return PlotBox(box.xp, box.yp, instant=box.instant, label=label, frame="target",
+                   target=reference, name=name, source=source)
+
+
+def rows_from_reach(result: Any, *, label: str | None = None,
+                    source: str = "roscert verify") -> list[NumberRow]:
+    """All numbers-table rows of a reachability result: a ``verify.Proved`` whose claim has
+    ``boxes`` (instant → ``PoseBox``), e.g. ``UnicycleReach``; the label is the result's own."""
+    claim, lab = _unwrap(result, label)
+    rows: list[NumberRow] = []
+    for box in claim.boxes.values():
+        rows += rows_from_pose_box(box, label=lab, source=source)
+    return rows
+
+
+def plot_boxes_from_reach(result: Any, *, label: str | None = None, frame: str = "target",
+                          source: str = "roscert verify") -> list[PlotBox]:
+    """One drawable box per instant of a reachability result (see :func:`rows_from_reach`);
+    ``frame="target"`` uses the schedule's ``reference`` vector, ``"world"`` the x/y box."""
+    claim, lab = _unwrap(result, label)
+    schedule = getattr(claim, "schedule", None)
+    reference = getattr(schedule, "reference", None)
+    if frame == "target" and reference is None:
+        frame = "world"  # no target frame was proved: draw what was
+    return [plot_box_from_pose_box(b, label=lab, frame=frame, reference=reference,
+                                   name=f"proved box at {b.instant}", source=source)
+            for b in claim.boxes.values()]

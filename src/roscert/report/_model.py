@@ -79,9 +79,12 @@ class Interval:
 
     @classmethod
     def of(cls, value: Interval | Sequence[Number], field: str = "interval") -> Interval:
-        """An ``Interval`` from itself or a ``[lo, hi]`` pair (the certificate JSON form)."""
+        """An ``Interval`` from itself, from any object with ``lo`` and ``hi`` (e.g.
+        ``roscert.agents.QInterval``), or from a ``[lo, hi]`` pair (the certificate JSON form)."""
         if isinstance(value, Interval):
             return value
+        if hasattr(value, "lo") and hasattr(value, "hi"):
+            return cls(value.lo, value.hi)
         if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != 2:
             raise InputError(f"{field} must be [lo, hi], got {value!r}", field=field,
                              allowed="a pair [lo, hi] with lo <= hi")
@@ -100,13 +103,14 @@ Frame = Literal["world", "target"]
 
 
 @dataclass(frozen=True, slots=True)
-class PoseBox:
-    """A planar box to draw, with the instant it holds at.
+class PlotBox:
+    """A planar box to draw, with the instant it holds at (a picture of e.g. one instant of a
+    ``roscert.verify.PoseBox``; see :func:`roscert.report.plot_boxes_from_pose_box`).
 
     ``frame="world"``: ``u`` is world ``x`` and ``v`` world ``y`` (metres).
     ``frame="target"``: ``u`` is ``X'`` and ``v`` is ``Y'`` of the target-aligned frame of spec §2.5
-    (``rotateOriginTowardsF``: origin at the start, ``X'`` axis toward ``target``); the box is drawn
-    as the rotated rectangle in the world. ``instant`` names when it holds, e.g. ``"mt3"`` (receipt
+    (``rotateOriginTowardsF``: origin at the start, ``X'`` axis along ``target``, the iCreate's
+    target or any non-zero reference vector); the box is drawn as the rotated rectangle. ``instant`` names when it holds, e.g. ``"mt3"`` (receipt
     of the last stop command) or ``"rest"`` (after the last reaction time). ``source`` says where
     the numbers come from (e.g. ``"roscert verify"``, ``"paper §2.5"``).
     """
@@ -208,7 +212,8 @@ class Polyline:
 class NumberRow:
     """One claimed number set in the numbers table: a box (intervals per coordinate, e.g.
     ``x``, ``y``, ``θ`` or ``X'``, ``Y'``, ``φ``) at one ``instant``, with the ``label`` of the claim
-    it belongs to. ``source`` says who computed it (e.g. ``"paper §2.5 formulas"``)."""
+    it belongs to. ``time`` is the interval (seconds) the instant itself lies in, when known;
+    ``source`` says who computed it (e.g. ``"paper §2.5 formulas"``)."""
 
     name: str
     instant: str
@@ -216,8 +221,11 @@ class NumberRow:
     coords: tuple[tuple[str, Interval], ...]
     frame: str = "world"
     source: str = ""
+    time: Interval | None = None
 
     def __post_init__(self) -> None:
+        if self.time is not None:
+            object.__setattr__(self, "time", Interval.of(self.time, f"numbers[{self.name}].time"))
         object.__setattr__(self, "label", normalize_label(self.label, f"numbers[{self.name}].label"))
         coords = tuple((str(k), Interval.of(v, f"numbers[{self.name}].{k}")) for k, v in self.coords)
         if not coords:

@@ -107,8 +107,11 @@ def _numbers_table(rows: tuple[NumberRow, ...]) -> str:
     for row in rows:
         coords = "<br>".join(f"<b>{esc(k)}</b> ∈ {_interval_cell(iv.lo, iv.hi)}"
                              for k, iv in row.coords)
+        when = esc(row.instant)
+        if row.time is not None:
+            when += f"<br><span class='exact'>t ∈ {_interval_cell(row.time.lo, row.time.hi)} s</span>"
         out.append(f"<tr><td>{esc(row.name)}</td><td>{badge(row.label)}</td>"
-                   f"<td>{esc(row.instant)}</td><td>{esc(row.frame)}</td><td>{coords}</td>"
+                   f"<td>{when}</td><td>{esc(row.frame)}</td><td>{coords}</td>"
                    f"<td>{esc(row.source)}</td></tr>")
     out.append("</table><p class='meaning'>Exact ends are rounded outward for display (lower "
                "ends down, upper ends up); hover for the exact rationals.</p>")

@@ -14,7 +14,7 @@ from typing import Any
 
 from roscert.errors import InputError
 from roscert.report._format import fmt_interval
-from roscert.report._model import Interval, Number, NumberRow, Polyline, PoseBox, as_float
+from roscert.report._model import Interval, Number, NumberRow, PlotBox, Polyline, as_float
 
 _STYLE: dict[str, dict[str, Any]] = {
     "nominal": {"color": "#212121", "lw": 2.0, "alpha": 1.0, "zorder": 5, "label": "nominal run"},
@@ -74,18 +74,18 @@ def _draw_polylines(ax: Any, polylines: Sequence[Polyline]) -> None:
                 label=_mpl(label))
 
 
-def _box_colour(box: PoseBox, index: int) -> str:
+def _box_colour(box: PlotBox, index: int) -> str:
     return _INSTANT_COLOURS.get(box.instant, _OTHER_COLOURS[index % len(_OTHER_COLOURS)])
 
 
-def _box_legend(box: PoseBox) -> str:
+def _box_legend(box: PlotBox) -> str:
     frame = "target frame X′,Y′" if box.frame == "target" else "world x,y"
     who = f", {box.source}" if box.source else ""
     name = box.name or "box"
     return _mpl(f"{name} — {box.label}, at {box.instant} ({frame}{who})")
 
 
-def _draw_boxes(ax: Any, boxes: Sequence[PoseBox], paper_box: PoseBox | None,
+def _draw_boxes(ax: Any, boxes: Sequence[PlotBox], paper_box: PlotBox | None,
                 legend: bool) -> list[tuple[float, float]]:
     from matplotlib.patches import Polygon
 
@@ -106,8 +106,8 @@ def _draw_boxes(ax: Any, boxes: Sequence[PoseBox], paper_box: PoseBox | None,
     return corners_all
 
 
-def trajectory_png(trajectories: Sequence[Polyline] = (), boxes: Sequence[PoseBox] = (), *,
-                   paper_box: PoseBox | None = None,
+def trajectory_png(trajectories: Sequence[Polyline] = (), boxes: Sequence[PlotBox] = (), *,
+                   paper_box: PlotBox | None = None,
                    target: tuple[Number, Number] | None = None,
                    start: tuple[Number, Number] = (0, 0), title: str | None = None,
                    zoom: bool = True, width: int = 1100, height: int = 520,
