@@ -17,7 +17,8 @@ from collections.abc import Sequence
 from roscert.errors import InputError, RoscertError
 
 # Command modules, in the order `roscert --help` lists them.
-_COMMAND_MODULES: tuple[str, ...] = ("roscert.cli._dds", "roscert.cli._eval", "roscert.cli._run")
+_COMMAND_MODULES: tuple[str, ...] = ("roscert.cli._dds", "roscert.cli._eval", "roscert.cli._run",
+                                     "roscert.cli._certify")
 
 
 class _Parser(argparse.ArgumentParser):

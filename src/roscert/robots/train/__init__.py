@@ -1,6 +1,13 @@
 """The ROSCoq train example (spec §3), certified: ``TrainParams``, the CPS (``train_cps``), the
 device specs ``ProximitySensor`` and ``SlowMotorQ``, the controller ``controller_program``."""
 
+from roscert.robots.train._certify import (
+    TrainCertificate,
+    certify,
+    find_counterexample,
+    shrink_counterexample,
+    write_counterexample_pictures,
+)
 from roscert.robots.train._params import (
     CONTROLLER_TIMINGS,
     MOTOR_POLICIES,
@@ -8,6 +15,7 @@ from roscert.robots.train._params import (
     load_params,
     params_from_mapping,
 )
+from roscert.robots.train._runs import STRATEGIES, RunError, TrainRun, campaign, simulate_run
 from roscert.robots.train._specs import (
     BASEMOTOR,
     LEFT,
@@ -32,6 +40,16 @@ __all__ = [
     "MOTOR_POLICIES",
     "PSENSOR",
     "RIGHT",
+    "STRATEGIES",
+    "RunError",
+    "TrainCertificate",
+    "TrainRun",
+    "campaign",
+    "certify",
+    "find_counterexample",
+    "shrink_counterexample",
+    "simulate_run",
+    "write_counterexample_pictures",
     "SWCONTROLLER",
     "ProximitySensor",
     "SlowMotorQ",

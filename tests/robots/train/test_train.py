@@ -1,0 +1,141 @@
+"""The certified train: exact worst case, SMT invariant, witness, campaign, refuted mutants, CLI."""
+
+import json
+from fractions import Fraction as Q
+
+import pytest
+
+from roscert.cli import main
+from roscert.errors import AssumptionError, InputError
+from roscert.robots.train import (
+    TrainParams,
+    certify,
+    find_counterexample,
+    load_params,
+    params_from_mapping,
+    simulate_run,
+    write_counterexample_pictures,
+)
+from roscert.verify._smt import decide
+from roscert.verify._train_invariant import TrainAutomaton
+from roscert.verify._train_reach import worst_case_excursion
+
+P = TrainParams()
+
+
+def test_worst_case_excursion_is_exact():
+    e = worst_case_excursion(P.safety_model())
+    # 82 + speed·(maxDelay + δ + procTime + δ + reactionTime) = 82 + 4.5, never attained
+    assert e.sup_pos == Q(173, 2) and not e.attained
+    assert e.clearance == Q(23, 2) and not e.collision_possible
+    assert e.latency.render() == "(0, 7/2)"
+
+
+@pytest.mark.parametrize("timing,sup", [("legacy", Q(173, 2)), ("window", Q(87)),
+                                        ("swsemantics", Q(86) + Q(5, 6))])
+def test_each_controller_reading(timing, sup):
+    assert worst_case_excursion(P.with_(controller_timing=timing).safety_model()).sup_pos == sup
+
+
+def test_invariant_is_proved_by_both_solvers_and_a_wrong_bound_is_not():
+    m = P.safety_model()
+    qs = TrainAutomaton(m, Q(173, 2)).obligations()
+    assert all(decide(q, "z3").proves for q in qs)
+    assert all(decide(q, "cvc5").proves for q in qs)
+    # a bound below the true supremum must fail the clearance obligations
+    bad = TrainAutomaton(m, Q(86)).obligations()
+    failing = {q.name for q in bad if not decide(q, "z3").proves}
+    assert any(n.startswith("jump:REACT") or n.startswith("clearance") for n in failing)
+
+
+def test_restart_policy_invariant_not_inductive():
+    m = P.with_(motor_policy="restart").safety_model()
+    assert worst_case_excursion(m).sup_pos is None
+    qs = TrainAutomaton(m, Q(173, 2)).obligations()
+    assert {q.name for q in qs if decide(q, "z3").status == "sat"} == {
+        "jump:REACT_R->REACT_R", "jump:REACT_L->REACT_L"}
+
+
+def test_certificate_proved_with_witness_and_campaign():
+    c = certify(P, campaign_runs=5)
+    assert c.verdict == "proved"
+    assert c.witness_ok and c.witness is not None
+    assert set(c.witness.sides_reached) == {"left", "right"}
+    assert c.campaign_violations == 0
+    assert c.campaign_max_pos is not None and Q(86) < c.campaign_max_pos < Q(173, 2)
+    j = c.to_json()
+    assert j["reachability"]["min_clearance_to_wall"] == "23/2"
+    assert j["invariant"]["z3_all_unsat"] and j["invariant"]["cvc5_all_unsat"]
+    json.dumps(j)
+
+
+def test_vacuous_when_the_train_never_moves():
+    c = certify(P.with_(initial_vel=Q(0)), campaign_runs=0)
+    assert c.verdict == "vacuous" and c.witness is not None and c.witness.events == 0
+
+
+@pytest.mark.parametrize("policy", ["spacing", "ignore_repeats"])
+def test_adversarial_runs_pass_cps_check_and_approach_the_bound(policy):
+    r = simulate_run(P.with_(motor_policy=policy), "adversarial")
+    assert r.check().ok
+    assert Q(86) < r.max_pos < Q(173, 2) and r.min_pos > -Q(173, 2)
+
+
+def test_a_tampered_run_fails_cps_check():
+    from roscert.cps import Execution
+    from roscert.loe import Event, Trace
+
+    r = simulate_run(P, "nominal")
+    evs = [e for e in r.execution.trace if not (e.loc == "BASEMOTOR" and e.index == 0)]
+    evs = [Event(e.loc, e.index - (1 if e.loc == "BASEMOTOR" else 0), e.time, e.kind, e.message,
+                 e.start_index, e.cause) for e in evs]
+    bad = Execution(r.execution.physics, Trace(evs))
+    from roscert.robots.train import train_cps
+
+    assert not train_cps(P, horizon=r.horizon).check(bad).ok
+
+
+def test_mutant_refuted_with_a_shrunk_counterexample(tmp_path):
+    mutant = P.with_(alert_dist=Q(4))
+    e = worst_case_excursion(mutant.safety_model())
+    assert e.clearance == Q(-1, 2) and e.collision_possible
+    found = find_counterexample(mutant, budget=60)
+    assert found is not None
+    run, steps = found
+    assert run.collided and run.check().ok
+    start = simulate_run(mutant, "adversarial", visits=1)
+    assert run.events <= start.events and steps >= 1
+    files = write_counterexample_pictures(run, tmp_path)
+    assert files[0].read_text().startswith("<") and files[1].read_bytes()[:4] == b"\x89PNG"
+
+
+def test_params_validation_and_toml(tmp_path):
+    with pytest.raises(InputError, match="alert_dist"):
+        TrainParams(alert_dist=Q(100))
+    with pytest.raises(InputError, match="motor_policy"):
+        params_from_mapping({"motor_policy": "sometimes"})
+    with pytest.raises(InputError, match="float"):
+        params_from_mapping({"speed": 0.5})
+    with pytest.raises(InputError, match="unknown parameter"):
+        params_from_mapping({"sped": 1})
+    f = tmp_path / "p.toml"
+    f.write_text('[train]\nproc_time = "1/4"\nalert_dist = 20\n')
+    p = load_params(f)
+    assert p.proc_time == Q(1, 4) and p.alert_dist == 20
+    with pytest.raises(AssumptionError, match="boundary"):
+        TrainParams(boundary=Q(8), alert_dist=Q(4), half_width=Q(2)).safety_model()\
+            .check_hypotheses()
+
+
+def test_cli(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("alert_dist = 200\n")
+    assert main(["certify", "train", "--params", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "alert_dist" in err and "allowed" in err and err.count("\n") == 1
+    assert main(["certify", "train", "--json", "--campaign", "2"]) == 0
+    assert json.loads(capsys.readouterr().out)["verdict"] == "proved"
+    assert main(["simulate", "train", "--runs", "2", "--plant", "random", "--seed", "3",
+                 "--json"]) in (0, 1)
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["runs"]) == 2 and all(not r["collided"] for r in out["runs"])
