@@ -525,3 +525,9 @@ def connect(name: str = "roscert", *, domain_id: int | None = None,
     ``domain_id`` (default ``ROS_DOMAIN_ID``, else 0)."""
     ensure_loopback_env()
     return DdsTransport(name, domain_id=domain_id, latched=latched)
+
+
+def benchmark_transport() -> DdsTransport:
+    """The DDS transport ``benchmarks/ros.py`` runs its in-process figures on (``TRANSPORTS["dds"]``);
+    the cross-process DDS figures are ``benchmarks/ros_dds.py``'s ``dds_figures()``."""
+    return connect("roscert_bench")
