@@ -1,10 +1,16 @@
-"""``roscert run EXAMPLE --ros1 [--sim-robot] [--record FILE] [--trace FILE]``: run a certified
-controller live on ROS 1 (a running ``roscore`` at ``ROS_MASTER_URI``), all nodes in this process.
+"""``roscert run EXAMPLE --ros1|--dds [--sim-robot] [--record FILE] [--trace FILE]``: run a certified
+controller live on ROS 1 (a running ``roscore`` at ``ROS_MASTER_URI``) or on the ROS 2 wire
+(``--dds``: Cyclone DDS on loopback, ``ROS_DOMAIN_ID``), all nodes in this process.
 
 Then drive it from any ROS tool, e.g.::
 
     rostopic pub -1 /move_base_simple/goal geometry_msgs/PoseStamped \\
         '{header: {frame_id: map}, pose: {position: {x: 1.0, y: 1.0}, orientation: {w: 1.0}}}'
+
+or, with ``--dds``, from a ROS 2 node or ``roscert dds pub``::
+
+    roscert dds pub /move_base_simple/goal geometry_msgs/PoseStamped \
+        '{"header": {"frame_id": "map"}, "pose": {"position": {"x": 1.0, "y": 1.0}}}'
 """
 
 from __future__ import annotations
@@ -18,11 +24,15 @@ from roscert.errors import InputError
 
 
 def register(sub: Any) -> None:
-    p = sub.add_parser("run", help="run an example's controller live on ROS 1",
+    p = sub.add_parser("run", help="run an example's controller live on ROS 1 or ROS 2 (DDS)",
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("example", choices=["icreate"], help="the example CPS")
-    p.add_argument("--ros1", action="store_true", required=True,
-                   help="use ROS 1 (rospy) against ROS_MASTER_URI")
+    backend = p.add_mutually_exclusive_group(required=True)
+    backend.add_argument("--ros1", action="store_true",
+                         help="use ROS 1 (rospy) against ROS_MASTER_URI")
+    backend.add_argument("--dds", action="store_true",
+                         help="use the ROS 2 wire: Cyclone DDS on loopback only "
+                              "(CYCLONEDDS_URI, ROS_DOMAIN_ID; see docs/ros-mapping.md)")
     p.add_argument("--sim-robot", action="store_true",
                    help="also run a simulated robot (/cmd_vel in, /odom out)")
     p.add_argument("--plant", default="nominal", help="simulated robot's plant (nominal, random)")
@@ -72,7 +82,14 @@ def _run(args: argparse.Namespace) -> int:
                              allowed="XLO,XHI,YLO,YHI")
         xs = [_q(v, "odom-box") for v in parts]
         box = OdomBox(QInterval(xs[0], xs[1]), QInterval(xs[2], xs[3]))
-    transport: Any = Ros1Transport("roscert_run")
+    dds: Any = None
+    transport: Any
+    if args.dds:
+        from roscert.ros._dds import connect
+
+        transport = dds = connect("roscert_run")
+    else:
+        transport = Ros1Transport("roscert_run")
     if args.record:
         transport = RecordingTransport(transport)
     loop = LiveLoop(transport, ex.agent, target_topic=ex.target_topic,
@@ -91,6 +108,8 @@ def _run(args: argparse.Namespace) -> int:
         pass
     finally:
         loop.close()
+        if dds is not None:
+            dds.close()  # deleting the writers waits for the final zero Twist to be acknowledged
     trace = loop.trace()
     if args.trace:
         from roscert.loe import write_jsonl
