@@ -1,0 +1,52 @@
+"""Example benchmarks (train part): time to prove the train property against the 30 s target,
+z3 vs cvc5 on the train invariant's obligations (same SMT-LIB text, same run), and simulation
+campaign throughput (adversarial runs, each CPS.check-ed). Plain script: prints a table."""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+from roscert.robots.train import TrainParams, campaign, certify
+from roscert.verify._smt import decide
+from roscert.verify._train_invariant import TrainAutomaton
+from roscert.verify._train_reach import worst_case_excursion
+
+
+def _best(f, n: int = 3) -> float:
+    ts = []
+    for _ in range(n):
+        t = time.perf_counter()
+        f()
+        ts.append(time.perf_counter() - t)
+    return min(ts)
+
+
+def main() -> None:
+    p = TrainParams()
+    rows: list[tuple[str, str, str, str]] = []
+    t_prove = _best(lambda: certify(p, campaign_runs=0, cross_check=False))
+    rows.append(("train: prove (reach + z3 invariant + witness)", f"{t_prove:.3f} s",
+                 "target 30 s", f"{t_prove / 30:.4f}"))
+    model = p.safety_model()
+    qs = TrainAutomaton(model, worst_case_excursion(model).sup_pos).obligations()
+    t_z3 = _best(lambda: [decide(q, "z3") for q in qs])
+    t_cvc5 = _best(lambda: [decide(q, "cvc5") for q in qs])
+    rows.append((f"train invariant, z3 ({len(qs)} obligations)", f"{t_z3:.3f} s",
+                 f"cvc5 {t_cvc5:.3f} s", f"z3/cvc5 {t_z3 / t_cvc5:.2f}"))
+    n = 20
+    t = time.perf_counter()
+    runs = campaign(p, "adversarial", n, seed=0)
+    ok = [r.check().ok for r in runs]
+    dt = time.perf_counter() - t
+    ev = statistics.mean(r.events for r in runs)
+    rows.append((f"train campaign, adversarial ({n} runs, {ev:.0f} events avg, checked)",
+                 f"{n / dt:.1f} runs/s", f"{sum(ok)}/{n} pass CPS.check", "-"))
+    w = max(len(r[0]) for r in rows)
+    print(f"{'benchmark':<{w}}  {'roscert':>14}  {'peer / target':>22}  ratio")
+    for name, mine, peer, ratio in rows:
+        print(f"{name:<{w}}  {mine:>14}  {peer:>22}  {ratio}")
+
+
+if __name__ == "__main__":
+    main()
