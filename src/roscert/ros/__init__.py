@@ -15,6 +15,7 @@ from roscert.ros._convert import (
     vector3_cart2d,
     vector3_polar2d,
 )
+from roscert.ros._dds import DdsTransport, check_loopback_config, connect, loopback_config
 from roscert.ros._driver import DriverAdapter, Heartbeat
 from roscert.ros._loop import LiveLoop, LoopNames, RosExample
 from roscert.ros._monitor import Breach, MonitorBounds, MonitorVerdict, OdomBox, RuntimeMonitor
@@ -36,6 +37,7 @@ __all__ = [
     "Breach",
     "Clock",
     "Codec",
+    "DdsTransport",
     "DriverAdapter",
     "Heartbeat",
     "LiveLoop",
@@ -58,7 +60,10 @@ __all__ = [
     "Transport",
     "bag_format",
     "bind",
+    "check_loopback_config",
+    "connect",
     "float_to_rational",
+    "loopback_config",
     "odometry_sample",
     "pose_stamped_cart2d",
     "rational_to_float",
