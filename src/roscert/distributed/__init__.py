@@ -1,0 +1,40 @@
+"""Campaigns and region certificates on a ``dask.distributed`` cluster (design §2, ``sim``).
+
+Work is cut into chunks that depend only on the problem (seed ranges of a fixed size, a fixed
+split of a region into sub-boxes), each chunk is computed by a pure function, and results are
+merged in chunk order — so a run on N workers returns exactly what one process returns.
+
+* :func:`run_chunks` — ``[fn(c) for c in chunks]`` in-process, on a new ``LocalCluster``
+  (``workers=N``, 127.0.0.1 only, no dashboard) or on an existing scheduler (``scheduler=ADDR``).
+* :func:`cluster` — the same choice as a context manager yielding a reusable ``Client``.
+* :func:`seed_ranges`, :func:`chunk_seeds` — deterministic chunking of seeds.
+* :func:`worst` — the worst result in chunk order (ties: the first), for region certificates.
+* :func:`map_seed_ranges` — a per-seed campaign ``fn(range) -> list`` in seed order.
+* :func:`simulate_many_chunked`, :func:`unicycle_campaign_chunked` — the simulator's campaigns.
+* :func:`add_cluster_arguments` — ``--workers N`` / ``--scheduler ADDR`` for CLI commands.
+"""
+
+from roscert.distributed._campaign import (
+    DEFAULT_CHUNK,
+    chunk_seeds,
+    map_seed_ranges,
+    simulate_many_chunked,
+    unicycle_campaign_chunked,
+)
+from roscert.distributed._cli import add_cluster_arguments, cluster_target
+from roscert.distributed._run import ProgressHook, cluster, run_chunks, seed_ranges, worst
+
+__all__ = [
+    "DEFAULT_CHUNK",
+    "ProgressHook",
+    "add_cluster_arguments",
+    "chunk_seeds",
+    "cluster",
+    "cluster_target",
+    "map_seed_ranges",
+    "run_chunks",
+    "seed_ranges",
+    "simulate_many_chunked",
+    "unicycle_campaign_chunked",
+    "worst",
+]

@@ -1,0 +1,127 @@
+"""roscert.distributed: chunking, ordering and equality of 1-process and 2-worker Dask runs."""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import cloudpickle
+import numpy as np
+import pytest
+
+from roscert.distributed import (
+    chunk_seeds,
+    cluster,
+    map_seed_ranges,
+    run_chunks,
+    seed_ranges,
+    unicycle_campaign_chunked,
+    worst,
+)
+from roscert.errors import InputError
+
+# The workers cannot import this test module by name: ship its functions by value.
+cloudpickle.register_pickle_by_value(sys.modules[__name__])
+
+# iCreate-like schedule: turn, stop, drive, stop (target (1, 1), rotspeed 1/2, linspeed 1/10)
+CMDS = [(0.0, 0.5), (0.0, 0.0), (0.1, 0.0), (0.0, 0.0)]
+TIMES = [(1.0, 1.02), (2.571, 2.591), (3.571, 3.591), (17.713, 17.733)]
+EPS = [(0.002, 0.01), (0.0, 0.0), (0.002, 0.005), (0.0, 0.0)]
+
+
+def square_late_first(i: int) -> int:
+    """Chunk 0 finishes last: the merge must still put it first."""
+    if i == 0:
+        time.sleep(1.0)
+    return i * i
+
+
+def seeds_with_values(seeds: range) -> list[tuple[int, float]]:
+    return [(s, float(np.random.default_rng(s).random())) for s in seeds]
+
+
+def test_seed_ranges_cut_is_fixed() -> None:
+    assert seed_ranges(5, 7, 3) == [range(5, 8), range(8, 11), range(11, 12)]
+    assert seed_ranges(0, 0, 4) == []
+    for bad in ({"first": 0, "n": -1, "size": 1}, {"first": 0, "n": 3, "size": 0},
+                {"first": 1.5, "n": 3, "size": 1}):
+        with pytest.raises(InputError):
+            seed_ranges(**bad)  # type: ignore[arg-type]
+
+
+def test_chunk_seeds_depend_only_on_seed_and_size() -> None:
+    a = chunk_seeds(7, 5000, 2048)
+    assert [k for k, _ in a] == [2048, 2048, 904]
+    assert a == chunk_seeds(7, 5000, 2048)
+    assert chunk_seeds(8, 5000, 2048) != a
+    assert len({s for _, s in a}) == 3
+    with pytest.raises(InputError, match="seed"):
+        chunk_seeds(-1, 10, 5)
+
+
+def test_in_process_order_and_hook() -> None:
+    seen: list[int] = []
+    assert run_chunks(abs, [-3, 1, -2], on_done=seen.append) == [3, 1, 2]
+    assert seen == [0, 1, 2]
+
+
+@pytest.mark.parametrize("kwargs", [{"scheduler": "tcp://127.0.0.1:1", "workers": 2},
+                                    {"workers": 0}, {"workers": True}, {"scheduler": " "}])
+def test_bad_target_names_the_option(kwargs: dict[str, Any]) -> None:
+    with pytest.raises(InputError) as exc:
+        run_chunks(abs, [1], **kwargs)
+    assert exc.value.field is not None and exc.value.field.startswith("--")
+
+
+def test_worst_picks_first_of_ties() -> None:
+    assert worst([1, 5, 2, 5], key=lambda v: v) == (1, 5)
+    with pytest.raises(InputError):
+        worst([], key=lambda v: v)
+
+
+def test_map_seed_ranges_checks_result_count() -> None:
+    with pytest.raises(InputError, match="one result per seed"):
+        map_seed_ranges(lambda r: [0], 0, 4, chunk_size=2)
+
+
+@pytest.fixture(scope="module")
+def client() -> Iterator[Any]:
+    with cluster(workers=2) as c:
+        c.wait_for_workers(2, timeout=30)
+        yield c
+
+
+def test_two_workers_keep_chunk_order(client: Any) -> None:
+    done: list[int] = []
+    assert run_chunks(square_late_first, [0, 1, 2, 3], client=client,
+                      on_done=done.append) == [0, 1, 4, 9]
+    assert sorted(done) == [0, 1, 2, 3]
+    assert done[0] != 0  # the slow chunk really finished late, and was still merged first
+
+
+def test_two_worker_campaign_equals_single_process(client: Any) -> None:
+    kw = dict(strategy="adversarial", seed=11, chunk_size=300)
+    one = unicycle_campaign_chunked(CMDS, TIMES, 0.2, EPS, 1000, 18.0, **kw)
+    runs: list[int] = []
+    two = unicycle_campaign_chunked(CMDS, TIMES, 0.2, EPS, 1000, 18.0, client=client,
+                                    on_done=runs.append, **kw)
+    assert one.n == two.n == 1000
+    assert sorted(runs) == [100, 300, 300, 300]
+    for a, b in ((one.x, two.x), (one.y, two.y), (one.theta, two.theta)):
+        assert np.array_equal(a, b)
+    # and the chunks are different draws (not one chunk repeated)
+    assert not np.array_equal(one.x[:300], one.x[300:600])
+
+
+def test_seed_campaign_on_scheduler_address(client: Any) -> None:
+    addr = client.scheduler.address
+    got = map_seed_ranges(seeds_with_values, 3, 10, chunk_size=4, scheduler=addr)
+    assert got == seeds_with_values(range(3, 13))
+
+
+def test_worker_exception_is_raised_here(client: Any) -> None:
+    with pytest.raises(InputError, match="strategy"):
+        unicycle_campaign_chunked(CMDS, TIMES, 0.2, EPS, 10, 18.0, strategy="sideways",
+                                  client=client)

@@ -1,0 +1,39 @@
+"""roscert._progress: a rich bar with an ETA on a terminal, silent otherwise."""
+
+from __future__ import annotations
+
+import io
+
+from roscert._progress import progress
+
+
+class _Tty(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_silent_when_not_a_terminal() -> None:
+    out = io.StringIO()
+    with progress(10, "campaign", stream=out) as bar:
+        bar.advance(4)
+        bar.advance()
+    assert not bar.enabled and bar.completed == 5
+    assert out.getvalue() == ""
+
+
+def test_silent_with_json_even_on_a_terminal() -> None:
+    out = _Tty()
+    with progress(3, "campaign", stream=out, json_output=True) as bar:
+        bar.advance(3)
+    assert not bar.enabled and out.getvalue() == ""
+
+
+def test_terminal_shows_bar_count_and_eta() -> None:
+    out = _Tty()
+    with progress(8, "region proof", stream=out, unit="boxes") as bar:
+        assert bar.enabled
+        bar.advance(8)
+        bar.describe("region proof (done)")
+    text = out.getvalue()
+    assert "region proof (done)" in text
+    assert "8/8" in text and "boxes" in text and "ETA" in text
