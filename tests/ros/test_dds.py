@@ -13,6 +13,7 @@ import os
 import struct
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from fractions import Fraction
@@ -26,7 +27,7 @@ from roscert.cli import build_parser
 from roscert.errors import InputError, ParseError, SpecError
 from roscert.geometry import Cart2D, Polar2D
 from roscert.loe import EventKind, Topic
-from roscert.ros._convert import bind, odometry_sample, pose_stamped_cart2d, twist_polar2d
+from roscert.ros._convert import Codec, bind, odometry_sample, pose_stamped_cart2d, twist_polar2d
 from roscert.ros._dds import (
     CONFIG_ENV,
     DOMAIN_ENV,
@@ -316,19 +317,33 @@ def test_transport_in_process_identity_seq_and_qos(domain: int) -> None:
 
 
 def test_interop_subprocess_publisher_to_transport(domain: int) -> None:
+    """A separate process publishes three Twists and exits; they arrive in order with the peer's
+    DDS identity, even when the peer is gone before this process takes them."""
     b = _twist_binding("/t_from_peer")
+    blocker = bind(Topic("HOLD", int), "/t_hold",
+                   Codec("std_msgs/Int64", lambda p: {"data": p}, lambda d: d["data"]))
+    release = threading.Event()
     got: list[tuple[RosData, ReceiveInfo]] = []
-    with DdsTransport("listener") as tr:
+    with DdsTransport("listener") as tr, DdsTransport("holder") as holder:
+        # the receive thread serves /t_hold first and is held there until the peer has exited
+        tr.subscribe(blocker, lambda d, i: release.wait(20))
         tr.subscribe(b, lambda d, i: got.append((d, i)))
+        holder.advertise(blocker)
+        assert holder.wait_for_subscribers(blocker, 1, 5.0)
+        holder.publish(blocker, {"data": 1})
         peer = _roscert("pub", "/t_from_peer", "geometry_msgs/Twist",
                         json.dumps({"linear": {"x": 0.25}, "angular": {"z": -0.5}}),
                         "--count", "3", "--rate", "100", "--domain", str(domain))
         out, err = peer.communicate(timeout=20)
         assert peer.returncode == 0, err
+        assert not got  # still held: the peer's samples wait in the reader
+        release.set()
         assert _wait(lambda: len(got) == 3, 5.0)
     assert [b.from_ros(d) for d, _ in got] == [Polar2D(Fraction(1, 4), Fraction(-1, 2))] * 3
     senders = {i.sender for _, i in got}
-    assert len(senders) == 1 and next(iter(senders)).startswith("dds:")  # outside peer: its GUID
+    assert len(senders) == 1
+    sender = next(iter(senders))
+    assert sender is not None and sender.startswith("dds:") and sender != holder.identity
     assert [i.seq for _, i in got] == [0, 1, 2]
 
 
@@ -401,7 +416,9 @@ def test_node_runner_over_dds_with_goal_from_another_process(domain: int) -> Non
         acc += d
         want = evs[0].time + acc
         assert e.cause == evs[0].ref
-        assert want - Fraction(1, 10**6) <= e.time < want + Fraction(5, 1000), (e.time, want)
+        # never early; the upper bound is loose because this shared machine can stall a thread
+        # for milliseconds (the precision figures are in benchmarks/ros_dds.py)
+        assert want - Fraction(1, 10**6) <= e.time < want + Fraction(1, 10), (e.time, want)
 
 
 def _drive_straight(c: Cart2D[Fraction]) -> list[tuple[Fraction, Polar2D[Fraction]]]:

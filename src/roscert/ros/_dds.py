@@ -330,6 +330,9 @@ class DdsTransport:
         self._seq: dict[str, int] = {}
         self._subs: list[_Subscription] = []
         self._closed = False
+        from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication
+
+        self._publications = BuiltinDataReader(self._participant, BuiltinTopicDcpsPublication)
         self._waitset = WaitSet(self._participant)
         self._wake = GuardCondition(self._participant)
         self._waitset.attach(self._wake)
@@ -467,13 +470,14 @@ class DdsTransport:
             return writer
 
     def _sender(self, sub: _Subscription, handle: int) -> str | None:
+        """The identity of the remote writer ``handle``, from the built-in DCPSPublication
+        topic (which keeps a writer's description after it left, unlike the matched-publication
+        query: a short-lived peer may be gone before its samples are taken)."""
         if handle in sub.senders:
             return sub.senders[handle]
         sender: str | None = None
-        try:
-            ep = sub.reader.get_matched_publication_data(handle)
-        except Exception:  # noqa: BLE001 — the writer may already be gone; sender unknown
-            ep = None
+        ep = next((e for e in self._publications.read(N=100_000)
+                   if e.sample_info.instance_handle == handle), None)
         if ep is not None:
             sender = f"dds:{ep.key}"
             for policy in ep.qos:
