@@ -209,10 +209,12 @@ def main() -> None:
     print(f"{'check_event_axioms(Trace)':<46}{n:>10,}{t_ax:>9.2f}{_rate(n, t_ax):>12}")
     print(f"{'check_reliable_delivery(Trace)':<46}{n:>10,}{t_del:>9.2f}{_rate(n, t_del):>12}")
     ours = t_ax + t_del
+    print(f"{'roscert: both Trace checks together':<46}{n:>10,}{ours:>9.2f}{_rate(n, ours):>12}")
     print(f"{'peer: materialised plain-Python baseline':<46}{n:>10,}{t_base:>9.2f}"
           f"{_rate(n, t_base):>12}")
-    print(f"ratio roscert (both Trace checks) / baseline time: {ours / t_base:.2f} "
-          "(baseline checks a subset: no cycle, duplicate-index or horizon logic)")
+    print(f"speed-up of roscert over the peer (same events, same run): {t_base / ours:.2f}x "
+          "(the peer checks a subset: no cycle search, duplicate-index, horizon or "
+          "start-index-per-receive bookkeeping)")
 
     n_io = sizes[-1]
     with tempfile.TemporaryDirectory() as d:

@@ -191,11 +191,19 @@ class EventAxiomChecker:
         key = (loc, idx)
         tags = st.tags
         cause = e.cause
-        if cause is not None:
+        if cause is not None and self._resolve is not None:
+            # Whole trace at hand: look the cause up wherever it is; cycles are found afterwards
+            # by check_event_axioms (they need an edge that goes back in time).
+            c = self._resolve(cause)
+            if c is None:
+                self._missing(e, cause)
+            else:
+                self._link(c, e, tn, td)
+        elif cause is not None:
             ckey = (cause.loc, cause.index)
             cst = self._locs.get(ckey[0])
             if cst is not None and cst.last is not None and ckey[1] <= cst.last.index:
-                c = self._resolve(cause) if self._resolve is not None else self._window.get(ckey)
+                c = self._window.get(ckey)
                 if c is None:
                     self._missing(e, cause)
                 else:
@@ -341,16 +349,79 @@ def iter_trace_by_time(trace: Trace) -> Iterator[Event]:
     return heapq.merge(*(trace.at(loc) for loc in trace.locations), key=lambda e: e.time)
 
 
+# A cycle of local-order and cause edges must contain an edge that does not go forward in time,
+# which the checker reports under one of these names; only then is a cycle search needed.
+_BACKWARD = frozenset(("globalCausal", "timeIndexConsistent", "timeDistinct", "localCausal"))
+
+
 def check_event_axioms(trace: Trace, min_gap: MinGap | int) -> list[Violation]:
     """Check the corrected event axioms (spec §1.4 items 1–5) on a whole trace: ``eventSpacing``,
     ``timeIndexConsistent``, ``timeDistinct``, ``uniqueSendInfo``, ``localIndexDense``,
     ``indexDistinct``, ``locEvtIndex``, ``localCausal``, ``globalCausal``, ``causalWf``.
     ``min_gap`` is ``minGap`` (seconds, ``> 0``), one value or one per location.
-    Same checker as :func:`check_event_axioms_stream`, with links resolved in the trace."""
+    Same checker as :func:`check_event_axioms_stream`, fed location by location with links
+    resolved in the trace; ``causalWf`` is decided by a cycle search when some edge goes
+    backwards in time (without one no cycle can exist)."""
     chk = EventAxiomChecker(min_gap, resolve=trace.get)
-    for e in iter_trace_by_time(trace):
-        chk.feed(e)
-    return chk.finish()
+    for loc in trace.locations:
+        for e in trace.at(loc):
+            chk.feed(e)
+    out = chk.finish()
+    if any(v.axiom in _BACKWARD for v in out):
+        for c, e in _cycle_witnesses(trace):
+            out.append(Violation("causalWf", (c.ref, e.ref),
+                                 f"cause links form a cycle through {c.loc!r}#{c.index} and "
+                                 f"{e.loc!r}#{e.index}"))
+    return out
+
+
+def _cycle_witnesses(trace: Trace) -> list[tuple[Event, Event]]:
+    """One edge ``(c, e)`` per cycle found in the graph of local-order and cause edges: Kahn's
+    algorithm removes every event that is not on a cycle or after one; walking predecessors
+    inside the remainder (each has one there) must then close a cycle."""
+    preds: dict[tuple[Loc, int], list[tuple[Loc, int]]] = {}
+    events: dict[tuple[Loc, int], Event] = {}
+    for loc in trace.locations:
+        prev: Event | None = None
+        for e in trace.at(loc):
+            key = (loc, e.index)
+            events[key] = e
+            ps = preds.setdefault(key, [])
+            if prev is not None and prev.index < e.index:
+                ps.append((loc, prev.index))
+            if e.cause is not None and trace.get(e.cause) is not None:
+                ps.append((e.cause.loc, e.cause.index))
+            prev = e
+    indeg = {k: len(ps) for k, ps in preds.items()}
+    succs: dict[tuple[Loc, int], list[tuple[Loc, int]]] = {}
+    for k, ps in preds.items():
+        for p in ps:
+            succs.setdefault(p, []).append(k)
+    ready = [k for k, n in indeg.items() if n == 0]
+    while ready:
+        for s in succs.get(ready.pop(), ()):
+            indeg[s] -= 1
+            if indeg[s] == 0:
+                ready.append(s)
+    left = {k for k, n in indeg.items() if n > 0}
+    seen: set[tuple[Loc, int]] = set()
+    out: list[tuple[Event, Event]] = []
+    for start in sorted(left, key=lambda k: (str(k[0]), k[1])):
+        if start in seen:
+            continue
+        walk: list[tuple[Loc, int]] = []
+        at: dict[tuple[Loc, int], int] = {}
+        k = start
+        while k not in at and k not in seen:
+            at[k] = len(walk)
+            walk.append(k)
+            k = next(p for p in preds[k] if p in left)
+        if k in at:
+            # walk[i] has predecessor walk[i+1]; the walk re-entered k, so the edge
+            # k → walk[-1] (k is a predecessor of walk[-1]) closes the cycle.
+            out.append((events[k], events[walk[-1]]))
+        seen.update(walk)
+    return out
 
 
 def caused_by(trace: Trace, a: Event | EventRef, b: Event | EventRef) -> bool:

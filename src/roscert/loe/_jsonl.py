@@ -18,17 +18,16 @@ An event line (keys in this order)::
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import re
-import tempfile
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
+from roscert._io import atomic_writer
 from roscert.errors import InputError
 from roscert.geometry import Cart2D, Polar2D
 from roscert.loe._axioms import iter_trace_by_time
@@ -263,32 +262,23 @@ def _header_line() -> str:
 
 def write_jsonl(trace: Trace | Iterable[Event], path: str | os.PathLike[str]) -> int:
     """Write ``trace`` (a :class:`Trace`, written in time order, or any iterable of events, written
-    as given) to ``path`` as JSON Lines, atomically: a temporary file in the same directory is
-    written, flushed, ``fsync``-ed and renamed over ``path``. Returns the number of events."""
-    target = Path(path)
+    as given) to ``path`` as JSON Lines, atomically (:func:`roscert._io.atomic_writer`: a
+    temporary file in the same directory is written, flushed, ``fsync``-ed and renamed over
+    ``path``). Returns the number of events."""
     events = iter_trace_by_time(trace) if isinstance(trace, Trace) else iter(trace)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     n = 0
     dumps = json.JSONEncoder(separators=(",", ":"), ensure_ascii=False).encode
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(_header_line())
-            batch: list[str] = []
-            for e in events:
-                batch.append(dumps(event_to_json(e)))
-                n += 1
-                if len(batch) >= 4096:
-                    f.write("\n".join(batch) + "\n")
-                    batch.clear()
-            if batch:
+    with atomic_writer(path) as f:
+        f.write(_header_line())
+        batch: list[str] = []
+        for e in events:
+            batch.append(dumps(event_to_json(e)))
+            n += 1
+            if len(batch) >= 4096:
                 f.write("\n".join(batch) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+                batch.clear()
+        if batch:
+            f.write("\n".join(batch) + "\n")
     return n
 
 

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from roscert.errors import InputError
-from roscert.loe._axioms import iter_trace_by_time
 from roscert.loe._core import Event, EventKind, EventRef, Loc, Message, Topic, Trace, Violation
 
 AccDelDelay = Callable[[Loc, Loc, Fraction], bool]
@@ -279,8 +278,10 @@ def check_reliable_delivery_stream(events: Iterable[Event], topic_info: Mapping[
 def check_reliable_delivery(trace: Trace, topic_info: Mapping[Loc, TopicInfo],
                             acc_del_delay: AccDelDelay, *, grace: Fraction | None = None
                             ) -> list[Violation]:
-    """:func:`check_reliable_delivery_stream` on a whole :class:`Trace` (links resolved in it)."""
+    """:func:`check_reliable_delivery_stream` on a whole :class:`Trace`, fed location by location
+    with links resolved in the trace (so no horizon is needed)."""
     chk = ReliableDeliveryChecker(topic_info, acc_del_delay, grace=grace, resolve=trace.get)
-    for e in iter_trace_by_time(trace):
-        chk.feed(e)
+    for loc in trace.locations:
+        for e in trace.at(loc):
+            chk.feed(e)
     return chk.finish()
