@@ -1,1 +1,39 @@
-"""roscert.verify."""
+"""Verification: proved claims and the certificates built on them (design §2, §3, §3a).
+
+* :class:`Proved` — a claim established for all behaviours its specs allow; only the kernel
+  (``roscert.verify._kernel``, see ``docs/trusted-base.md``) can create one. Its ``label`` is
+  ``"proved"`` once a passing :class:`Witness` execution is attached, ``"vacuous"`` before.
+* Unicycle reachability (the iCreate's, reusable for any robot with unicycle kinematics):
+  :class:`VelocityCommand`, :class:`UnicycleSchedule`, :func:`prove_reach` → :class:`UnicycleReach`
+  with :class:`PoseBox` per instant (``"rest"``, or the receipt of a command such as ``"mt3"``).
+* Building blocks: :func:`receive_intervals` (``SwSemantics`` + ``accDelDelay`` → when each output
+  can arrive), :func:`changes_to_envelope` (the ``changesTo`` envelope of a command sequence).
+* Certificate formatting: :func:`q_str` (``"p/q"``), :func:`interval_json` (outward decimals).
+"""
+
+from roscert.verify._format import interval_json, q_str
+from roscert.verify._kernel._proved import Claim, Proved, Witness
+from roscert.verify._kernel._reach import (
+    PoseBox,
+    UnicycleReach,
+    UnicycleSchedule,
+    VelocityCommand,
+    prove_reach,
+)
+from roscert.verify._kernel._timing import receive_intervals
+from roscert.verify._kernel._tube import changes_to_envelope
+
+__all__ = [
+    "Claim",
+    "PoseBox",
+    "Proved",
+    "UnicycleReach",
+    "UnicycleSchedule",
+    "VelocityCommand",
+    "Witness",
+    "changes_to_envelope",
+    "interval_json",
+    "prove_reach",
+    "q_str",
+    "receive_intervals",
+]

@@ -1,0 +1,7 @@
+"""The trusted kernel of ``roscert.verify`` (design §2, §6; listed in ``docs/trusted-base.md``).
+
+Only the modules of this package can create a :class:`~roscert.verify.Proved` result. Keep it
+small: ``_proved.py`` (the token, ``Proved``, ``Witness``), ``_balls.py`` (ball conversions, sin/cos
+ranges), ``_timing.py`` (receive-time intervals from ``SwSemantics`` and ``accDelDelay``),
+``_tube.py`` (``changesTo`` envelopes of a command sequence), ``_reach.py`` (unicycle reachability).
+"""
