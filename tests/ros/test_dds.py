@@ -316,6 +316,30 @@ def test_transport_in_process_identity_seq_and_qos(domain: int) -> None:
         a.advertise(b)
 
 
+def test_best_effort_topics_match_sensor_data_publishers(domain: int) -> None:
+    """A reliable reader ignores a best-effort writer (ROS 2 sensor-data QoS); a topic named in
+    ``best_effort`` reads it."""
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.topic import Topic as DdsTopic
+
+    from roscert.ros._dds import ros2_qos
+
+    b = _twist_binding("/t_sensor")
+    dp = open_participant(domain)
+    be = ros2_qos(best_effort=True)
+    writer = DataWriter(dp, DdsTopic(dp, "rt/t_sensor", Twist, qos=be), qos=be)
+    got: list[RosData] = []
+    with DdsTransport("strict") as strict, DdsTransport("lenient", best_effort=["/t_sensor"]) as ok:
+        strict.subscribe(b, lambda d, i: got.append(d))
+        ok.subscribe(b, lambda d, i: got.append(d))
+        assert ok.wait_for_publishers(b, 1, 5.0)
+        assert not strict.wait_for_publishers(b, 1, 0.2)  # incompatible reliability: no match
+        writer.write(Twist(Vector3(0.5, 0.0, 0.0), Vector3()))
+        assert _wait(lambda: len(got) == 1, 5.0)
+        time.sleep(0.05)
+    assert got == [from_idl(Twist(Vector3(0.5, 0.0, 0.0), Vector3()))]
+
+
 def test_interop_subprocess_publisher_to_transport(domain: int) -> None:
     """A separate process publishes three Twists and exits; they arrive in order with the peer's
     DDS identity, even when the peer is gone before this process takes them."""

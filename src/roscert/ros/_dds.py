@@ -249,11 +249,11 @@ def dds_topic_name(ros_topic: str) -> str:
     return f"rt/{name}"
 
 
-def ros2_qos(*, latched: bool = False, depth: int | None = 10) -> Any:
-    """ROS 2's default QoS profile as a Cyclone ``Qos``: reliable, keep-last ``depth`` (10;
-    ``None`` for keep-all), volatile — or transient-local when ``latched`` (ROS 1's latched
-    topics, e.g. the goal) — and XCDR1 (plain CDR) data representation, which is what
-    rmw_cyclonedds speaks."""
+def ros2_qos(*, latched: bool = False, depth: int | None = 10, best_effort: bool = False) -> Any:
+    """ROS 2's default QoS profile as a Cyclone ``Qos``: reliable (best-effort when
+    ``best_effort``, ROS 2's sensor-data profile), keep-last ``depth`` (10; ``None`` for
+    keep-all), volatile — or transient-local when ``latched`` (ROS 1's latched topics, e.g. the
+    goal) — and XCDR1 (plain CDR) data representation, which is what rmw_cyclonedds speaks."""
     from cyclonedds.core import Policy, Qos
     from cyclonedds.util import duration
 
@@ -261,7 +261,8 @@ def ros2_qos(*, latched: bool = False, depth: int | None = 10) -> Any:
         raise InputError(f"depth must be an integer >= 1 or None, got {depth!r}", field="depth",
                          allowed="integer >= 1, or None for keep-all")
     return Qos(
-        Policy.Reliability.Reliable(duration(milliseconds=100)),
+        Policy.Reliability.BestEffort if best_effort
+        else Policy.Reliability.Reliable(duration(milliseconds=100)),
         Policy.History.KeepAll if depth is None else Policy.History.KeepLast(depth),
         Policy.Durability.TransientLocal if latched else Policy.Durability.Volatile,
         Policy.DataRepresentation(use_cdrv0_representation=True),
@@ -304,7 +305,11 @@ class DdsTransport:
     link is loss-free and FIFO, which the runner's cause linking relies on (ROS 2 peers using the
     default keep-last 10 still match: history is not a requested/offered policy). Topics named in
     ``latched`` (e.g. the goal) are transient-local on both ends, ROS 1's latching; a ROS 2 peer
-    must then ask for ``transient_local`` too.
+    must then ask for ``transient_local`` too. A reliable reader does not match a best-effort
+    writer (ROS 2's sensor-data QoS, e.g. some ``/odom`` publishers): name such topics in
+    ``best_effort`` to read them best-effort (messages may then be lost, and receives on them
+    cannot be linked to their sends reliably). roscert's writers are always reliable, which
+    best-effort readers accept.
 
     ``identity`` (``dds:<name>:<pid>:<n>``) is carried in each writer's ``user_data``, so a
     receiving roscert process reports it as :attr:`ReceiveInfo.sender`; writers of outside peers
@@ -314,7 +319,7 @@ class DdsTransport:
     """
 
     def __init__(self, name: str = "roscert", *, domain_id: int | None = None,
-                 latched: Iterable[str] = ()) -> None:
+                 latched: Iterable[str] = (), best_effort: Iterable[str] = ()) -> None:
         if not name or not all(c.isalnum() or c in "_-" for c in name):
             raise InputError(f"node name must be non-empty [A-Za-z0-9_-], got {name!r}",
                              field="name", allowed="[A-Za-z0-9_-]+")
@@ -323,6 +328,7 @@ class DdsTransport:
         self.identity = f"dds:{name}:{os.getpid()}:{next(_instances)}"
         self.domain_id = domain_id_from_env() if domain_id is None else check_domain_id(domain_id)
         self._latched = frozenset(dds_topic_name(n) for n in latched)
+        self._best_effort = frozenset(dds_topic_name(n) for n in best_effort)
         self._participant = open_participant(self.domain_id)
         self._lock = threading.RLock()
         self._topics: dict[str, tuple[Any, str]] = {}
@@ -437,10 +443,11 @@ class DdsTransport:
     def _qos(self, name: str, *, writer: bool) -> Any:
         from cyclonedds.core import Policy, Qos
 
-        base = ros2_qos(latched=name in self._latched, depth=None)
         if not writer:
-            return base
-        return Qos(*base, Policy.Userdata(_IDENTITY_PREFIX + self.identity.encode()))
+            return ros2_qos(latched=name in self._latched, depth=None,
+                            best_effort=name in self._best_effort)
+        return Qos(*ros2_qos(latched=name in self._latched, depth=None),
+                   Policy.Userdata(_IDENTITY_PREFIX + self.identity.encode()))
 
     def _topic(self, binding: TopicBinding) -> tuple[Any, str]:
         from cyclonedds.topic import Topic
@@ -522,13 +529,13 @@ class DdsTransport:
 
 
 def connect(name: str = "roscert", *, domain_id: int | None = None,
-            latched: Iterable[str] = ()) -> DdsTransport:
+            latched: Iterable[str] = (), best_effort: Iterable[str] = ()) -> DdsTransport:
     """The DDS transport for a command-line run or a script (``roscert run … --dds``): installs
     :func:`loopback_config` in ``CYCLONEDDS_URI`` when it is unset — a set one is checked, never
     overridden, and a non-loopback one is refused — then opens a :class:`DdsTransport` on
     ``domain_id`` (default ``ROS_DOMAIN_ID``, else 0)."""
     ensure_loopback_env()
-    return DdsTransport(name, domain_id=domain_id, latched=latched)
+    return DdsTransport(name, domain_id=domain_id, latched=latched, best_effort=best_effort)
 
 
 def benchmark_transport() -> DdsTransport:
