@@ -204,6 +204,10 @@ class EventAxiomChecker:
             cst = self._locs.get(ckey[0])
             if cst is not None and cst.last is not None and ckey[1] <= cst.last.index:
                 c = self._window.get(ckey)
+                if c is None and ckey == key:
+                    c = e
+                if c is e:
+                    self._bad("causalWf", (e.ref, e.ref), "an event is its own cause")
                 if c is None:
                     self._missing(e, cause)
                 else:
@@ -225,8 +229,8 @@ class EventAxiomChecker:
         if tn * self._max_d > self._max_n * td:
             self._max_n, self._max_d = tn, td
         if self._resolve is None:
-            self._window[key] = e
-            if self._horizon is not None:
+            # setdefault: with a repeated index, a link names the first event (as Trace.get).
+            if self._window.setdefault(key, e) is e and self._horizon is not None:
                 self._order.append((tn, td, key, e))
                 self._fed += 1
                 if self._fed % _EVICT_EVERY == 0:
@@ -335,8 +339,12 @@ def check_event_axioms_stream(events: Iterable[Event], min_gap: MinGap | int, *,
     ``horizon`` seconds and its memory stays flat; a longer link is reported as ``horizon``.
     Without it every event is kept for link look-ups.
 
-    Returns the violations (empty list = all axioms hold); at least one witness is reported for
-    every violated axiom, and each reported one is a genuine violation.
+    Returns the violations (empty list = all axioms hold); each reported one is genuine, and
+    every violated axiom gets at least one witness, with one exception: a ``causalWf`` cycle is
+    found here when it runs through one link whose cause arrives after its effect; a cycle
+    through several such links may go unnamed, but it always breaks ``globalCausal`` or
+    ``timeIndexConsistent`` too, which are reported (the whole-trace :func:`check_event_axioms`
+    searches cycles exactly).
     """
     chk = EventAxiomChecker(min_gap, horizon=horizon)
     for e in events:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
@@ -54,9 +55,15 @@ def decode_rational(s: Any, name: str = "rational") -> Fraction:
         raise InputError(f"{name} must be a rational string \"p/q\", got {s!r}", field=name,
                          allowed='"p/q" with integers p, q > 0')
     num, _, den = s.partition("/")
-    if den and int(den) == 0:
+    try:
+        p, q = int(num), int(den) if den else 1
+    except ValueError:  # more digits than Python converts (sys.get_int_max_str_digits)
+        raise InputError(f"{name} has too many digits ({len(s)} characters)", field=name,
+                         allowed=f"p and q of at most {sys.get_int_max_str_digits()} digits"
+                         ) from None
+    if q == 0:
         raise InputError(f"{name} has denominator 0", field=name, allowed="q > 0")
-    return Fraction(int(num), int(den) if den else 1)
+    return Fraction(p, q)
 
 
 @dataclass(frozen=True, slots=True)
@@ -286,35 +293,53 @@ def iter_jsonl(path: str | os.PathLike[str]) -> Iterator[Event]:
     """Stream the events of a JSON Lines trace file one at a time (constant memory).
     Raises :class:`InputError` naming the line number and field of the first malformed line."""
     p = Path(path)
+    try:
+        f = p.open("rb")
+    except OSError as exc:
+        raise InputError(f"{p}: cannot open ({exc.strerror})", field="path",
+                         allowed="a readable trace file") from None
+    with f:
+        yield from iter_jsonl_lines(f, str(p))
+
+
+def iter_jsonl_lines(lines: Iterable[bytes], name: str = "<trace>") -> Iterator[Event]:
+    """The events of a trace given as its lines (UTF-8 bytes, e.g. an open binary file); ``name``
+    prefixes error messages. Every malformed line — bad UTF-8, bad JSON, nesting too deep, a bad
+    field — is an :class:`InputError` naming the line and the field."""
     dec = _Decoder()
-    loads = json.loads
-    with p.open("r", encoding="utf-8") as f:
-        first = f.readline()
+    it = iter(lines)
+    head = _json_line(next(it, b""), 1, name, header=True)
+    if not isinstance(head, dict) or head.get("format") != FORMAT:
+        raise InputError(f"{name}: line 1 is not a {FORMAT} header", field="line 1: format",
+                         allowed=f'{{"format": "{FORMAT}", "version": {SCHEMA_VERSION}}}')
+    if head.get("version") != SCHEMA_VERSION:
+        raise InputError(f"{name}: line 1: schema version {head.get('version')!r} is not "
+                         "supported", field="line 1: version", allowed=str(SCHEMA_VERSION))
+    for lineno, raw in enumerate(it, start=2):
+        if not raw.strip():
+            continue
+        obj = _json_line(raw, lineno, name)
         try:
-            head = loads(first)
-        except ValueError:
-            head = None
-        if not isinstance(head, dict) or head.get("format") != FORMAT:
-            raise InputError(f"{p}: line 1 is not a {FORMAT} header", field="line 1: format",
-                             allowed=f'{{"format": "{FORMAT}", "version": {SCHEMA_VERSION}}}')
-        if head.get("version") != SCHEMA_VERSION:
-            raise InputError(f"{p}: line 1: schema version {head.get('version')!r} is not "
-                             "supported", field="line 1: version", allowed=str(SCHEMA_VERSION))
-        for lineno, line in enumerate(f, start=2):
-            if not line.strip():
-                continue
-            try:
-                obj = loads(line)
-            except ValueError as err:
-                raise InputError(f"{p}: line {lineno}: not JSON ({err})",
-                                 field=f"line {lineno}", allowed="one JSON object per line"
-                                 ) from None
-            try:
-                yield dec.event(obj)
-            except InputError as err:
-                raise InputError(f"{p}: line {lineno}: {err}",
-                                 field=f"line {lineno}: {err.field}", allowed=err.allowed
-                                 ) from None
+            yield dec.event(obj)
+        except InputError as err:
+            raise InputError(f"{name}: line {lineno}: {err}",
+                             field=f"line {lineno}: {err.field}", allowed=err.allowed
+                             ) from None
+
+
+def _json_line(raw: bytes, lineno: int, name: str, *, header: bool = False) -> Any:
+    try:
+        return json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        why = f"not UTF-8 ({err.reason} at byte {err.start})"
+    except RecursionError:
+        why = "JSON nested too deeply"
+    except ValueError as err:  # JSONDecodeError, and ints beyond Python's digit limit
+        why = f"not JSON ({err})"
+    if header:
+        return None  # reported as "not a header"
+    raise InputError(f"{name}: line {lineno}: {why}", field=f"line {lineno}",
+                     allowed="one JSON object per line (UTF-8)")
 
 
 def read_jsonl(path: str | os.PathLike[str]) -> Trace:

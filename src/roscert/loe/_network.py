@@ -151,9 +151,10 @@ class ReliableDeliveryChecker:
                 self._delivered_early.discard(key)
             else:
                 self._undelivered[key] = e
-            if self._waiting:
-                for r in self._waiting.pop(key, ()):
-                    self._pair(e, r)
+        if self._waiting:
+            for r in self._waiting.pop(key, ()):
+                self._pair(e, r)
+        if e.kind is EventKind.SEND:
             return
         if e.kind is not EventKind.RECEIVE:
             return

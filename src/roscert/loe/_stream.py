@@ -18,7 +18,6 @@ import io
 import json
 import os
 import threading
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,9 +25,11 @@ from typing import Any
 from roscert._io import fsync_dir
 from roscert.errors import InputError
 from roscert.loe._core import Event, Trace
-from roscert.loe._jsonl import _header_line, event_to_json, iter_jsonl
+from roscert.loe._jsonl import _header_line, event_to_json, iter_jsonl_lines
 
 __all__ = ["JsonlTraceWriter", "RecoveredTrace", "recover_jsonl"]
+
+_HEADER_START = _header_line().encode()
 
 
 class JsonlTraceWriter:
@@ -66,6 +67,7 @@ class JsonlTraceWriter:
             if rec.torn_bytes:
                 with self.path.open("r+b") as fb:
                     fb.truncate(rec.complete_bytes)
+            created = rec.complete_bytes == 0  # empty, or a header cut short: start afresh
         # binary append + our own encoding: one os-level write per line when flushed per event
         self._f: io.BufferedWriter | None = open(self.path, "ab")  # noqa: SIM115 — closed in close()
         if created:
@@ -148,28 +150,9 @@ def recover_jsonl(path: str | os.PathLike[str]) -> RecoveredTrace:
         raise InputError(f"{p}: cannot read ({exc.strerror})", field="path",
                          allowed="a readable trace file") from None
     cut = data.rfind(b"\n") + 1
-    events: list[Event] = list(_iter_complete(p, data[:cut])) if cut else []
-    if not cut:
-        # not even the header line is complete: a file whose creation was interrupted
-        if data and not b'{"format"'.startswith(data[:9]):
-            raise InputError(f"{p}: line 1 is not a trace header", field="line 1: format",
-                             allowed="a roscert.trace file")
+    if not cut and data and not _HEADER_START.startswith(data[:len(_HEADER_START)]):
+        # not even the header line is complete, and what there is is not the start of one
+        raise InputError(f"{p}: line 1 is not a trace header", field="line 1: format",
+                         allowed="a roscert.trace file")
+    events = list(iter_jsonl_lines(io.BytesIO(data[:cut]), str(p))) if cut else []
     return RecoveredTrace(Trace(events), len(events), cut, len(data) - cut)
-
-
-def _iter_complete(p: Path, data: bytes) -> Iterator[Event]:
-    # iter_jsonl reads a path; give it the complete prefix through a private temporary copy only
-    # when there is a torn tail, else the file itself (no copy for the common case)
-    if p.stat().st_size == len(data):
-        yield from iter_jsonl(p)
-        return
-    import tempfile
-
-    with tempfile.TemporaryDirectory() as d:
-        q = Path(d) / p.name
-        q.write_bytes(data)
-        try:
-            yield from iter_jsonl(q)
-        except InputError as err:
-            raise InputError(str(err).replace(str(q), str(p)), field=err.field,
-                             allowed=err.allowed) from None
