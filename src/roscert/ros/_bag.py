@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from roscert._io import atomic_output_path
 from roscert.errors import InputError
 from roscert.ros._runner import ReceiveInfo, RosData, TopicBinding, Transport
 
@@ -101,6 +102,12 @@ def write_bag(path: str | Path, messages: Iterable[BagMessage]) -> int:
     path = Path(path)
     if path.exists():
         raise InputError(f"{path} exists", field="record", allowed="a path that does not exist")
+    # atomically: a run killed while writing leaves no bag at all, never half of one
+    with atomic_output_path(path, replace=False) as tmp:
+        return _write_bag_to(tmp, fmt, msgs)
+
+
+def _write_bag_to(path: Path, fmt: str, msgs: list[BagMessage]) -> int:
     if fmt == "mcap":
         return _write_mcap(path, msgs)
     ts = _store(fmt == "rosbag1")
@@ -156,11 +163,24 @@ def _ros1_type(typename: str) -> str:
 
 
 def read_bag(path: str | Path) -> list[BagMessage]:
-    """All messages of a bag written by :func:`write_bag` (or by ROS tools), in time order."""
+    """All messages of a bag written by :func:`write_bag` (or by ROS tools), in time order.
+    A file the bag libraries cannot read (truncated, corrupt, unknown types) is an
+    :class:`InputError` naming the path and the library's reason."""
     fmt = bag_format(path)
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path} does not exist", field="path", allowed="an existing bag")
+    try:
+        return _read_bag(path, fmt)
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 — any failure of a bag parser means a malformed file
+        why = " ".join(str(exc).split())[:200] or "no details"
+        raise InputError(f"{path}: not a readable {fmt} bag ({type(exc).__name__}: {why})",
+                         field="path", allowed=f"a complete {fmt} bag") from None
+
+
+def _read_bag(path: Path, fmt: str) -> list[BagMessage]:
     out: list[BagMessage] = []
     if fmt == "mcap":
         from mcap.reader import make_reader

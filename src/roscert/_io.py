@@ -1,0 +1,133 @@
+"""Durable file output shared by every writer (traces, bags, reports): a reader — or a run killed
+with SIGKILL in the middle of writing — sees the previous file or the complete new one, never a
+part of one.
+
+* :func:`atomic_write_bytes` / :func:`atomic_write_text` — whole contents at once;
+* :func:`atomic_writer` — a context manager yielding a file object to stream into;
+* :func:`atomic_output_path` — for libraries that insist on writing a path themselves (rosbags,
+  mcap): they write a temporary sibling path, which is renamed into place on success.
+
+All write into the destination's directory (so the final ``os.replace``/``os.rename`` is a rename
+within one file system), ``fsync`` the data before the rename and the directory after it. On any
+error — including ``KeyboardInterrupt`` — the temporary file is removed and the destination is
+untouched.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import IO, Any, Literal, overload
+
+__all__ = ["atomic_output_path", "atomic_write_bytes", "atomic_write_text", "atomic_writer",
+           "fsync_dir"]
+
+
+def fsync_dir(directory: str | os.PathLike[str]) -> None:
+    """``fsync`` a directory so a rename in it survives a machine crash (best effort: not every
+    platform lets a directory be opened; the rename itself is atomic regardless)."""
+    try:
+        dfd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(dfd)
+    except OSError:
+        pass
+    finally:
+        os.close(dfd)
+
+
+def _mode_for(target: Path) -> int:
+    try:
+        return target.stat().st_mode & 0o777  # replacing a file keeps its permissions
+    except FileNotFoundError:
+        return 0o644  # mkstemp's 0o600 would hide the file from its readers
+
+
+@overload
+def atomic_writer(path: str | os.PathLike[str], *, binary: Literal[False] = ...,
+                  encoding: str = "utf-8") -> contextlib.AbstractContextManager[IO[str]]: ...
+@overload
+def atomic_writer(path: str | os.PathLike[str], *, binary: Literal[True],
+                  encoding: str = "utf-8") -> contextlib.AbstractContextManager[IO[bytes]]: ...
+
+
+def atomic_writer(path: str | os.PathLike[str], *, binary: bool = False,
+                  encoding: str = "utf-8") -> contextlib.AbstractContextManager[IO[Any]]:
+    """``with atomic_writer(path) as f: f.write(...)`` — the file appears at ``path`` (complete,
+    flushed and ``fsync``-ed) only when the block ends without an exception."""
+    return _atomic_writer(Path(path), binary, encoding)
+
+
+@contextlib.contextmanager
+def _atomic_writer(target: Path, binary: bool, encoding: str) -> Iterator[IO[Any]]:
+    mode = _mode_for(target)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        os.fchmod(fd, mode)
+        f: IO[Any]
+        f = os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", encoding=encoding)
+        with f:
+            yield f
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    fsync_dir(target.parent)
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically and durably (module docstring); returns the path."""
+    target = Path(path)
+    with atomic_writer(target, binary=True) as f:
+        f.write(data)
+    return target
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str, *, encoding: str = "utf-8") -> Path:
+    """Write ``text`` to ``path`` atomically and durably; returns the path."""
+    target = Path(path)
+    with atomic_writer(target, encoding=encoding) as f:
+        f.write(text)
+    return target
+
+
+@contextlib.contextmanager
+def atomic_output_path(path: str | os.PathLike[str], *, replace: bool = True) -> Iterator[Path]:
+    """Yield a fresh temporary path next to ``path`` (not yet existing) for a library to write a
+    file *or a directory* to; on success its contents are ``fsync``-ed and it is renamed to
+    ``path``. ``replace=False`` refuses (``FileExistsError``) to overwrite an existing ``path``; a
+    directory is never replaced (POSIX renames a directory only onto an empty one)."""
+    target = Path(path)
+    holder = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp"))
+    tmp = holder / target.name  # inside a private directory: nobody else can race for the name
+    try:
+        yield tmp
+        _fsync_tree(tmp)
+        if not replace and target.exists():
+            raise FileExistsError(str(target))
+        if tmp.is_dir():
+            os.rename(tmp, target)  # fails if target exists and is not an empty directory
+        else:
+            os.replace(tmp, target)
+    finally:
+        shutil.rmtree(holder, ignore_errors=True)
+    fsync_dir(target.parent)
+
+
+def _fsync_tree(p: Path) -> None:
+    if p.is_dir():
+        for child in p.iterdir():
+            _fsync_tree(child)
+        fsync_dir(p)
+    elif p.exists():
+        with p.open("rb") as f:
+            os.fsync(f.fileno())
