@@ -37,7 +37,7 @@ REST = PlotBox((F(69, 50), F(29, 20)), (F(-3, 100), F(3, 100)), instant="rest", 
 MT3 = PlotBox((F(137, 100), F(36, 25)), (F(-1, 40), F(1, 40)), instant="mt3", frame="target",
               target=(1, 1))
 PAPER = PlotBox((F(27, 20), F(147, 100)), (F(-1, 25), F(1, 25)), instant="mt3", frame="target",
-                target=(1, 1), name="paper's box", source="paper §2.5")
+                target=(1, 1), name="paper's box", source="paper §2.5", label="paper")
 WORLD = PlotBox(("0.98", "1.02"), ("0.97", "1.03"), instant="rest", name="world box $x$")
 
 

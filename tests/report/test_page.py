@@ -133,6 +133,16 @@ def test_a_failed_write_keeps_the_old_page_and_removes_the_temp(tmp_path: Path,
     assert sorted(p.name for p in tmp_path.iterdir()) == ["certificate.json", "index.html"]
 
 
+def test_cited_paper_numbers_have_their_own_marker_but_cannot_be_a_result() -> None:
+    row = NumberRow("paper's box", "mt3", "paper", (("X'", (F(27, 20), F(147, 100))),),
+                    frame="target", source="spec §2.5")
+    html = render_html(page(numbers=[row], campaigns=[]))
+    assert "badge badge-paper" in html and "§ PAPER (cited)" in html
+    assert "badge badge-proved\"" not in html.replace("badge badge-proved big", "")
+    with pytest.raises(InputError, match="page.label"):
+        page(label="paper")
+
+
 def test_bad_page_input_names_the_field(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="label"):
         page(label="proven")

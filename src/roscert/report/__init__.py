@@ -13,7 +13,8 @@ The report renders what it is given and computes no bound (design §2): boxes co
   of a ``verify`` reachability result, carrying the result's own label;
 * input types: :class:`Interval`, :class:`PlotBox`, :class:`Polyline`, :class:`NumberRow`,
   :class:`Spread`, :class:`CampaignSummary`, :class:`Picture`, :class:`PageData`;
-  claim labels :data:`LABELS` (proved / checked / tested / refuted / vacuous).
+  claim labels :data:`LABELS` (proved / checked / tested / refuted / vacuous) and
+  :data:`REFERENCE_LABEL` (``"paper"``: a cited number, not a roscert claim).
 """
 
 from roscert.report._adapters import (
@@ -30,6 +31,7 @@ from roscert.report._adapters import (
 from roscert.report._atomic import write_atomic
 from roscert.report._model import (
     LABELS,
+    REFERENCE_LABEL,
     CampaignSummary,
     Interval,
     NumberRow,
@@ -47,6 +49,7 @@ from roscert.report._sequence import sequence_svg
 __all__ = [
     "LABELS",
     "LABEL_MEANING",
+    "REFERENCE_LABEL",
     "CampaignSummary",
     "Interval",
     "NumberRow",

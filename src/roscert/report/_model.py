@@ -27,17 +27,22 @@ LABELS: tuple[str, ...] = ("proved", "checked", "tested", "refuted", "vacuous")
 **refuted** — a counterexample (a run that meets the specs and breaks the property) exists;
 **vacuous** — the assumptions admit no execution at all, so the claim says nothing."""
 
-_ALLOWED_LABELS = "one of " + ", ".join(LABELS)
+REFERENCE_LABEL = "paper"
+"""The marker of a *cited* number, not a roscert claim: the paper's closed-form bounds (spec §2.5,
+proved in Coq at ``mt3``), evaluated by roscert with outward rounding for comparison. Allowed on
+number rows, boxes and compared intervals, never as a page's result."""
 
 
-def normalize_label(label: object, field: str = "label") -> str:
-    """One of :data:`LABELS` from a string or an enum member whose ``value`` is such a string
-    (e.g. a verifier's own label enum); anything else is an :class:`InputError`."""
+def normalize_label(label: object, field: str = "label", *, reference: bool = False) -> str:
+    """One of :data:`LABELS` (plus :data:`REFERENCE_LABEL` when ``reference``) from a string or an
+    enum member whose ``value`` is such a string (e.g. a verifier's own label enum); anything else
+    is an :class:`InputError`."""
+    allowed = LABELS + ((REFERENCE_LABEL,) if reference else ())
     raw = getattr(label, "value", label)
-    if isinstance(raw, str) and raw.strip().lower() in LABELS:
+    if isinstance(raw, str) and raw.strip().lower() in allowed:
         return raw.strip().lower()
     raise InputError(f"{field} must be a claim label, got {label!r}", field=field,
-                     allowed=_ALLOWED_LABELS)
+                     allowed="one of " + ", ".join(allowed))
 
 
 def _check_number(value: object, field: str) -> int | Fraction | float:
@@ -127,7 +132,7 @@ class PlotBox:
     def __post_init__(self) -> None:
         object.__setattr__(self, "u", Interval.of(self.u, "box.u"))
         object.__setattr__(self, "v", Interval.of(self.v, "box.v"))
-        object.__setattr__(self, "label", normalize_label(self.label, "box.label"))
+        object.__setattr__(self, "label", normalize_label(self.label, "box.label", reference=True))
         if self.frame not in ("world", "target"):
             raise InputError(f"box.frame must be 'world' or 'target', got {self.frame!r}",
                              field="box.frame", allowed="'world' or 'target'")
@@ -226,7 +231,8 @@ class NumberRow:
     def __post_init__(self) -> None:
         if self.time is not None:
             object.__setattr__(self, "time", Interval.of(self.time, f"numbers[{self.name}].time"))
-        object.__setattr__(self, "label", normalize_label(self.label, f"numbers[{self.name}].label"))
+        object.__setattr__(self, "label", normalize_label(self.label, f"numbers[{self.name}].label",
+                                                          reference=True))
         coords = tuple((str(k), Interval.of(v, f"numbers[{self.name}].{k}")) for k, v in self.coords)
         if not coords:
             raise InputError(f"number row {self.name!r} has no coordinates",
@@ -256,7 +262,8 @@ class Spread:
     def __post_init__(self) -> None:
         object.__setattr__(self, "observed", Interval.of(self.observed, f"{self.coordinate}.observed"))
         object.__setattr__(self, "proved_label",
-                           normalize_label(self.proved_label, f"{self.coordinate}.proved_label"))
+                           normalize_label(self.proved_label, f"{self.coordinate}.proved_label",
+                                           reference=True))
         if self.proved is not None:
             object.__setattr__(self, "proved", Interval.of(self.proved, f"{self.coordinate}.proved"))
         if self.tightness is not None:

@@ -31,9 +31,11 @@ LABEL_MEANING: dict[str, str] = {
     "tested": "a campaign of sampled or adversarial runs found no violation",
     "refuted": "a run that satisfies the specs and breaks the property was found",
     "vacuous": "the assumptions admit no execution, so the claim holds trivially and says nothing",
+    "paper": "cited, not a roscert claim: the paper's closed-form bound (spec §2.5, proved in Coq "
+             "at mt3 under its hypotheses), evaluated by roscert with outward rounding",
 }
 _BADGE_TEXT = {"proved": "✔ PROVED", "checked": "✓ CHECKED", "tested": "≈ TESTED",
-               "refuted": "✗ REFUTED", "vacuous": "∅ VACUOUS"}
+               "refuted": "✗ REFUTED", "vacuous": "∅ VACUOUS", "paper": "§ PAPER (cited)"}
 
 _CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,"DejaVu Sans",sans-serif;margin:0;
@@ -52,6 +54,7 @@ th{background:#f0f0f0}code,.mono{font-family:"DejaVu Sans Mono",Menlo,Consolas,m
 .badge-refuted{background:#b71c1c;color:#fff;border:2px solid #b71c1c}
 .badge-vacuous{background:repeating-linear-gradient(45deg,#eee,#eee 4px,#ccc 4px,#ccc 8px);
  color:#424242;border:2px dotted #616161}
+.badge-paper{background:#fff;color:#455a64;border:2px double #78909c;font-weight:600}
 .big{font-size:1.15em;padding:4px 14px}
 .meaning{color:#555;margin:4px 0 0}
 .notes{background:#fff3e0;border-left:4px solid #ef6c00;padding:6px 12px}
