@@ -4,6 +4,8 @@ import dataclasses
 from fractions import Fraction as F
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from roscert.agents import (
     PureHandler,
@@ -13,7 +15,16 @@ from roscert.agents import (
     proc_out_msgs,
 )
 from roscert.errors import InputError
-from roscert.loe import Event, EventKind, EventRef, Message, Topic, mk_delayed_mesg, mk_imm_mesg
+from roscert.loe import (
+    Event,
+    EventKind,
+    EventRef,
+    Message,
+    Topic,
+    min_delay_for_index,
+    mk_delayed_mesg,
+    mk_imm_mesg,
+)
 
 SENSOR = Topic("psensor", bool)
 MOTOR = Topic("motor", F)
@@ -133,3 +144,60 @@ def test_legacy_single_send() -> None:
     assert len(check_sw_semantics_legacy(ctrl, [r0, wrong, r1, s1], "c")) == 2
     assert check_sw_semantics_legacy(ctrl, [r0, s0, r1], "c", until=F(21, 2)) == []
     assert len(check_sw_semantics_legacy(ctrl, [r0, s0, r1], "c")) == 1
+
+
+def literal_sw_semantics(agent: SoftwareAgent[None], evs: list[Event]) -> bool:
+    """``RSwNodeSemanticsAux`` transcribed literally from spec §1.6 (quantifiers as loops)."""
+    by_index = {e.index: e for e in evs}
+
+    def pair(out: list[Message], nd: int, ns: int, si: int) -> bool:
+        r, s = by_index.get(nd), by_index.get(ns)
+        if r is None or s is None or not r.is_receive or not s.is_send:
+            return False
+        k = s.start_index
+        return (ns == nd + 1 + si and si == k and si < len(out) and s.message == out[si]
+                and abs(r.time + min_delay_for_index(out, si) + agent.proc_time - s.time)
+                <= agent.timing_acc)
+
+    for n, e in by_index.items():
+        if e.is_send and not any(pair(proc_out_msgs(agent, evs, m), m, n, si)
+                                 for m in by_index for si in range(len(by_index))):
+            return False
+        if e.is_receive:
+            out = proc_out_msgs(agent, evs, n)
+            if not all(any(pair(out, n, m, i) for m in by_index) for i in range(len(out))):
+                return False
+    return True
+
+
+_EDIT = st.tuples(st.integers(0, 7), st.sampled_from(["jitter", "drop", "start", "payload"]),
+                  st.fractions(min_value=-F(1, 5), max_value=F(1, 5), max_denominator=40))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(_EDIT, max_size=3))
+def test_agrees_with_literal_definition(edits: list) -> None:  # type: ignore[type-arg]
+    evs = good()
+    for which, what, q in edits:
+        e = evs[which % len(evs)]
+        if what == "jitter":
+            new = dataclasses.replace(e, time=e.time + q)
+        elif what == "start" and e.is_send:
+            new = dataclasses.replace(e, start_index=int(abs(q) * 10) % 3)
+        elif what == "payload" and e.is_send:
+            new = dataclasses.replace(e, message=mk_delayed_mesg(MOTOR, q, e.message.delay))
+        elif what == "drop":
+            pos = evs.index(e)
+            evs = evs[:pos] + [dataclasses.replace(x, index=x.index - 1,
+                                                   cause=None if x.is_send else x.cause)
+                               for x in evs[pos + 1:]]
+            evs = [dataclasses.replace(x, cause=None) for x in evs]
+            continue
+        else:
+            continue
+        evs = [new if x is e else x for x in evs]
+    # Keep the trace a valid local sequence (times increase) so only SwSemantics is at stake.
+    if any(a.time >= b.time for a, b in zip(evs, evs[1:], strict=False)):
+        return
+    evs = [dataclasses.replace(x, cause=None) for x in evs]
+    assert (check_sw_semantics(AGENT, evs, "ctrl") == []) == literal_sw_semantics(AGENT, evs)
