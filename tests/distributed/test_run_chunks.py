@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import sys
-import time
 from collections.abc import Iterator
 from typing import Any
 
-import cloudpickle
 import numpy as np
 import pytest
 
@@ -15,6 +12,7 @@ from roscert.distributed import (
     chunk_seeds,
     cluster,
     map_seed_ranges,
+    probe,
     run_chunks,
     seed_ranges,
     unicycle_campaign_chunked,
@@ -22,24 +20,10 @@ from roscert.distributed import (
 )
 from roscert.errors import InputError
 
-# The workers cannot import this test module by name: ship its functions by value.
-cloudpickle.register_pickle_by_value(sys.modules[__name__])
-
 # iCreate-like schedule: turn, stop, drive, stop (target (1, 1), rotspeed 1/2, linspeed 1/10)
 CMDS = [(0.0, 0.5), (0.0, 0.0), (0.1, 0.0), (0.0, 0.0)]
 TIMES = [(1.0, 1.02), (2.571, 2.591), (3.571, 3.591), (17.713, 17.733)]
 EPS = [(0.002, 0.01), (0.0, 0.0), (0.002, 0.005), (0.0, 0.0)]
-
-
-def square_late_first(i: int) -> int:
-    """Chunk 0 finishes last: the merge must still put it first."""
-    if i == 0:
-        time.sleep(1.0)
-    return i * i
-
-
-def seeds_with_values(seeds: range) -> list[tuple[int, float]]:
-    return [(s, float(np.random.default_rng(s).random())) for s in seeds]
 
 
 def test_seed_ranges_cut_is_fixed() -> None:
@@ -65,6 +49,7 @@ def test_in_process_order_and_hook() -> None:
     seen: list[int] = []
     assert run_chunks(abs, [-3, 1, -2], on_done=seen.append) == [3, 1, 2]
     assert seen == [0, 1, 2]
+    assert run_chunks(probe, [(7, 0.0)]) == [7]
 
 
 @pytest.mark.parametrize("kwargs", [{"scheduler": "tcp://127.0.0.1:1", "workers": 2},
@@ -95,8 +80,9 @@ def client() -> Iterator[Any]:
 
 def test_two_workers_keep_chunk_order(client: Any) -> None:
     done: list[int] = []
-    assert run_chunks(square_late_first, [0, 1, 2, 3], client=client,
-                      on_done=done.append) == [0, 1, 4, 9]
+    # chunk 0 finishes last: the merge must still put it first
+    chunks = [("a", 1.0), ("b", 0.0), ("c", 0.0), ("d", 0.0)]
+    assert run_chunks(probe, chunks, client=client, on_done=done.append) == ["a", "b", "c", "d"]
     assert sorted(done) == [0, 1, 2, 3]
     assert done[0] != 0  # the slow chunk really finished late, and was still merged first
 
@@ -117,8 +103,11 @@ def test_two_worker_campaign_equals_single_process(client: Any) -> None:
 
 def test_seed_campaign_on_scheduler_address(client: Any) -> None:
     addr = client.scheduler.address
-    got = map_seed_ranges(seeds_with_values, 3, 10, chunk_size=4, scheduler=addr)
-    assert got == seeds_with_values(range(3, 13))
+    assert map_seed_ranges(list, 3, 10, chunk_size=4, scheduler=addr) == list(range(3, 13))
+    kw = dict(strategy="random", seed=5, chunk_size=64)
+    one = unicycle_campaign_chunked(CMDS, TIMES, 0.2, EPS, 200, 18.0, **kw)
+    two = unicycle_campaign_chunked(CMDS, TIMES, 0.2, EPS, 200, 18.0, scheduler=addr, **kw)
+    assert np.array_equal(one.x, two.x) and np.array_equal(one.theta, two.theta)
 
 
 def test_worker_exception_is_raised_here(client: Any) -> None:

@@ -8,6 +8,7 @@ merged in chunk order — so a run on N workers returns exactly what one process
   (``workers=N``, 127.0.0.1 only, no dashboard) or on an existing scheduler (``scheduler=ADDR``).
 * :func:`cluster` — the same choice as a context manager yielding a reusable ``Client``.
 * :func:`seed_ranges`, :func:`chunk_seeds` — deterministic chunking of seeds.
+* :func:`probe` — a no-op task (per-task overhead, out-of-order completion).
 * :func:`worst` — the worst result in chunk order (ties: the first), for region certificates.
 * :func:`map_seed_ranges` — a per-seed campaign ``fn(range) -> list`` in seed order.
 * :func:`simulate_many_chunked`, :func:`unicycle_campaign_chunked` — the simulator's campaigns.
@@ -22,7 +23,7 @@ from roscert.distributed._campaign import (
     unicycle_campaign_chunked,
 )
 from roscert.distributed._cli import add_cluster_arguments, cluster_target
-from roscert.distributed._run import ProgressHook, cluster, run_chunks, seed_ranges, worst
+from roscert.distributed._run import ProgressHook, cluster, probe, run_chunks, seed_ranges, worst
 
 __all__ = [
     "DEFAULT_CHUNK",
@@ -32,6 +33,7 @@ __all__ = [
     "cluster",
     "cluster_target",
     "map_seed_ranges",
+    "probe",
     "run_chunks",
     "seed_ranges",
     "simulate_many_chunked",

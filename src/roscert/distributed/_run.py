@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib
+import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
@@ -17,6 +18,7 @@ from roscert.errors import InputError
 
 C = TypeVar("C")
 R = TypeVar("R")
+T = TypeVar("T")
 
 ProgressHook = Callable[[int], None]
 """Called with the index (in ``chunks``) of each chunk as it finishes (for a progress bar)."""
@@ -122,6 +124,16 @@ def _on_client(client: Any, fn: Callable[[C], R], chunks: Sequence[C],
     finally:
         client.cancel(futures)
     return results
+
+
+def probe(chunk: tuple[T, float]) -> T:
+    """A do-nothing task: ``probe((value, seconds))`` sleeps ``seconds`` and returns ``value``.
+    Used to measure Dask's per-task overhead (``benchmarks/distributed.py``) and to make chunks
+    finish out of order (tests)."""
+    value, seconds = chunk
+    if seconds > 0:
+        time.sleep(seconds)
+    return value
 
 
 def seed_ranges(first: int, n: int, size: int) -> list[range]:
