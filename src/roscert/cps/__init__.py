@@ -1,6 +1,7 @@
 """A cyber-physical system: locations → agents, topics, the network model and the physical
 model, validated at build time; ``CPS.check(execution)`` runs every checker (spec §1.8)."""
 
+from roscert.cps._emission import SendWindow, SensorEmission, ZoneAlert
 from roscert.cps._parts import (
     Agent,
     DelayBounds,
@@ -24,4 +25,7 @@ __all__ = [
     "ExternalSend",
     "NetworkModel",
     "PhysicalModel",
+    "SendWindow",
+    "SensorEmission",
+    "ZoneAlert",
 ]

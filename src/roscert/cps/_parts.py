@@ -9,6 +9,7 @@ from fractions import Fraction
 from typing import Any, Protocol, runtime_checkable
 
 from roscert.agents import DeviceSpec, QInterval, SoftwareAgent
+from roscert.cps._emission import SensorEmission
 from roscert.errors import SpecError
 from roscert.loe import Event, Loc, Message, Topic, Violation
 
@@ -32,17 +33,29 @@ class DeviceAgent:
     the ``view`` (``DeviceView``: physics → what the spec reads, e.g. ``{"linear": ic.lin_vel,
     "angular": ic.omega}``), the topics it ``subscribes``/``publishes``, and ``drives``: which
     signal of the physical model each actuated signal of the spec's envelope is (e.g.
-    ``{"linear": "lin_vel", "angular": "omega"}``), used by the simulator's plants."""
+    ``{"linear": "lin_vel", "angular": "omega"}``), used by the simulator's plants.
+
+    A device that publishes (a sensor) needs an ``emission`` model (a :class:`SensorEmission`,
+    e.g. :class:`ZoneAlert` for the train's ``ProximitySensor``) for the simulator to generate its
+    sends; the spec may instead implement ``next_send`` itself."""
 
     spec: DeviceSpec
     subscribes: tuple[Topic, ...] = ()
     publishes: tuple[Topic, ...] = ()
     view: Callable[[Any], Any] = _identity
     drives: Mapping[str, str] = field(default_factory=dict)
+    emission: SensorEmission | None = None
 
     def check(self, physics: Any, local_events: Sequence[Event]) -> list[Violation]:
         """The device spec on one run: ``spec.check(view(physics), local_events)``."""
         return self.spec.check(self.view(physics), local_events)
+
+    def emission_model(self) -> SensorEmission | None:
+        """How this device sends (for the simulator): ``emission`` if given, else the spec
+        itself when it implements :class:`SensorEmission` (``next_send``), else ``None``."""
+        if self.emission is not None:
+            return self.emission
+        return self.spec if isinstance(self.spec, SensorEmission) else None
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ exact and ``θ' = ω`` can be checked by comparing polynomials, not samples.
 from __future__ import annotations
 
 import bisect
+import math
 from collections.abc import Iterable, Sequence
 from fractions import Fraction
 from typing import Any
@@ -21,6 +22,7 @@ from flint import arb
 from roscert.errors import InputError
 
 Q = Fraction
+_DEFAULT_TOL = Q(1, 2**20)   # seconds: brackets of irrational crossing times
 
 
 def _q(value: Any, name: str) -> Fraction:
@@ -321,6 +323,41 @@ class PiecewisePolynomial:
                     vals.append(_horner(cs, v - k))
         return min(vals), max(vals)
 
+    def first_at_most(self, start: Fraction | int, level: Fraction | int,
+                      tolerance: Fraction | int = _DEFAULT_TOL
+                      ) -> tuple[Fraction, Fraction] | None:
+        """A rational bracket ``(a, b)`` with ``a ≤ t* ≤ b`` and ``b − a ≤ tolerance`` (seconds)
+        of ``t* = min {t ≥ start : f(t) ≤ level}``, or ``None`` if ``f > level`` on all of
+        ``[start, ∞)``. Exact (``a == b``) on linear pieces and at rational roots; for degree ≤ 2
+        (a quadratic crossing is bracketed with integer square roots, no floats)."""
+        sq, lq, tol = _q(start, "start"), _q(level, "level"), _q(tolerance, "tolerance")
+        if sq < 0 or tol <= 0:
+            raise InputError(f"need start >= 0 and tolerance > 0, got {sq}, {tol}",
+                             field="start/tolerance", allowed="start >= 0, tolerance > 0")
+        if self.degree > 2:
+            raise InputError(f"first_at_most is exact only for degree <= 2, signal has degree "
+                             f"{self.degree}", field="signal", allowed="degree <= 2")
+        i = self.piece_index(sq)
+        s = sq
+        while True:
+            cs = self.coeffs[i]
+            k = self.knots[i]
+            end = self.piece_end(i)
+            if _horner(cs, s - k) <= lq:
+                return s, s
+            root = _first_root_below(cs, s - k, None if end is None else end - k, lq, tol)
+            if root is not None:
+                return root[0] + k, root[1] + k
+            if end is None:
+                return None
+            i, s = i + 1, end
+
+    def first_at_least(self, start: Fraction | int, level: Fraction | int,
+                       tolerance: Fraction | int = _DEFAULT_TOL
+                       ) -> tuple[Fraction, Fraction] | None:
+        """As :meth:`first_at_most` for ``min {t ≥ start : f(t) ≥ level}``."""
+        return self.scale(-1).first_at_most(start, -_q(level, "level"), tolerance)
+
     def _linear_only(self, what: str) -> None:
         if self.degree > 1:
             raise InputError(f"{what} is decided exactly for piecewise-linear signals; this one "
@@ -392,3 +429,53 @@ def breakpoints_between(signals: Iterable[PiecewisePolynomial], a: Fraction, b: 
     for f in signals:
         pts.update(k for k in f.knots if a < k < b)
     return sorted(pts)
+
+
+def _isqrt_bracket(x: Fraction, tol: Fraction) -> tuple[Fraction, Fraction]:
+    """Rationals ``lo ≤ √x ≤ hi`` with ``hi − lo ≤ tol`` (``x ≥ 0``; exact when ``x`` is a square)."""
+    n, d = x.numerator, x.denominator
+    rn, rd = math.isqrt(n), math.isqrt(d)
+    if rn * rn == n and rd * rd == d:
+        r = Q(rn, rd)
+        return r, r
+    # √(n/d) = √(n·d)/d; scale by 2^m until one unit of the last place is within tol
+    m = 0
+    while Q(1, d << m) > tol:
+        m += 1
+    root = math.isqrt((n * d) << (2 * m))
+    return Q(root, d << m), Q(root + 1, d << m)
+
+
+def _first_root_below(cs: Sequence[Fraction], s: Fraction, e: Fraction | None, level: Fraction,
+                      tol: Fraction) -> tuple[Fraction, Fraction] | None:
+    """For ``p(s) > level`` (``p`` of degree ≤ 2 in the local variable): a bracket of the first
+    ``x ∈ (s, e)`` (``e`` excluded: the next piece decides there; ``None`` = ∞) with
+    ``p(x) ≤ level``, or ``None``."""
+    c0 = cs[0] - level
+    c1 = cs[1] if len(cs) > 1 else Q(0)
+    c2 = cs[2] if len(cs) > 2 else Q(0)
+    if c2 == 0:
+        if c1 >= 0:
+            return None
+        x = -c0 / c1
+        return (x, x) if e is None or x < e else None
+    disc = c1 * c1 - 4 * c2 * c0
+    if disc < 0:
+        return None  # p − level keeps the sign of p(s) − level > 0
+    v = -c1 / (2 * c2)   # the vertex
+    if e is None:
+        if c2 > 0 and s >= v:
+            return None  # convex and already rising: never comes down again
+    else:
+        # an entry before e exists iff min over [s, e] is < 0, or = 0 somewhere other than e
+        pe = _horner((c0, c1, c2), e)
+        pv = _horner((c0, c1, c2), v) if s < v < e else None
+        m = pe if pv is None else min(pe, pv)
+        if m > 0 or (m == 0 and (pv is None or pv > 0)):
+            return None
+    # The entry into {p ≤ level} is x = (−c1 − √disc)/(2 c2) in both cases (the smaller root of
+    # a convex p, the larger of a concave one); it is monotone in √disc.
+    lo_r, hi_r = _isqrt_bracket(disc, tol * 2 * abs(c2))
+    x1, x2 = (-c1 - hi_r) / (2 * c2), (-c1 - lo_r) / (2 * c2)
+    a, b = min(x1, x2), max(x1, x2)
+    return max(a, s), b if e is None else min(b, e)

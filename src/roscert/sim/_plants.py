@@ -10,7 +10,7 @@ anywhere inside each command's ``changesTo`` envelope. A :class:`Plant` picks on
 * ``adversarial`` — extremes only (bang-bang velocities at ``v ± ε``, the transition as early or
   as late as ``reacTime`` allows, delays and jitter at their bounds), pushed in the direction an
   :class:`Objective` names; choices it does not name are random corners (seeded), so repeated
-  runs sample the corners of the envelope, and :func:`roscert.sim.adversarial_search` climbs them.
+  runs sample the corners of the envelope, and :func:`roscert.sim.search_extreme` climbs them.
 
 Every plant returns signals continuous in time (``TContR``): an "instant" switch is a ramp of
 duration ``reacTime / jump_resolution``.
@@ -51,12 +51,13 @@ class Plant(Protocol):
         ...
 
 
-def _interior(lo: Fraction, hi: Fraction, lo_open: bool, hi_open: bool, res: int
-              ) -> tuple[Fraction, Fraction]:
-    """The closed sub-interval of grid points ``lo + k(hi−lo)/res`` that the (half-)open interval
-    contains."""
-    step = (hi - lo) / res
-    return (lo + step if lo_open else lo, hi - step if hi_open else hi)
+def _at(lo: Fraction, hi: Fraction, num: int, den: int) -> Fraction:
+    """``lo + (hi − lo)·num/den`` exactly, normalised once (the plants' hot path: no
+    intermediate Fractions)."""
+    a, b = lo.numerator, lo.denominator
+    c, d = hi.numerator, hi.denominator
+    ad = a * d
+    return Fraction(ad * den + (c * b - ad) * num, b * d * den)
 
 
 def _ramp(points: list[tuple[Fraction, Fraction]]) -> PiecewisePolynomial:
@@ -85,11 +86,16 @@ class NominalPlant:
 
     name: str = "nominal"
 
+    @property
+    def time_grid(self) -> int:
+        """Chosen times are on the grid ``1/(2·den)`` of the interval ends (midpoints)."""
+        return 2
+
     def choose_time(self, kind: str, key: DecisionKey, lo: Fraction, hi: Fraction,
                     lo_open: bool = False, hi_open: bool = False) -> Fraction:
         if kind == "jitter":
             return Q(0) if lo <= 0 <= hi else (lo if lo > 0 else hi)
-        return (lo + hi) / 2
+        return _at(lo, hi, 1, 2)
 
     def actuate(self, key: DecisionKey, signal: str, phase: EnvelopePhase, before: Fraction
                 ) -> PiecewisePolynomial:
@@ -121,13 +127,24 @@ class RandomPlant:
                              field="resolution", allowed="integer >= 2")
         self.rng = random.Random(self.seed)
 
+    @property
+    def time_grid(self) -> int:
+        """Chosen times are on the grid ``1/(resolution²·den)`` of the interval ends."""
+        return self.resolution * self.resolution
+
     def _uniform(self, lo: Fraction, hi: Fraction) -> Fraction:
-        return lo + (hi - lo) * Q(self.rng.randint(0, self.resolution), self.resolution)
+        return _at(lo, hi, self.rng.randint(0, self.resolution), self.resolution)
 
     def choose_time(self, kind: str, key: DecisionKey, lo: Fraction, hi: Fraction,
                     lo_open: bool = False, hi_open: bool = False) -> Fraction:
-        a, b = _interior(lo, hi, lo_open, hi_open, self.resolution)
-        return self._uniform(a, b)
+        # uniform on res + 1 grid points of [lo + o₁·w/res, hi − o₂·w/res] (an open end is kept one
+        # step off): lo + w·(o₁·res + (res − o₁ − o₂)·k)/res²
+        res = self.resolution
+        k = self.rng.randint(0, res)
+        o1, o2 = int(lo_open), int(hi_open)
+        if not (o1 or o2):
+            return _at(lo, hi, k, res)
+        return _at(lo, hi, o1 * res + (res - o1 - o2) * k, res * res)
 
     def actuate(self, key: DecisionKey, signal: str, phase: EnvelopePhase, before: Fraction
                 ) -> PiecewisePolynomial:
@@ -197,8 +214,14 @@ class AdversarialPlant:
                              field="resolution", allowed="resolution >= 2, jump_resolution >= 1")
         self.rng = random.Random(self.seed)
 
+    @property
+    def time_grid(self) -> int:
+        """Chosen times are interval ends or one ``1/resolution`` step inside an open end."""
+        return self.resolution
+
     def _sign(self, key: DecisionKey, preferred: int) -> int:
-        d = self.objective.overrides.get(key, preferred)
+        d = self.objective.overrides.get(key, preferred) if self.objective.overrides else \
+            preferred
         if d == 0:
             d = self.rng.choice((-1, 1))
         self.decisions[key] = d
@@ -206,8 +229,10 @@ class AdversarialPlant:
 
     def choose_time(self, kind: str, key: DecisionKey, lo: Fraction, hi: Fraction,
                     lo_open: bool = False, hi_open: bool = False) -> Fraction:
-        a, b = _interior(lo, hi, lo_open, hi_open, self.resolution)
-        return b if self._sign((kind, *key), self.objective.timing) > 0 else a
+        res = self.resolution
+        if self._sign((kind, *key), self.objective.timing) > 0:
+            return _at(lo, hi, res - 1, res) if hi_open else hi
+        return _at(lo, hi, 1, res) if lo_open else lo
 
     def actuate(self, key: DecisionKey, signal: str, phase: EnvelopePhase, before: Fraction
                 ) -> PiecewisePolynomial:
@@ -221,6 +246,62 @@ class AdversarialPlant:
             # Already past the chosen edge: stay there as long as reacTime allows, then return.
             return _ramp([(tm, before), (tm + r - jump, before), (tm + r, edge)])
         return _ramp([(tm, before), (tm + jump, edge)])
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One time a plant chose: ``kind`` and ``key`` (as :meth:`Plant.choose_time` got them),
+    the ``value`` (seconds) and the admissible interval it was chosen from."""
+
+    kind: str
+    key: DecisionKey
+    value: Fraction
+    lo: Fraction
+    hi: Fraction
+    lo_open: bool
+    hi_open: bool
+
+    def admits(self, t: Fraction) -> bool:
+        above = t > self.lo if self.lo_open else t >= self.lo
+        under = t < self.hi if self.hi_open else t <= self.hi
+        return above and under
+
+
+@dataclass
+class SchedulePlant:
+    """Replays a **schedule** (``(kind, key) → time``) over a ``base`` plant and records every
+    choice it makes (``record``, in order).
+
+    A scheduled time is used when it is admissible in the interval the simulator offers now
+    (earlier changes may have moved it, e.g. a sensor's window); otherwise, and for every
+    unscheduled decision and all signals, the base plant decides. With a deterministic base
+    (``nominal``) a schedule reproduces its run exactly, which is what :func:`roscert.sim.shrink`
+    needs: deleting an entry reverts that choice to the base plant's."""
+
+    base: Plant = field(default_factory=NominalPlant)
+    schedule: Mapping[tuple[str, DecisionKey], Fraction] = field(default_factory=dict)
+    record: dict[tuple[str, DecisionKey], Choice] = field(default_factory=dict)
+    name: str = field(init=False, default="schedule")
+
+    def __post_init__(self) -> None:
+        self.name = f"schedule({self.base.name})"
+
+    @property
+    def time_grid(self) -> int:
+        return int(getattr(self.base, "time_grid", 1))
+
+    def choose_time(self, kind: str, key: DecisionKey, lo: Fraction, hi: Fraction,
+                    lo_open: bool = False, hi_open: bool = False) -> Fraction:
+        t = self.schedule.get((kind, key))
+        c = Choice(kind, key, Q(0), lo, hi, lo_open, hi_open)
+        if t is None or not c.admits(t):
+            t = self.base.choose_time(kind, key, lo, hi, lo_open, hi_open)
+        self.record[(kind, key)] = Choice(kind, key, t, lo, hi, lo_open, hi_open)
+        return t
+
+    def actuate(self, key: DecisionKey, signal: str, phase: EnvelopePhase, before: Fraction
+                ) -> PiecewisePolynomial:
+        return self.base.actuate(key, signal, phase, before)
 
 
 PLANTS: dict[str, type[NominalPlant] | type[RandomPlant] | type[AdversarialPlant]] = {
