@@ -7,6 +7,8 @@ The report renders what it is given and computes no bound (design §2): boxes co
 * :func:`trajectory_png`, :func:`position_time_png` — matplotlib plots (PNG bytes);
 * :func:`write_report` / :func:`render_html` — the self-contained ``index.html`` of a
   certificate (:class:`PageData`), written atomically with ``certificate.json``;
+* :func:`page_from_certificate`, :func:`plot_boxes_from_certificate` — a page and drawable boxes
+  from a certificate JSON object (schemas :data:`SCHEMAS`, ``docs/certificate-format.md``);
 * :func:`polyline_from_execution`, :func:`trajectory_from_path`, :func:`series_from_signal` —
   sample a simulated run (``cps.Execution``), a planar path or a 1-D signal into a polyline;
 * :func:`rows_from_reach`, :func:`plot_boxes_from_reach` — numbers-table rows and drawable boxes
@@ -29,9 +31,11 @@ from roscert.report._adapters import (
     trajectory_from_path,
 )
 from roscert.report._atomic import write_atomic
+from roscert.report._certificates import SCHEMAS, page_from_certificate, plot_boxes_from_certificate
 from roscert.report._model import (
     LABELS,
     REFERENCE_LABEL,
+    UNKNOWN_LABEL,
     CampaignSummary,
     Interval,
     NumberRow,
@@ -40,6 +44,7 @@ from roscert.report._model import (
     PlotBox,
     Polyline,
     Spread,
+    Table,
     normalize_label,
 )
 from roscert.report._page import LABEL_MEANING, render_html, write_report
@@ -50,6 +55,7 @@ __all__ = [
     "LABELS",
     "LABEL_MEANING",
     "REFERENCE_LABEL",
+    "SCHEMAS",
     "CampaignSummary",
     "Interval",
     "NumberRow",
@@ -60,7 +66,11 @@ __all__ = [
     "SampledPlanarPath",
     "SampledSignal",
     "Spread",
+    "Table",
+    "UNKNOWN_LABEL",
     "normalize_label",
+    "page_from_certificate",
+    "plot_boxes_from_certificate",
     "plot_box_from_pose_box",
     "plot_boxes_from_reach",
     "polyline_from_execution",

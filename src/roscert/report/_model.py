@@ -33,11 +33,18 @@ proved in Coq at ``mt3``), evaluated by roscert with outward rounding for compar
 number rows, boxes and compared intervals, never as a page's result."""
 
 
-def normalize_label(label: object, field: str = "label", *, reference: bool = False) -> str:
-    """One of :data:`LABELS` (plus :data:`REFERENCE_LABEL` when ``reference``) from a string or an
-    enum member whose ``value`` is such a string (e.g. a verifier's own label enum); anything else
-    is an :class:`InputError`."""
-    allowed = LABELS + ((REFERENCE_LABEL,) if reference else ())
+UNKNOWN_LABEL = "unknown"
+"""A page's result when nothing was established either way (e.g. a solver answered ``unknown``
+or a budget ran out): the page claims nothing. Allowed as a page's result only."""
+
+
+def normalize_label(label: object, field: str = "label", *, reference: bool = False,
+                    unknown: bool = False) -> str:
+    """One of :data:`LABELS` (plus :data:`REFERENCE_LABEL` when ``reference``, and
+    :data:`UNKNOWN_LABEL` when ``unknown``) from a string or an enum member whose ``value`` is such
+    a string (e.g. a verifier's own label enum); anything else is an :class:`InputError`."""
+    allowed = (LABELS + ((REFERENCE_LABEL,) if reference else ())
+               + ((UNKNOWN_LABEL,) if unknown else ()))
     raw = getattr(label, "value", label)
     if isinstance(raw, str) and raw.strip().lower() in allowed:
         return raw.strip().lower()
@@ -322,16 +329,39 @@ class Picture:
                              allowed="'png' or 'svg'")
 
 
+@dataclass(frozen=True, slots=True)
+class Table:
+    """An extra table for the page (e.g. the program's exact commands): a ``title``, column
+    ``header`` and ``rows`` of cells; exact numbers are shown exactly, everything else as text."""
+
+    title: str
+    header: tuple[str, ...]
+    rows: tuple[tuple[Any, ...], ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "header", tuple(str(h) for h in self.header))
+        rows = tuple(tuple(r) for r in self.rows)
+        for i, r in enumerate(rows):
+            if len(r) != len(self.header):
+                raise InputError(f"table {self.title!r} row {i} has {len(r)} cells",
+                                 field=f"tables[{self.title}].rows[{i}]",
+                                 allowed=f"{len(self.header)} cells, one per header")
+        object.__setattr__(self, "rows", rows)
+
+
 @dataclass(frozen=True)
 class PageData:
     """Everything one certificate page shows (see :func:`roscert.report.write_report`).
 
     * ``title``; ``label`` — the overall result's label; ``property`` — the claim in words;
-    * ``program_name``, ``program_sha256`` — what the certificate is for (hash of source + params);
+    * ``program_name``, ``program_sha256`` — what the certificate is for (sha256 of the program's
+      source; ``None`` when the certificate does not record it, which the page flags), and
+      ``params_sha256`` — of the canonical parameters, when recorded separately;
     * ``params`` — parameter name → value (exact values shown exactly); ``assumptions`` — in words;
     * ``numbers`` — the claimed boxes, each with its instant and its own label;
     * ``versions`` — solver/library name → version; ``seconds`` — time the result took;
     * ``pictures`` — plots (PNG) and sequence diagrams (SVG); ``campaigns`` — campaign summaries;
+    * ``tables`` — further tables (:class:`Table`), e.g. the exact commands or solver answers;
     * ``notes`` — remarks a reader must see (e.g. "the paper's box holds at mt3, not at rest");
     * ``created`` — ISO 8601 time; ``certificate`` — the certificate JSON object, written next to
       the page as ``certificate.json`` and shown in full at the bottom.
@@ -341,7 +371,7 @@ class PageData:
     label: str
     property: str
     program_name: str
-    program_sha256: str
+    program_sha256: str | None
     params: Mapping[str, Any] = field(default_factory=dict)
     assumptions: Sequence[str] = ()
     numbers: Sequence[NumberRow] = ()
@@ -352,15 +382,18 @@ class PageData:
     notes: Sequence[str] = ()
     created: str | None = None
     certificate: Mapping[str, Any] | None = None
+    params_sha256: str | None = None
+    tables: Sequence[Table] = ()
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "label", normalize_label(self.label, "page.label"))
-        sha = self.program_sha256
-        if not (isinstance(sha, str) and len(sha) == 64
-                and all(c in "0123456789abcdef" for c in sha)):
-            raise InputError(f"program_sha256 must be 64 lowercase hex digits, got {sha!r}",
-                             field="program_sha256", allowed="64 hex digits [0-9a-f]")
-        for name in ("numbers", "pictures", "campaigns", "assumptions", "notes"):
+        object.__setattr__(self, "label", normalize_label(self.label, "page.label", unknown=True))
+        for name in ("program_sha256", "params_sha256"):
+            sha = getattr(self, name)
+            if sha is not None and not (isinstance(sha, str) and len(sha) == 64
+                                        and all(c in "0123456789abcdef" for c in sha)):
+                raise InputError(f"{name} must be 64 lowercase hex digits, got {sha!r}",
+                                 field=name, allowed="64 hex digits [0-9a-f], or None")
+        for name in ("numbers", "pictures", "campaigns", "assumptions", "notes", "tables"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
         for i, row in enumerate(self.numbers):
             if not isinstance(row, NumberRow):

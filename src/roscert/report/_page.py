@@ -22,7 +22,7 @@ from typing import Any
 from roscert.errors import InputError
 from roscert.report._atomic import write_atomic
 from roscert.report._format import esc, fmt_exact, fmt_interval, fmt_number, fmt_value, to_exact
-from roscert.report._model import CampaignSummary, NumberRow, PageData, Picture
+from roscert.report._model import CampaignSummary, NumberRow, PageData, Picture, Table
 
 LABEL_MEANING: dict[str, str] = {
     "proved": "established for all behaviours allowed by the stated specs (exact rationals, "
@@ -31,11 +31,14 @@ LABEL_MEANING: dict[str, str] = {
     "tested": "a campaign of sampled or adversarial runs found no violation",
     "refuted": "a run that satisfies the specs and breaks the property was found",
     "vacuous": "the assumptions admit no execution, so the claim holds trivially and says nothing",
+    "unknown": "nothing was established either way (a solver answered unknown or a budget ran "
+               "out); this page claims nothing",
     "paper": "cited, not a roscert claim: the paper's closed-form bound (spec §2.5, proved in Coq "
              "at mt3 under its hypotheses), evaluated by roscert with outward rounding",
 }
 _BADGE_TEXT = {"proved": "✔ PROVED", "checked": "✓ CHECKED", "tested": "≈ TESTED",
-               "refuted": "✗ REFUTED", "vacuous": "∅ VACUOUS", "paper": "§ PAPER (cited)"}
+               "refuted": "✗ REFUTED", "vacuous": "∅ VACUOUS", "paper": "§ PAPER (cited)",
+               "unknown": "? UNKNOWN"}
 
 _CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,"DejaVu Sans",sans-serif;margin:0;
@@ -54,6 +57,7 @@ th{background:#f0f0f0}code,.mono{font-family:"DejaVu Sans Mono",Menlo,Consolas,m
 .badge-refuted{background:#b71c1c;color:#fff;border:2px solid #b71c1c}
 .badge-vacuous{background:repeating-linear-gradient(45deg,#eee,#eee 4px,#ccc 4px,#ccc 8px);
  color:#424242;border:2px dotted #616161}
+.badge-unknown{background:#fff;color:#212121;border:2px dashed #212121}
 .badge-paper{background:#fff;color:#455a64;border:2px double #78909c;font-weight:600}
 .big{font-size:1.15em;padding:4px 14px}
 .meaning{color:#555;margin:4px 0 0}
@@ -63,6 +67,8 @@ figcaption{color:#444;font-size:.92em;margin-top:4px}
 img{max-width:100%;height:auto}
 pre{background:#f5f5f5;border:1px solid #ddd;padding:8px;overflow-x:auto;font-size:.85em}
 .exact{color:#777;font-size:.85em}
+.missing{color:#b71c1c}
+h3{font-size:1.02em;margin:16px 0 4px}
 """
 
 
@@ -222,6 +228,23 @@ def _certificate_text(cert: Mapping[str, Any]) -> str:
                          allowed="JSON values (exact numbers as 'p/q' strings)") from exc
 
 
+def _sha_row(name: str, sha: str | None) -> str:
+    if sha is None:
+        return (f"<tr><th>{esc(name)}</th><td><b class='missing'>not recorded</b> — this "
+                "certificate cannot be matched to a program; a changed program would go "
+                "unnoticed</td></tr>")
+    return f"<tr><th>{esc(name)}</th><td class='mono'>{esc(sha)}</td></tr>"
+
+
+def _table(t: Table) -> str:
+    out = [f"<h3>{esc(t.title)}</h3><table><tr>"
+           + "".join(f"<th>{esc(h)}</th>" for h in t.header) + "</tr>"]
+    out += ["<tr>" + "".join(f"<td>{_value_cell(c)}</td>" for c in row) + "</tr>"
+            for row in t.rows]
+    out.append("</table>")
+    return "\n".join(out)
+
+
 def render_html(page: PageData) -> str:
     """The page as one HTML document (``str``); see :func:`write_report`."""
     created = page.created or _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
@@ -239,8 +262,8 @@ def render_html(page: PageData) -> str:
         f"<p>{esc(page.property)}</p>",
         "<h2>Program</h2><table>",
         f"<tr><th>name</th><td>{esc(page.program_name)}</td></tr>",
-        f"<tr><th>sha256 (source + parameters)</th><td class='mono'>{esc(page.program_sha256)}"
-        "</td></tr>",
+        _sha_row("program sha256", page.program_sha256),
+        *([_sha_row("parameters sha256", page.params_sha256)] if page.params_sha256 else []),
         f"<tr><th>created</th><td>{esc(created)}</td></tr>",
         f"<tr><th>time taken</th><td>{esc(seconds)}</td></tr>",
         "</table>",
@@ -265,6 +288,9 @@ def render_html(page: PageData) -> str:
         h.append("<ul>" + "".join(f"<li>{esc(a)}</li>" for a in page.assumptions) + "</ul>")
     else:
         h.append("<p>none stated</p>")
+    if page.tables:
+        h.append("<h2>Details</h2>")
+        h += [_table(t) for t in page.tables]
     if page.campaigns:
         h.append("<h2>Campaigns</h2>")
         h += [_campaign_table(c) for c in page.campaigns]

@@ -78,11 +78,15 @@ def _box_colour(box: PlotBox, index: int) -> str:
     return _INSTANT_COLOURS.get(box.instant, _OTHER_COLOURS[index % len(_OTHER_COLOURS)])
 
 
+_INSTANT_STYLE = {"rest": ("-", 2.2), "mt3": ("-.", 1.4)}
+
+
 def _box_legend(box: PlotBox) -> str:
     frame = "target frame X′,Y′" if box.frame == "target" else "world x,y"
-    who = f", {box.source}" if box.source else ""
+    who = f"; {box.source}" if box.source else ""
     name = box.name or "box"
-    return _mpl(f"{name} — {box.label}, at {box.instant} ({frame}{who})")
+    when = "" if box.instant in name else f" at {box.instant}"
+    return _mpl(f"{name}{when} [{box.label}] ({frame}{who})")
 
 
 def _draw_boxes(ax: Any, boxes: Sequence[PlotBox], paper_box: PlotBox | None,
@@ -96,8 +100,10 @@ def _draw_boxes(ax: Any, boxes: Sequence[PlotBox], paper_box: PlotBox | None,
         colour = _box_colour(box, i)
         ax.add_patch(Polygon(c, closed=True, facecolor=colour, alpha=0.14, zorder=7,
                              edgecolor="none"))
-        ax.add_patch(Polygon(c, closed=True, fill=False, edgecolor=colour, lw=1.6, zorder=8,
-                             label=_box_legend(box) if legend else "_nolegend_"))
+        # rest and mt3 boxes nearly coincide: distinct line styles keep both visible
+        ls, lw = _INSTANT_STYLE.get(box.instant, (":", 1.6))
+        ax.add_patch(Polygon(c, closed=True, fill=False, edgecolor=colour, lw=lw, ls=ls,
+                             zorder=8, label=_box_legend(box) if legend else "_nolegend_"))
     if paper_box is not None:
         c = paper_box.corners()
         corners_all += c
