@@ -95,6 +95,12 @@ def test_page_shows_label_sha_params_numbers_versions() -> None:
     assert "<svg" in html and "a &lt; b" in html and "rdf:RDF" not in html
 
 
+def test_creation_time_is_the_certificates_or_flagged_missing() -> None:
+    assert "2026-12-14T00:00:00+00:00" in render_html(page())
+    html = render_html(page(created=None))
+    assert "not recorded</span> (page rendered" in html
+
+
 @pytest.mark.parametrize("label", LABELS)
 def test_each_label_has_a_distinct_badge(label: str) -> None:
     html = render_html(page(label=label))

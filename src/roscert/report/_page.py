@@ -247,7 +247,10 @@ def _table(t: Table) -> str:
 
 def render_html(page: PageData) -> str:
     """The page as one HTML document (``str``); see :func:`write_report`."""
-    created = page.created or _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+    rendered = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+    # the certificate's own time if it records one; the render time is never passed off as it
+    created = (esc(page.created) if page.created
+               else f"<span class='missing'>not recorded</span> (page rendered {esc(rendered)})")
     seconds = f"{float(page.seconds):.3g} s" if page.seconds is not None else "—"
     h: list[str] = [
         "<!DOCTYPE html>",
@@ -264,7 +267,7 @@ def render_html(page: PageData) -> str:
         f"<tr><th>name</th><td>{esc(page.program_name)}</td></tr>",
         _sha_row("program sha256", page.program_sha256),
         *([_sha_row("parameters sha256", page.params_sha256)] if page.params_sha256 else []),
-        f"<tr><th>created</th><td>{esc(created)}</td></tr>",
+        f"<tr><th>created</th><td>{created}</td></tr>",
         f"<tr><th>time taken</th><td>{esc(seconds)}</td></tr>",
         "</table>",
     ]
