@@ -3,8 +3,9 @@
 These talk plain Cyclone DDS with ROS 2's default QoS (reliable, keep-last 10, volatile unless
 ``--latched``), not roscert's runner, so they stand in for a foreign ROS 2 node: a goal sender
 (the paper's ``ExternalAgent``), a listener for ``cmd_vel``. Messages are JSON objects with the
-ROS field names (``{"linear": {"x": 0.1}, "angular": {"z": 0.5}}``); ``echo`` prints one JSON
-object per line. Both refuse to run unless Cyclone DDS is configured for loopback only; when
+ROS field names (``{"linear": {"x": 0.1}, "angular": {"z": 0.5}}``); ``echo`` prints ``ready``
+once its reader exists (a publisher started after that line is matched), then one JSON object
+per message. Both refuse to run unless Cyclone DDS is configured for loopback only; when
 ``CYCLONEDDS_URI`` is unset they install roscert's loopback configuration first.
 """
 
@@ -42,7 +43,8 @@ def register(subparsers: Any) -> None:
                      help="wait for N matched readers before the first message (default 1)")
     pub.set_defaults(func=_pub)
 
-    echo = sub.add_parser("echo", parents=[common], help="print received messages as JSON lines")
+    echo = sub.add_parser("echo", parents=[common],
+                          help="print 'ready', then each received message as a JSON line")
     echo.add_argument("--count", type=int, default=1, help="stop after this many (default 1)")
     echo.set_defaults(func=_echo)
 
