@@ -8,6 +8,8 @@ import pytest
 
 from roscert.errors import InputError
 from roscert.report import (
+    Interval,
+    campaign_from_extremes,
     page_from_certificate,
     plot_boxes_from_certificate,
     render_html,
@@ -136,3 +138,29 @@ def test_bad_certificates_name_the_field(tmp_path: Path) -> None:
     # the certificate is written verbatim next to the page
     path = write_report(tmp_path, page_from_certificate(ICREATE))
     assert json.loads((path.parent / "certificate.json").read_text()) == ICREATE
+
+
+def test_campaign_summary_against_the_proved_box() -> None:
+    camp = campaign_from_extremes(ICREATE, {"xp": (1.40, 1.43), "yp": (-0.2, 0.2)}, runs=64,
+                                  plant="adversarial (bang-bang)")
+    assert camp.label == "tested" and camp.runs == 64
+    xp, yp = camp.spreads
+    assert xp.proved == Interval(F(69, 50), F(29, 20)) and xp.proved_label == "proved"
+    assert xp.tightness == pytest.approx((1.45 - 1.38) / 0.03)
+    assert yp.tightness == pytest.approx(0.5 / 0.4)
+    html = render_html(page_from_certificate(ICREATE, campaigns=[camp]))
+    assert "X&#x27; at rest" in html and "2.333" in html
+    with pytest.raises(InputError, match="instant"):
+        campaign_from_extremes(ICREATE, {}, runs=1, plant="p", instant="mt9")
+    with pytest.raises(InputError, match="extremes.q"):
+        campaign_from_extremes(ICREATE, {"q": (0, 1)}, runs=1, plant="p")
+
+
+def test_the_train_emitters_json_renders() -> None:
+    from roscert.robots.train import TrainParams, certify
+
+    data = certify(TrainParams(), campaign_runs=0, cross_check=False).to_json()
+    page = page_from_certificate(json.loads(json.dumps(data)))  # as read back from a file
+    assert page.label == data["verdict"]
+    assert any(r.label == data["reachability"]["label"] for r in page.numbers)
+    assert "TrainSafe" in render_html(page)

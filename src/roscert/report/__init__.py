@@ -31,7 +31,12 @@ from roscert.report._adapters import (
     trajectory_from_path,
 )
 from roscert.report._atomic import write_atomic
-from roscert.report._certificates import SCHEMAS, page_from_certificate, plot_boxes_from_certificate
+from roscert.report._certificates import (
+    SCHEMAS,
+    campaign_from_extremes,
+    page_from_certificate,
+    plot_boxes_from_certificate,
+)
 from roscert.report._model import (
     LABELS,
     REFERENCE_LABEL,
@@ -68,6 +73,7 @@ __all__ = [
     "Spread",
     "Table",
     "UNKNOWN_LABEL",
+    "campaign_from_extremes",
     "normalize_label",
     "page_from_certificate",
     "plot_boxes_from_certificate",

@@ -291,3 +291,34 @@ def page_from_certificate(data: Mapping[str, Any], *, pictures: Sequence[Picture
         return _train_page(data, pictures, campaigns, notes)
     raise InputError(f"unknown certificate schema {schema!r}", field="schema",
                      allowed=", ".join(SCHEMAS))
+
+
+def campaign_from_extremes(data: Mapping[str, Any], extremes: Mapping[str, Any], *, runs: int,
+                           plant: str, instant: str = "rest", violations: int = 0,
+                           seed: int | None = None) -> CampaignSummary:
+    """A campaign summary comparing a campaign's observed extremes with an iCreate certificate's
+    box at ``instant`` (``"rest"`` → ``final_box``, ``"mt3"`` → ``mt3_box``).
+
+    ``extremes`` maps coordinate (``x``, ``y``, ``theta``, ``xp``, ``yp``, ``phi``) → ``(min, max)``
+    observed (floats are fine), e.g. ``AdversaryResult.extremes[instant]`` of
+    ``roscert.robots.icreate``. Per coordinate the tightness is proved width / observed width
+    (a display ratio, ≥ 1 when both are right; nothing is bounded here)."""
+    key = {"rest": "final_box", "mt3": "mt3_box"}.get(instant)
+    if key is None:
+        raise InputError(f"instant must be 'rest' or 'mt3', got {instant!r}", field="instant",
+                         allowed="'rest' or 'mt3'")
+    box = _get(data, key, "")
+    exact = _get(box, "exact", f"{key}.")
+    label = str(_get(data, "label", ""))
+    spreads = []
+    for c, (lo, hi) in extremes.items():
+        if c not in exact:
+            raise InputError(f"coordinate {c!r} is not in the certificate's {key}",
+                             field=f"extremes.{c}", allowed=", ".join(exact))
+        observed = Interval(lo, hi)
+        proved = _iv(exact[c], f"{key}.exact.{c}")
+        width = float(hi) - float(lo)
+        ratio = float(proved.hi - proved.lo) / width if width > 0 else None  # type: ignore[operator]
+        spreads.append(Spread(f"{_COORD.get(c, c)} at {instant}", observed, proved, ratio,
+                              proved_label=label))
+    return CampaignSummary(runs, plant, tuple(spreads), violations=violations, seed=seed)
