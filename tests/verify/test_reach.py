@@ -69,3 +69,22 @@ def test_receive_intervals_follow_swsemantics() -> None:
     assert ivs[1] == QInterval(Q(41, 20) + Q(1, 100), Q(43, 20) + Q(3, 100))
     # a send is never before the receive that caused it, a delivery never instantaneous
     assert receive_intervals([Q(0)], Q(0), Q(1), Q(-1), Q(1))[0].lo == 0
+
+
+def test_command_arriving_during_the_previous_reaction() -> None:
+    # v: command 1 m/s at t=0, then 2 m/s at t=1/2 (before the first is surely obeyed, R = 1),
+    # then stop at 3. The signal may stay at 0 until 3/2 (between f(1/2) = 0 and 2), so the
+    # least distance is 2·(3 − 3/2) = 3 — an exact admissible run realises it.
+    from roscert.physics import ICreate, PiecewisePolynomial
+
+    s = UnicycleSchedule((_cmd(Q(0), Q(1), Q(0)), _cmd(Q(1, 2), Q(2), Q(0)),
+                          _cmd(Q(3), Q(0), Q(0))), Q(1))
+    box = prove_reach(s).claim.boxes["rest"]
+    d = Q(1, 10**6)
+    v = PiecewisePolynomial.piecewise_linear([(Q(0), Q(0)), (Q(3, 2) - d, Q(0)), (Q(3, 2), Q(2)),
+                                              (Q(3), Q(2)), (Q(3) + d, Q(0))])
+    run = ICreate.from_velocities(v, PiecewisePolynomial.constant(0))
+    x, _, _ = run.pose(Q(5))
+    assert box.x.lo <= 3 and 3 - box.x.lo < Q(1, 10**9)
+    assert x.lower() >= float(box.x.lo) - 1e-9 and x.upper() <= float(box.x.hi)
+    assert box.x.hi == Q(15, 2)   # ≤ 1 m/s until 1/2, then ≤ 2 m/s until 3 + R

@@ -1,1 +1,99 @@
-"""roscert.robots.icreate."""
+"""The iRobot Create go-to-point example (ROSCoq ``icreateMoveToLoc``, spec §2), built only from
+roscert's public API.
+
+* Parameters and assumptions: :class:`ICreateParams` (``DEFAULT_PARAMS``), ``motorPrec`` models
+  :class:`AffineMotorPrec`, :class:`TableMotorPrec`.
+* Program: :func:`robot_pure_program` (``robotPureProgam``, generic over the number type),
+  topics :data:`VELOCITY`, :data:`TARGETPOS`, the controller :func:`controller` (pure) and
+  :func:`doubling_controller` (the stateful variant of ``icreateConcrete.v``).
+* Specs and CPS: :func:`hw_agent` (``HwAgent``), :func:`external_agent`, :func:`network_model`,
+  :func:`icreate_cps` (locations ``MOVABLEBASE``, ``SWNODE``, ``EXTERNALCMD``).
+* The paper's bounds: :func:`paper_bounds` → :class:`PaperBounds` / :class:`PaperBox`.
+* Certificates: :func:`certify_target` → :class:`ICreateCertificate` (proved boxes at ``mt3`` and
+  at rest, witness, paper box, JSON); :func:`schedule_for` (the kernel's input for a target).
+* :func:`adversarial_spread` — a float adversarial search inside the same envelopes (a *tested*
+  claim, used to measure tightness).
+"""
+
+from roscert.robots.icreate._adversary import AdversaryResult, adversarial_spread
+from roscert.robots.icreate._bounds import PaperBounds, PaperBox, paper_bounds
+from roscert.robots.icreate._certify import (
+    EVENTS,
+    ICreateCertificate,
+    WitnessProvider,
+    certify_target,
+    params_json,
+    params_sha256,
+    program_sha256,
+    schedule_for,
+    sim_witness,
+)
+from roscert.robots.icreate._params import (
+    DEFAULT_PARAMS,
+    AffineMotorPrec,
+    ICreateParams,
+    MotorPrec,
+    TableMotorPrec,
+    default_motor_prec,
+)
+from roscert.robots.icreate._program import (
+    TARGETPOS,
+    VELOCITY,
+    DoublingDelayHandler,
+    GoToPoint,
+    controller,
+    controller_handler,
+    doubling_controller,
+    robot_pure_program,
+)
+from roscert.robots.icreate._specs import (
+    EXTERNALCMD,
+    MOVABLEBASE,
+    SWNODE,
+    delivery_bounds,
+    external_agent,
+    hw_agent,
+    hw_device,
+    icreate_cps,
+    network_model,
+)
+
+__all__ = [
+    "DEFAULT_PARAMS",
+    "EVENTS",
+    "EXTERNALCMD",
+    "MOVABLEBASE",
+    "SWNODE",
+    "TARGETPOS",
+    "VELOCITY",
+    "AdversaryResult",
+    "AffineMotorPrec",
+    "DoublingDelayHandler",
+    "GoToPoint",
+    "ICreateCertificate",
+    "ICreateParams",
+    "MotorPrec",
+    "PaperBounds",
+    "PaperBox",
+    "TableMotorPrec",
+    "WitnessProvider",
+    "adversarial_spread",
+    "certify_target",
+    "controller",
+    "controller_handler",
+    "default_motor_prec",
+    "delivery_bounds",
+    "doubling_controller",
+    "external_agent",
+    "hw_agent",
+    "hw_device",
+    "icreate_cps",
+    "network_model",
+    "paper_bounds",
+    "params_json",
+    "params_sha256",
+    "program_sha256",
+    "robot_pure_program",
+    "schedule_for",
+    "sim_witness",
+]

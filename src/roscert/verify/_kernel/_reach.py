@@ -551,7 +551,7 @@ class _Integrator:
 
 
 def prove_reach(schedule: UnicycleSchedule, *, events: Mapping[str, int] | None = None,
-                rest: bool = True, tolerance: Fraction = Fraction(1, 10**5),
+                rest: bool = True, tolerance: Fraction = Fraction(1, 10**4),
                 budget: int = 20000, prec: int = 96) -> Proved[UnicycleReach]:
     """Prove boxes for the unicycle's pose under ``schedule``.
 

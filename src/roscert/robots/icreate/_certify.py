@@ -1,0 +1,266 @@
+"""Certify one target: run the program exactly, prove the pose boxes with the verifier's kernel,
+attach a witness execution, compare with the paper's box (design §3, §3a).
+
+Review note (trusted base): this module is the iCreate instantiation of the kernel — it maps the
+parameters to the kernel's inputs (the program's actual commands, ``motorPrec`` of each command,
+``reacTime``, the ``SwSemantics``/``accDelDelay`` timing numbers). A mistake here would prove a
+box for the wrong specs, so it is listed in ``docs/trusted-base.md`` and kept to that mapping.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, fields
+from fractions import Fraction
+from typing import Any
+
+from roscert.agents import QInterval
+from roscert.errors import InputError
+from roscert.geometry import Cart2D, Polar2D
+from roscert.robots.icreate import _program
+from roscert.robots.icreate._bounds import PaperBounds, PaperBox, paper_bounds
+from roscert.robots.icreate._params import AffineMotorPrec, ICreateParams, TableMotorPrec
+from roscert.robots.icreate._program import robot_pure_program
+from roscert.robots.icreate._specs import MOVABLEBASE, icreate_cps
+from roscert.verify import (
+    PoseBox,
+    Proved,
+    UnicycleReach,
+    UnicycleSchedule,
+    VelocityCommand,
+    Witness,
+    interval_json,
+    prove_reach,
+    q_str,
+    receive_intervals,
+)
+
+Q = Fraction
+
+SCHEMA = "roscert.icreate-certificate/1"
+
+WitnessProvider = Callable[[Cart2D[Fraction], ICreateParams], Witness | None]
+"""Produces a witness execution for a target (``None``: none could be found → ``vacuous``)."""
+
+EVENTS = {"mt1": 1, "mt2": 2, "mt3": 3}
+"""Instants named as in the paper: ``mt_n`` = the robot's receipt of command ``n``."""
+
+
+def _sha256_file(module: Any) -> str:
+    return hashlib.sha256(inspect.getsource(module).encode("utf-8")).hexdigest()
+
+
+def program_sha256() -> str:
+    """sha256 of the robot program's source file (``roscert/robots/icreate/_program.py``)."""
+    return _sha256_file(_program)
+
+
+def params_json(params: ICreateParams) -> dict[str, Any]:
+    """The parameters as JSON (exact rationals as ``"p/q"``); ``motor_prec`` as its defining
+    coefficients or table."""
+    out: dict[str, Any] = {}
+    for f in fields(params):
+        v = getattr(params, f.name)
+        if f.name == "motor_prec":
+            if isinstance(v, AffineMotorPrec):
+                out[f.name] = {"kind": "affine", **{g.name: q_str(getattr(v, g.name))
+                                                    for g in fields(v)}}
+            elif isinstance(v, TableMotorPrec):
+                out[f.name] = {"kind": "table", "table": [
+                    [q_str(k[0]), q_str(k[1]), q_str(e[0]), q_str(e[1])]
+                    for k, e in v.table.items()]}
+            else:
+                out[f.name] = {"kind": "function", "name": getattr(v, "__qualname__", repr(v))}
+        elif isinstance(v, (int, Fraction)):
+            out[f.name] = q_str(v)
+        else:
+            out[f.name] = repr(v)
+    return out
+
+
+def params_sha256(params: ICreateParams) -> str:
+    """sha256 of the canonical JSON of the parameters (a changed parameter voids a certificate)."""
+    import json
+
+    text = json.dumps(params_json(params), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _as_target(target: Any) -> Cart2D[Fraction]:
+    if isinstance(target, Cart2D):
+        xy = (target.x, target.y)
+    elif isinstance(target, tuple) and len(target) == 2:
+        xy = target
+    else:
+        raise InputError(f"target must be a Cart2D or an (x, y) pair, got {target!r}",
+                         field="target", allowed="two exact rationals (metres)")
+    for name, v in zip(("target.x", "target.y"), xy, strict=True):
+        if isinstance(v, bool) or not isinstance(v, (int, Fraction)):
+            raise InputError(f"{name} must be an exact rational, got {v!r}", field=name,
+                             allowed="int or Fraction (metres)")
+    return Cart2D(Q(xy[0]), Q(xy[1]))
+
+
+def schedule_for(target: Cart2D[Fraction], params: ICreateParams
+                 ) -> tuple[list[tuple[Fraction, Polar2D[Fraction]]], UnicycleSchedule]:
+    """The program's exact commands for ``target`` and the kernel's view of them: each command
+    with ``motorPrec`` and the interval of its receive time at ``MOVABLEBASE`` (seconds after the
+    controller's receipt of the target: ``SwSemantics`` + ``accDelDelay``)."""
+    cmds = robot_pure_program(target, params)
+    p = params
+    ivs = receive_intervals([d for d, _ in cmds], p.proc_time, p.send_time_acc,
+                            p.expected_deliv_delay - p.deliv_delay_var,
+                            p.expected_deliv_delay + p.deliv_delay_var)
+    vcs = []
+    for iv, (_, c) in zip(ivs, cmds, strict=True):
+        ev, ew = p.eps(c)
+        vcs.append(VelocityCommand(iv, c.rad, c.theta, ev, ew))
+    return cmds, UnicycleSchedule(tuple(vcs), p.reac_time, reference=(target.x, target.y))
+
+
+def sim_witness(target: Cart2D[Fraction], params: ICreateParams) -> Witness | None:
+    """A witness from :mod:`roscert.sim` (nominal plant): simulate the iCreate CPS, check it with
+    ``CPS.check``, and require that it exercises the property (the robot receives all four
+    commands and comes to rest). ``None`` if the simulator cannot produce such a run."""
+    from roscert.sim import InfeasibleRun, simulate
+
+    cps = icreate_cps(target, params)
+    try:
+        ex = simulate(cps, "nominal")
+    except InfeasibleRun:
+        return None
+    rep = cps.check(ex)
+    checks = {name: tuple(str(v) for v in vs) for name, vs in rep.violations.items()}
+    recvs = [e for e in ex.trace.at(MOVABLEBASE) if e.is_receive]
+    checks["exercises"] = () if len(recvs) == 4 else (
+        f"the robot received {len(recvs)} of the 4 commands",)
+    poses: dict[str, tuple[Any, Any, Any]] = {}
+    if len(recvs) == 4:
+        for name, k in EVENTS.items():
+            poses[name] = ex.physics.pose(recvs[k].time)
+        poses["rest"] = ex.physics.pose(recvs[3].time + params.reac_time)
+    return Witness("roscert.sim nominal plant, checked by CPS.check", checks, poses, ex)
+
+
+@dataclass(frozen=True)
+class ICreateCertificate:
+    """The result of :func:`certify_target`.
+
+    * ``label`` — ``"proved"`` (kernel proof + passing witness) or ``"vacuous"`` (no witness);
+    * ``commands`` — the program's exact output ``[(delay, Polar2D command)]``;
+    * ``receive_times`` — when the robot may receive each command (seconds after ``T0``, the
+      controller's receipt of the target);
+    * ``final_box`` — the pose **at rest** (after the last stop is obeyed), world and target frame;
+    * ``mt3_box`` — the pose at ``mt3`` (receipt of the last stop, where the paper states its
+      results); ``event_boxes`` — ``mt1``, ``mt2``, ``mt3``;
+    * ``paper_box`` / ``paper`` — the paper's closed forms at ``mt3`` (labelled ``paper``: not
+      roscert's proof);
+    * ``proof`` — the kernel's :class:`~roscert.verify.Proved` result;
+    * ``program_sha256`` — of the program's source file; ``params_sha256`` — of the parameters;
+    * ``seconds`` — wall time of the certification.
+    """
+
+    target: Cart2D[Fraction]
+    params: ICreateParams
+    commands: tuple[tuple[Fraction, Polar2D[Fraction]], ...]
+    receive_times: tuple[QInterval, ...]
+    final_box: PoseBox
+    mt3_box: PoseBox
+    event_boxes: dict[str, PoseBox]
+    paper_box: PaperBox
+    paper: PaperBounds
+    proof: Proved[UnicycleReach]
+    program_sha256: str
+    params_sha256: str
+    seconds: float
+
+    @property
+    def label(self) -> str:
+        return self.proof.label
+
+    @property
+    def witness(self) -> Witness | None:
+        return self.proof.witness
+
+    def to_json(self, digits: int = 9) -> dict[str, Any]:
+        """JSON-ready dict: exact rationals as ``"p/q"``, boxes as ``[lo, hi]`` decimal strings
+        rounded outward (``digits`` decimals) with the exact end points beside them."""
+        def box(b: Any, instant: str, time: QInterval | None) -> dict[str, Any]:
+            coords = b.coordinates()
+            out: dict[str, Any] = {"instant": instant}
+            if time is not None:
+                out["time"] = [q_str(time.lo), q_str(time.hi)]
+            out.update({k: interval_json(v, digits) for k, v in coords.items()})
+            out["exact"] = {k: [q_str(v.lo), q_str(v.hi)] for k, v in coords.items()}
+            return out
+
+        claim = self.proof.claim
+        w = self.witness
+        return {
+            "schema": SCHEMA,
+            "cps": "icreateMoveToLoc",
+            "target": [q_str(self.target.x), q_str(self.target.y)],
+            "label": self.label,
+            "program_sha256": self.program_sha256,
+            "params_sha256": self.params_sha256,
+            "params": params_json(self.params),
+            "assumptions": ["motorPrec0", "delayLargeEnough", "nztp", "ThetaErrLe90",
+                            "speedTransErrTrans", "HwAgent", "SwSemantics",
+                            "EOReliableDelivery with accDelDelay"],
+            "commands": [{"delay": q_str(d), "linear": q_str(c.rad), "angular": q_str(c.theta),
+                          "eps": [q_str(e) for e in self.params.eps(c)]}
+                         for d, c in self.commands],
+            "receive_times": {"origin": "T0 = SWNODE's receipt of the target",
+                              "intervals": [[q_str(iv.lo), q_str(iv.hi)]
+                                            for iv in self.receive_times]},
+            "final_box": box(self.final_box, "rest", self.final_box.time),
+            "mt3_box": box(self.mt3_box, "mt3", self.mt3_box.time),
+            "event_boxes": {k: box(v, k, v.time) for k, v in self.event_boxes.items()},
+            "paper_box": {**box(self.paper_box, "mt3", None),
+                          "label": "paper (ROSCoq correctness.v closed forms, valid at mt3 under "
+                                   "the §2.5 hypotheses; evaluated rigorously, not roscert's "
+                                   "proof)"},
+            "proof": {"method": self.proof.method, "pieces": claim.pieces,
+                      "refinement_slack_m": q_str(claim.slack)},
+            "witness": None if w is None else {
+                "source": w.source, "ok": w.ok,
+                "violations": {k: list(v) for k, v in w.checks.items() if v}},
+            "seconds": round(self.seconds, 6),
+        }
+
+
+def certify_target(target: Cart2D[Fraction] | tuple[Any, Any], params: ICreateParams | None = None,
+                   *, witness: WitnessProvider | None = sim_witness,
+                   tolerance: Fraction = Fraction(1, 10**4), budget: int = 20000
+                   ) -> ICreateCertificate:
+    """Certify the go-to-point program for ``target`` (metres, relative to the start pose).
+
+    Checks every hypothesis of spec §2.5 (:class:`~roscert.errors.AssumptionError` names the
+    broken one), runs the program on exact reals, proves pose boxes at ``mt1``–``mt3`` and at
+    rest for **all** behaviours ``HwAgent``, ``SwSemantics`` and the network model allow
+    (:func:`roscert.verify.prove_reach`), attaches a witness from ``witness`` (default: the
+    simulator's nominal run, checked by ``CPS.check``; ``None`` → label ``vacuous``), and
+    evaluates the paper's box for comparison.
+    """
+    start = time.perf_counter()
+    if params is None:
+        from roscert.robots.icreate._params import DEFAULT_PARAMS
+
+        params = DEFAULT_PARAMS
+    tgt = _as_target(target)
+    params.check_target(tgt)
+    cmds, schedule = schedule_for(tgt, params)
+    proof = prove_reach(schedule, events=EVENTS, rest=True, tolerance=tolerance, budget=budget)
+    if witness is not None:
+        w = witness(tgt, params)
+        if w is not None:
+            proof = proof.with_witness(w)
+    pb = paper_bounds(tgt, params)
+    boxes = proof.claim.boxes
+    return ICreateCertificate(
+        tgt, params, tuple(cmds), tuple(c.receive for c in schedule.commands), boxes["rest"],
+        boxes["mt3"], {k: boxes[k] for k in EVENTS}, pb.box, pb, proof, program_sha256(),
+        params_sha256(params), time.perf_counter() - start)

@@ -1,0 +1,129 @@
+"""The go-to-point robot program (spec §2.4, ``examples/icreateMoveToLoc/spec.v``
+``robotPureProgam``) and its software agents, topics ``VELOCITY`` and ``TARGETPOS`` (§2.3).
+
+The program is generic over the number type (design §6): with :data:`~roscert.reals.REALS` it
+computes on exact computable reals and returns exact rationals (the ``(ℚ × Polar2D ℚ)`` list the
+Coq function returns); with a :class:`~roscert.reals.BallField` it runs on arb balls (a box of
+targets at once) and returns balls containing every possible delay, raising
+:class:`~roscert.reals.BranchUndecided` where the box straddles the branch on the sign of ``Y``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+from roscert.agents import PureHandler, SoftwareAgent
+from roscert.errors import InputError
+from roscert.geometry import Cart2D, Polar2D, cart2polar, polar_theta_sign
+from roscert.loe import Message, Topic, mk_delayed_mesg
+from roscert.reals import REALS, Field, Real
+from roscert.robots.icreate._params import ICreateParams
+
+Q = Fraction
+
+VELOCITY = Topic("VELOCITY", Polar2D)
+"""ROSCoq ``VELOCITY``: payload ``Polar2D ℚ`` — ``rad`` = linear velocity (m/s), ``theta`` =
+angular velocity (rad/s). Published by ``SWNODE``, subscribed by ``MOVABLEBASE``."""
+
+TARGETPOS = Topic("TARGETPOS", Cart2D)
+"""ROSCoq ``TARGETPOS``: payload ``Cart2D ℚ`` — the target (metres) relative to the robot's
+initial pose. Published by ``EXTERNALCMD``, subscribed by ``SWNODE``."""
+
+Command = tuple[Any, Polar2D[Any]]
+"""One output of the program: ``(delay, velocity command)`` — the delay (seconds) is ROSCoq's
+message ``Header``: how long after the previous output (or the end of processing) to send."""
+
+
+def robot_pure_program(target: Cart2D[Any], params: ICreateParams, field: Field[Any] = REALS,
+                       delay: Any = None) -> list[Command]:
+    """ROSCoq ``robotPureProgam target``: with ``p = Cart2Polar target``,
+    ``rotDuration = |θ p| / rotspeed`` and ``translDuration = rad p / linspeed`` output
+
+    1. ``(0, {0, polarθSign(target)·rotspeed})`` — start turning toward the target;
+    2. ``(tapprox rotDuration delRes delEps, {0, 0})`` — stop;
+    3. ``(delay, {linspeed, 0})`` — start driving;
+    4. ``(tapprox translDuration delRes delEps, {0, 0})`` — stop.
+
+    ``delay`` overrides ``params.delay`` (the stateful variant of §2.6 passes ``|q|``).
+    The target ``(0, 0)`` is allowed here (the program turns by π/2 and drives 0, as in Coq);
+    certificates need ``nztp``.
+    """
+    p = params
+    d = p.delay if delay is None else delay
+    polar = cart2polar(target, field)
+    rot = field.div(field.abs(polar.theta), field.const(p.rotspeed))
+    trans = field.div(polar.rad, field.const(p.linspeed))
+    w = p.rotspeed * polar_theta_sign(target, field)
+    d1 = field.tapprox(rot, p.del_res, p.del_eps)
+    d3 = field.tapprox(trans, p.del_res, p.del_eps)
+    if field is REALS:
+        d1, d3 = _exact(d1), _exact(d3)
+    zero = Q(0)
+    return [(zero, Polar2D(zero, w)), (d1, Polar2D(zero, zero)), (d, Polar2D(p.linspeed, zero)),
+            (d3, Polar2D(zero, zero))]
+
+
+def _exact(x: Real) -> Fraction:
+    v = Real(x).exact_value
+    if v is None:   # tapprox always yields a rational; keep the failure loud if it did not
+        raise InputError("tapprox did not return an exact rational", field="tapprox")
+    return v
+
+
+def _target_payload(payload: Any) -> Cart2D[Fraction]:
+    if not isinstance(payload, Cart2D):
+        raise InputError(f"TARGETPOS payload must be a Cart2D, got {type(payload).__name__}",
+                         field="TARGETPOS", allowed="Cart2D of exact rationals (metres)")
+    for name, v in (("x", payload.x), ("y", payload.y)):
+        if isinstance(v, bool) or not isinstance(v, (int, Fraction)):
+            raise InputError(f"TARGETPOS.{name} must be an exact rational, got {v!r}",
+                             field=f"TARGETPOS.{name}", allowed="int or Fraction (metres)")
+    return Cart2D(Q(payload.x), Q(payload.y))
+
+
+@dataclass(frozen=True)
+class GoToPoint:
+    """``robotPureProgam`` for fixed parameters, as the payload function of a pure handler
+    (``delayedLift2Mesg``): ``Cart2D`` target → ``[(delay, Polar2D command)]``."""
+
+    params: ICreateParams
+
+    def __call__(self, target: Cart2D[Any]) -> list[Command]:
+        return robot_pure_program(_target_payload(target), self.params)
+
+
+def controller_handler(params: ICreateParams) -> PureHandler:
+    """ROSCoq ``mkPureProcess (delayedLift2Mesg robotPureProgam)``: reads ``TARGETPOS``, writes
+    ``VELOCITY``."""
+    return PureHandler(TARGETPOS, VELOCITY, GoToPoint(params))
+
+
+def controller(params: ICreateParams) -> SoftwareAgent[None]:
+    """ROSCoq ``ControllerNode`` at ``SWNODE``: the pure handler with ``(procTime, sendTimeAcc)``
+    (``SwSemantics``)."""
+    return SoftwareAgent(controller_handler(params), None, (TARGETPOS,), (VELOCITY,),
+                         params.proc_time, params.send_time_acc)
+
+
+@dataclass(frozen=True)
+class DoublingDelayHandler:
+    """The deployed process of ``icreateConcrete.v`` (spec §2.6, ``SwProcessInstance``): state
+    ``q : ℚ`` (initially 1); on each target it runs ``robotPureProgam`` with ``delay = |q|`` and
+    sets the state to ``2q`` — successive targets use delays 1, 2, 4, … s."""
+
+    params: ICreateParams
+
+    def handle(self, state: Fraction, msg: Message) -> tuple[Fraction, list[Message]]:
+        payload = msg.payload_on(TARGETPOS)
+        if payload is None:
+            return state, []
+        cmds = robot_pure_program(_target_payload(payload), self.params, delay=abs(state))
+        return 2 * state, [mk_delayed_mesg(VELOCITY, c, d) for d, c in cmds]
+
+
+def doubling_controller(params: ICreateParams) -> SoftwareAgent[Fraction]:
+    """The stateful controller of spec §2.6 as a software agent (initial state 1)."""
+    return SoftwareAgent(DoublingDelayHandler(params), Q(1), (TARGETPOS,), (VELOCITY,),
+                         params.proc_time, params.send_time_acc)
