@@ -15,7 +15,6 @@ from flint import arb
 import roscert.robots.icreate as icreate_pkg
 from roscert.agents import EnvelopePhase, QInterval
 from roscert.errors import VerificationError
-from roscert.geometry import Cart2D
 from roscert.physics import PiecewisePolynomial
 from roscert.robots.icreate import (
     DEFAULT_PARAMS,
