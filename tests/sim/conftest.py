@@ -48,14 +48,16 @@ class Bouncer:
         return state + 1, [mk_delayed_mesg(self.out, n + 1, self.delay)]
 
 
-def ping_pong(limit: int = 20, kicks: int = 1) -> CPS:
+def ping_pong(limit: int = 20, kicks: int = 1,
+              sends: tuple[ExternalSend, ...] | None = None) -> CPS:
     b = CPSBuilder().add_topic(PING, PONG)
     b.add_agent("A", SoftwareAgent(Bouncer(PING, limit, F(1, 10)), 0, (PONG,), (PING,),
                                    F(1, 20), F(1, 100)))
     b.add_agent("B", SoftwareAgent(Bouncer(PONG, limit, F(0)), 0, (PING,), (PONG,),
                                    F(1, 20), F(1, 100)))
-    b.add_agent("ext", ExternalAgent(tuple(
-        ExternalSend.at(1 + 10 * k, mk_imm_mesg(PONG, 0)) for k in range(kicks))))
+    if sends is None:
+        sends = tuple(ExternalSend.at(1 + 10 * k, mk_imm_mesg(PONG, 0)) for k in range(kicks))
+    b.add_agent("ext", ExternalAgent(sends))
     b.network(NetworkModel(DelayBounds(F(1, 100), F(1, 20)), min_gap=F(1, 1000)))
     return b.build()
 

@@ -364,8 +364,12 @@ class Simulator:
                for k in range(n_out)]
         L0 = self._L
         tk = self._tk
-        delays = [tk(m.delay) for m in outs]
-        jit_t = [tk(j) for j in jit]
+        while True:   # until no conversion grew the denominator (each growth is final)
+            L1 = self._L
+            delays = [tk(m.delay) for m in outs]
+            jit_t = [tk(j) for j in jit]
+            if self._L == L1:
+                break
         if self._L != L0:
             now *= self._L // L0
         acc_t = self._tk_const(Q(acc))
