@@ -33,6 +33,7 @@ from collections.abc import Iterator
 from fractions import Fraction as F
 
 from roscert.loe import (
+    DelayBounds,
     Event,
     EventAxiomChecker,
     EventKind,
@@ -61,8 +62,8 @@ for _g in range(G):
     TOPIC_INFO[f"m{_g}"] = TopicInfo((CMD,), ())
 
 
-def acc_del_delay(_s: object, _r: object, d: F) -> bool:
-    return F(0) < d < HORIZON
+# accDelDelay: 0 < δ < 1 s (the train's network model); both sides call the same object.
+acc_del_delay = DelayBounds(F(0), HORIZON, lo_open=True, hi_open=True)
 
 
 def generate(n: int) -> Iterator[Event]:

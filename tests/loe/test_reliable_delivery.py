@@ -10,8 +10,11 @@ from loe_traces import MOTOR, PSENSOR, TOPIC_INFO, acc_del_delay, build_events
 
 from roscert.errors import InputError
 from roscert.loe import (
+    DelayBounds,
     Event,
+    EventKind,
     EventRef,
+    ReliableDeliveryChecker,
     TopicInfo,
     Trace,
     check_reliable_delivery,
@@ -135,3 +138,35 @@ def test_stream_and_trace_checkers_agree(mutations: list) -> None:  # type: igno
     whole = check_reliable_delivery(tr, TOPIC_INFO, acc_del_delay)
     streamed = check_reliable_delivery_stream(iter_trace_by_time(tr), TOPIC_INFO, acc_del_delay)
     assert sorted(map(str, whole)) == sorted(map(str, streamed))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.fractions(min_value=0, max_value=3, max_denominator=12),
+       st.fractions(min_value=0, max_value=3, max_denominator=12),
+       st.fractions(min_value=0, max_value=2, max_denominator=6),
+       st.one_of(st.none(), st.fractions(min_value=0, max_value=2, max_denominator=6)),
+       st.booleans(), st.booleans())
+def test_delay_bounds_fast_path_matches_call(ts: F, tr: F, lo: F, hi: F | None, lo_open: bool,
+                                             hi_open: bool) -> None:
+    if hi is not None and hi < lo:
+        lo, hi = hi, lo
+    bounds = DelayBounds(lo, hi, lo_open, hi_open)
+    s = Event("ctrl", 0, ts, EventKind.SEND, mk_imm_mesg(MOTOR, F(1)), start_index=0)
+    r = Event("motor", 0, tr, EventKind.RECEIVE, mk_imm_mesg(MOTOR, F(1)), cause=s.ref)
+    chk = ReliableDeliveryChecker(TOPIC_INFO, bounds)
+    chk.feed(s)
+    chk.feed(r)
+    ok = not chk.finish()
+    assert ok == bounds("ctrl", "motor", tr - ts)
+    d = tr - ts
+    expected = (lo < d or (not lo_open and d == lo)) and (
+        hi is None or d < hi or (not hi_open and d == hi))
+    assert bounds("ctrl", "motor", d) == expected
+
+
+def test_delay_bounds_validation() -> None:
+    with pytest.raises(InputError) as ei:
+        DelayBounds(F(1), F(0))
+    assert ei.value.field == "hi"
+    with pytest.raises(InputError):
+        DelayBounds(0.5, None)  # type: ignore[arg-type]

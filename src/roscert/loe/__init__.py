@@ -36,6 +36,7 @@ from roscert.loe._jsonl import (
 )
 from roscert.loe._network import (
     AccDelDelay,
+    DelayBounds,
     ReliableDeliveryChecker,
     TopicInfo,
     check_reliable_delivery,
@@ -60,6 +61,7 @@ from roscert.loe._utils import (
 
 __all__ = [
     "AccDelDelay",
+    "DelayBounds",
     "Event",
     "EventAxiomChecker",
     "EventKind",

@@ -20,6 +20,39 @@ AccDelDelay = Callable[[Loc, Loc, Fraction], bool]
 
 
 @dataclass(frozen=True, slots=True)
+class DelayBounds:
+    """An ``accDelDelay`` that ignores the locations: the delay (seconds) lies between ``lo`` and
+    ``hi`` (``None`` = unbounded above), each end closed unless ``lo_open`` / ``hi_open``.
+    iCreate: ``|δ − expectedDelivDelay| ≤ delivDelayVar`` is
+    ``DelayBounds(expected − var, expected + var)``; train: ``δ < 1`` is
+    ``DelayBounds(0, 1, hi_open=True)``. It is a plain ``AccDelDelay`` callable; the delivery
+    checker recognises it and compares in integers."""
+
+    lo: Fraction
+    hi: Fraction | None
+    lo_open: bool = False
+    hi_open: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("lo", "hi"):
+            v = getattr(self, name)
+            if v is None and name == "hi":
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, Fraction)):
+                raise InputError(f"DelayBounds.{name} must be an exact rational, got {v!r}",
+                                 field=name, allowed="int or Fraction (seconds)")
+            object.__setattr__(self, name, Fraction(v))
+        if self.hi is not None and self.hi < self.lo:
+            raise InputError(f"DelayBounds: hi = {self.hi} < lo = {self.lo}", field="hi",
+                             allowed=f">= {self.lo}")
+
+    def __call__(self, _sender: Loc, _receiver: Loc, delay: Fraction) -> bool:
+        if delay < self.lo or (self.lo_open and delay == self.lo):
+            return False
+        return self.hi is None or delay < self.hi or (not self.hi_open and delay == self.hi)
+
+
+@dataclass(frozen=True, slots=True)
 class TopicInfo:
     """ROSCoq ``TopicInfo``: the topics a location ``subscribed`` to and those it ``published``."""
 
@@ -105,26 +138,50 @@ class ReliableDeliveryChecker:
         self._max_n, self._max_d = 0, 1
         # validRecvMesg / validSendMesg per (location, topic), computed once: hashing a Topic
         # (a dataclass) on every event would dominate the cost.
-        self._subs: dict[tuple[Loc, Topic], bool] = {}
-        self._pubs: dict[tuple[Loc, Topic], bool] = {}
+        # Keyed by the topic's id (hashing the dataclass is slow); the topic is kept in the value
+        # so its id cannot be reused while cached.
+        self._subs: dict[tuple[Loc, int], tuple[Topic, bool]] = {}
+        self._pubs: dict[tuple[Loc, int], tuple[Topic, bool]] = {}
+        self._bounds: tuple[int, int, int, int, bool, bool] | None = None
+        if isinstance(acc_del_delay, DelayBounds):
+            lo, hi = acc_del_delay.lo.as_integer_ratio(), (
+                (0, 0) if acc_del_delay.hi is None else acc_del_delay.hi.as_integer_ratio())
+            self._bounds = (lo[0], lo[1], hi[0], hi[1], acc_del_delay.lo_open,
+                            acc_del_delay.hi_open if acc_del_delay.hi is not None else True)
         self.violations: list[Violation] = []
 
     def _bad(self, axiom: str, events: tuple[EventRef, ...], reason: str) -> None:
         self.violations.append(Violation(axiom, events, reason))
 
     def _subscribed(self, loc: Loc, topic: Topic) -> bool:
-        key = (loc, topic)
-        ok = self._subs.get(key)
-        if ok is None:
-            ok = self._subs[key] = topic in _info(self._info, loc).subscribed
-        return ok
+        key = (loc, id(topic))
+        hit = self._subs.get(key)
+        if hit is None or hit[0] is not topic:
+            hit = self._subs[key] = (topic, topic in _info(self._info, loc).subscribed)
+        return hit[1]
 
     def _published(self, loc: Loc, topic: Topic) -> bool:
-        key = (loc, topic)
-        ok = self._pubs.get(key)
-        if ok is None:
-            ok = self._pubs[key] = topic in _info(self._info, loc).published
-        return ok
+        key = (loc, id(topic))
+        hit = self._pubs.get(key)
+        if hit is None or hit[0] is not topic:
+            hit = self._pubs[key] = (topic, topic in _info(self._info, loc).published)
+        return hit[1]
+
+    def _delay_ok(self, s: Event, r: Event) -> bool:
+        b = self._bounds
+        if b is None:
+            return self._acc(s.loc, r.loc, r.time - s.time)
+        ln, ld, hn, hd, lo_open, hi_open = b
+        sn, sd = s.time.as_integer_ratio()
+        rn, rd = r.time.as_integer_ratio()
+        num, den = rn * sd - sn * rd, rd * sd          # delay = num / den, den > 0
+        c = num * ld - ln * den                        # sign of delay − lo
+        if c < 0 or (lo_open and c == 0):
+            return False
+        if hd == 0:                                    # no upper bound
+            return True
+        c = num * hd - hn * den                        # sign of delay − hi
+        return c < 0 or (not hi_open and c == 0)
 
     def feed(self, e: Event) -> None:
         """Check one event (each location's events must arrive in index order)."""
@@ -210,7 +267,7 @@ class ReliableDeliveryChecker:
         ms, mr = s.message, r.message
         if (ms.topic is not mr.topic and ms.topic != mr.topic) or ms.payload != mr.payload \
                 or not self._subscribed(r.loc, mr.topic) or not self._published(s.loc, ms.topic) \
-                or not self._acc(s.loc, r.loc, r.time - s.time):
+                or not self._delay_ok(s, r):
             why = _pair_failure(s, r, self._info, self._acc)
             self._bad("recvSend", (s.ref, r.ref), f"not a PossibleSendRecvPair: {why}")
             return
