@@ -9,7 +9,7 @@ from typing import Any, overload
 from flint import arb, fmpq
 
 from roscert.errors import BranchUndecided, InputError
-from roscert.reals._real import Arb, Operand, Real, _target_bits, coerce
+from roscert.reals._real import Arb, Operand, Real, _target_bits, coerce, grid_approx
 
 __all__ = [
     "approx",
@@ -67,14 +67,30 @@ def q2z_approx(q: int | Fraction) -> int:
     if isinstance(q, bool) or not isinstance(q, (int, Fraction)):
         raise InputError(f"q2z_approx needs a rational, got {type(q).__name__}", field="q",
                          allowed="int or Fraction")
-    fl = q.numerator // q.denominator
-    return fl if q - fl <= Fraction(1, 2) else fl + 1
+    num, den = q.numerator, q.denominator
+    fl = num // den
+    return fl if 2 * (num - fl * den) <= den else fl + 1  # q − ⌊q⌋ ≤ 1/2, in integers
 
 
 def r2z_approx(r: Operand, eps: int | Fraction) -> int:
     """ROSCoq ``R2ZApprox r ε = Q2Zapprox(approximate(r, ε))``: an integer within
-    ``ε + 1/2`` of ``r``."""
-    return q2z_approx(approx(r, eps))
+    ``ε + 1/2`` of ``r`` (``approximate`` is :func:`approx`; the same rational, rounded in
+    integers without building the Fraction)."""
+    x = coerce(r, "r")
+    t = _target_bits(eps)
+    q = x.exact_value
+    if q is not None:
+        return q2z_approx(q)
+    num, k = grid_approx(x, t)
+    return _q2z_dyadic(num, k)
+
+
+def _q2z_dyadic(num: int, k: int) -> int:
+    """``Q2Zapprox(num / 2^k)`` in integers."""
+    if k <= 0:
+        return num << -k
+    fl = num >> k  # floor of num/2^k
+    return fl if 2 * (num - (fl << k)) <= 1 << k else fl + 1  # halves round down
 
 
 def _check_den(den: object) -> int:
@@ -85,6 +101,8 @@ def _check_den(den: object) -> int:
 
 
 def _check_eps(eps: object) -> Fraction:
+    if type(eps) is Fraction and eps > 0:
+        return eps
     if isinstance(eps, bool) or not isinstance(eps, (int, Fraction)) or eps <= 0:
         raise InputError(f"eps must be a positive rational, got {eps!r}", field="eps",
                          allowed="positive int or Fraction")
@@ -133,4 +151,12 @@ def tapprox(r: Any, den: int, eps: int | Fraction) -> Any:
     e = _check_eps(eps)
     if isinstance(r, arb):
         return tapprox_ball(r, den, e)
-    return Fraction(r2z_approx(coerce(r, "r") * den, e), den)
+    x = coerce(r, "r")
+    q = x.exact_value
+    if q is not None:
+        return Fraction(q2z_approx(q * den), den)
+    # approximate(r·den, ε) as den·(num/2^k) with |r − num/2^k| ≤ 2^-(t+s) and den ≤ 2^s, so
+    # the error is ≤ 2^-t ≤ ε: no r·den node, the scaling is exact integer arithmetic
+    s = den.bit_length()
+    num, k = grid_approx(x, _target_bits(e) + s)
+    return Fraction(_q2z_dyadic(num * den, k), den)

@@ -1,17 +1,24 @@
 """The computable real ``Real`` (CoRN's ``CR``) on arb balls.
 
-A :class:`Real` is a node of an expression DAG whose leaves are exact rationals (``fmpq``) or
-constants (π, e).  Asked for a precision ε it is evaluated at one working precision per pass, every
-node once, bottom-up over a cached topological order; each node keeps the ball of the most precise
-pass so far.  The working precision is raised adaptively (from the radius actually obtained) until
-the root's ball has radius ≤ ε; its exact (dyadic) midpoint is then a rational within ε.  No floats.
+A :class:`Real` is a node of an expression DAG whose leaves are exact rationals or constants
+(π, e).  Every non-exact node is enclosed once, eagerly, at :data:`EAGER_BITS` when it is built;
+asked for a precision ε the DAG is evaluated at one working precision per pass, every node once,
+bottom-up over a cached topological order, and each node keeps the ball of its most precise pass.
+The first pass's precision is predicted from the eager ball (its magnitude and the accuracy the
+expression loses), so one pass almost always suffices; otherwise the precision is raised from the
+radius actually obtained until the root's ball has radius ≤ ε/2, and the rational returned is the
+midpoint rounded to the coarsest dyadic grid that keeps the error ≤ ε.  No floats.
 
 Design notes (why):
 
-* arb's ``arb(fmpq(1, 10))`` is *rounded*: rationals stay exact ``fmpq`` leaves and are enclosed
-  at the pass's precision (dyadic ones exactly, once).
+* arb's ``arb(fmpq(1, 10))`` is *rounded*: rationals stay exact leaves and are enclosed at the
+  pass's precision (dyadic ones exactly, once, and only when an enclosing node needs them).
 * Operations on exact rationals are folded exactly, so programs on rational inputs (ROSCoq's
   ``Cart2D ℚ`` targets) keep exact values as long as the mathematics allows.
+* The eager enclosure replaces a separate probe pass: small requests (a robot's ε = 10⁻⁴) are
+  usually answered by it with no pass at all, and large ones get their precision from it.  It runs
+  at a fixed precision, so the rational an ``approx`` returns does not depend on the caller's
+  ``flint.ctx.prec``: the verifier and the ROS node compute the same commands.
 * Errors, never hangs: a pass that yields a non-finite ball is diagnosed; a certain domain violation
   raises :class:`~roscert.errors.DomainError` at once, otherwise the precision is doubled up to a cap
   (:data:`PRECISION_CAP_EXTRA_BITS` beyond what the requested ε and the value's magnitude need) and
@@ -40,8 +47,9 @@ PRECISION_CAP_EXTRA_BITS: Final = 16384
 
 #: Extra bits added on top of the estimated deficit when the precision is raised.
 _GUARD_BITS: Final = 16
-#: Precision of the first (magnitude- and loss-probing) pass for demanding requests.
-_PROBE_BITS: Final = 64
+#: Precision (bits) of the eager enclosure computed when a node is built.  flint's default
+#: ``ctx.prec``, so that building a node in the default context switches no precision.
+EAGER_BITS: Final = 53
 
 _EXACT: Final = 0
 _CONST: Final = 1
@@ -91,8 +99,10 @@ class Real:
     on computable reals); use :func:`roscert.reals.lt_eps` or compare rationals from ``approx``.
     """
 
-    __slots__ = ("_kind", "_op", "_fn", "_a", "_b", "_q", "_fq", "_ball", "_prec", "_order",
-                 "_mark")
+    # _aux: the fmpq of a non-dyadic exact leaf (made when first enclosed); a constant's
+    # EAGER_BITS ball (passes overwrite _ball at their precision, eager builds use this one).
+    __slots__ = ("_kind", "_op", "_fn", "_a", "_b", "_q", "_aux", "_ball", "_prec", "_order",
+                 "_mark", "_depth")
 
     _kind: int
     _op: str
@@ -100,11 +110,12 @@ class Real:
     _a: Real | None
     _b: Real | None
     _q: Fraction | None
-    _fq: Any
+    _aux: Any
     _ball: Arb
     _prec: int
     _order: list[Real] | None
     _mark: int
+    _depth: int
 
     def __new__(cls, value: Real | int | Fraction) -> Real:
         if isinstance(value, Real):
@@ -147,19 +158,21 @@ class Real:
             raise InputError(f"prec_bits must be an integer ≥ 2, got {prec_bits!r}",
                              field="prec_bits", allowed="integer ≥ 2")
         if self._prec < prec_bits:
-            _run(self._topo(), prec_bits)
+            _pass(self, prec_bits)
         return self._ball
 
     def approx(self, eps: Rational) -> Fraction:
         """A rational ``q`` with ``|self − q| ≤ eps`` (CoRN ``approximate``), guaranteed.
 
-        ``eps`` is a positive ``int`` or ``Fraction``.  An exact value is returned as is.
-        Raises ``PrecisionError``/``DomainError`` when the expression cannot be evaluated within
-        the precision cap (see :data:`PRECISION_CAP_EXTRA_BITS`)."""
+        ``eps`` is a positive ``int`` or ``Fraction``.  An exact value is returned as is;
+        otherwise ``q`` is a dyadic rational with at most ``t`` bits after the binary point
+        (``2^-t ≤ eps``).  Raises ``PrecisionError``/``DomainError`` when the expression cannot
+        be evaluated within the precision cap (see :data:`PRECISION_CAP_EXTRA_BITS`)."""
         t = _target_bits(eps)
         if self._q is not None:
             return self._q
-        return _midpoint(self._enclose(t))
+        # radius ≤ 2^-(t+1) and rounding the midpoint to the grid 2^-t (error ≤ 2^-(t+1))
+        return _round_dyadic(self._enclose(t + 1), t)
 
     def _topo(self) -> list[Real]:
         order = self._order
@@ -175,35 +188,32 @@ class Real:
             if len(_LIMITS) > 256:
                 _LIMITS.clear()
         b = self._ball
-        if b is not None and b.rad() <= lim and b.is_finite():
-            return b
-        order = self._topo()
-        if b is None:
-            # small requests: try directly; large ones: a cheap probe pass measures magnitude and
-            # accuracy loss, so that the next pass is (almost always) the last one
-            _run(order, max(t + 32, 32) if t <= 192 else _PROBE_BITS)
-            b = self._ball
-            if b.rad() <= lim and b.is_finite():
-                return b
+        if b is None:  # an exact leaf asked through lt_eps: enclose it
+            b = _leaf_ball_at(self, max(t + _GUARD_BITS, EAGER_BITS))
+        if b.rad() <= lim and b.is_finite():
+            return b  # the eager enclosure (or an earlier pass) already suffices
         refinements = 0
         while True:
+            # the next precision comes from the ball of the last pass (the eager one at first):
+            # its radius shows how many bits are missing, whatever the magnitude or the loss
             p = self._prec
-            cap = t + max(0, _magnitude(b)) + extra_cap
             if b.is_finite():
                 deficit = _log2_upper(b.rad()) + t
                 step = deficit + _GUARD_BITS
                 if refinements:
                     step = max(step, p // 2)  # the estimate failed once: grow geometrically
             else:
-                _check_certain_domain(order)
+                _check_certain_domain(self._topo())
                 step = max(p, 64)
             refinements += 1
             nxt = p + step
-            if nxt > cap:
-                if p >= cap:
-                    _fail(self, order, t)
-                nxt = cap
-            _run(order, nxt)
+            if nxt > t + extra_cap:  # the magnitude only matters near the cap
+                cap = t + max(0, _magnitude(b)) + extra_cap
+                if nxt > cap:
+                    if p >= cap:
+                        _fail(self, self._topo(), t)
+                    nxt = cap
+            _pass(self, nxt)
             b = self._ball
             if b.rad() <= lim and b.is_finite():
                 return b
@@ -289,39 +299,20 @@ class Real:
 
 # -- node construction ------------------------------------------------------------------------
 
-def _blank() -> Real:
-    r: Real = object.__new__(Real)
-    r._fn = None
-    r._a = None
-    r._b = None
-    r._q = None
-    r._fq = None
-    r._ball = None
-    r._prec = _NEVER
-    r._order = None
-    r._mark = 0
-    return r
-
-
 def _init_exact(r: Real, q: Fraction) -> None:
+    # no ball yet: most exact values are folded into other exact values and never enclosed
     r._kind = _EXACT
     r._op = "q"
     r._fn = None
     r._a = None
     r._b = None
     r._q = q
+    r._aux = None
+    r._ball = None
+    r._prec = _NEVER
     r._order = None
     r._mark = 0
-    den = q.denominator
-    if den & (den - 1) == 0:  # dyadic: arb holds it exactly, whatever the precision
-        r._fq = None
-        r._ball = arb(fmpz(q.numerator)) / (1 << (den.bit_length() - 1)) if den != 1 \
-            else arb(fmpz(q.numerator))
-        r._prec = _ALWAYS
-    else:
-        r._fq = fmpq(q.numerator, den)
-        r._ball = None
-        r._prec = _NEVER
+    r._depth = 0
 
 
 def _exact(q: Fraction) -> Real:
@@ -330,35 +321,142 @@ def _exact(q: Fraction) -> Real:
     return r
 
 
+def _leaf_ball(n: Real) -> Arb:
+    """Enclose the exact leaf ``n`` at the current ``ctx.prec`` (dyadic values exactly, valid at
+    every precision from then on)."""
+    q = n._q
+    assert q is not None
+    num, den = q.numerator, q.denominator
+    if den & (den - 1) == 0:  # dyadic: arb holds it exactly
+        k = den.bit_length() - 1
+        if k == 0:
+            b = arb(num)  # integers convert exactly at any precision
+        elif num.bit_length() <= ctx.prec:
+            b = arb(num) / den  # exact: the quotient fits in the precision
+        else:
+            b = arb((num, -k))
+        n._ball = b
+        n._prec = _ALWAYS
+        return b
+    fq = n._aux
+    if fq is None:
+        fq = n._aux = fmpq(num, den)
+    b = n._ball = arb(fq)  # rounded outward at ctx.prec
+    n._prec = ctx.prec
+    return b
+
+
+def _leaf_ball_at(n: Real, p: int) -> Arb:
+    old = ctx.prec
+    ctx.prec = p
+    try:
+        return _leaf_ball(n)
+    finally:
+        ctx.prec = old
+
+
+def _eager_arg(n: Real) -> Arb:
+    """A ball of ``n`` usable by an eager enclosure (``ctx.prec`` is :data:`EAGER_BITS`)."""
+    k = n._kind
+    if k == _CONST:
+        return n._aux  # not the last pass's possibly long ball: keep eager operations short
+    if k == _EXACT and n._prec < EAGER_BITS:
+        return _leaf_ball(n)
+    return n._ball
+
+
 def _const(op: str, fn: Callable[[], Arb]) -> Real:
-    r = _blank()
+    r: Real = object.__new__(Real)
     r._kind = _CONST
     r._op = op
     r._fn = fn
+    r._a = None
+    r._b = None
+    r._q = None
+    old = ctx.prec
+    ctx.prec = EAGER_BITS
+    try:
+        r._aux = r._ball = fn()
+    finally:
+        ctx.prec = old
+    r._prec = EAGER_BITS
+    r._order = None
+    r._mark = 0
+    r._depth = 0
     return r
 
 
 def _unary(op: str, fn: Callable[[Arb], Arb], a: Real) -> Real:
-    r = _blank()
+    r: Real = object.__new__(Real)
     r._kind = _UN
     r._op = op
     r._fn = fn
     r._a = a
+    r._b = None
+    r._q = None
+    r._aux = None
+    r._order = None
+    r._mark = 0
+    r._depth = a._depth + 1
+    old = ctx.prec
+    if old != EAGER_BITS:  # the default context needs no switch (setting ctx.prec costs ~0.3 µs)
+        ctx.prec = EAGER_BITS
+    try:
+        r._ball = fn(a._ball if a._kind > _CONST else _eager_arg(a))
+    finally:
+        if old != EAGER_BITS:
+            ctx.prec = old
+    r._prec = EAGER_BITS
     return r
 
 
 def _binary(op: str, fn: Callable[[Arb, Arb], Arb], a: Real, b: Real) -> Real:
-    r = _blank()
+    r: Real = object.__new__(Real)
     r._kind = _BIN
     r._op = op
     r._fn = fn
     r._a = a
     r._b = b
+    r._q = None
+    r._aux = None
+    r._order = None
+    r._mark = 0
+    da, db = a._depth, b._depth
+    r._depth = (da if da > db else db) + 1
+    old = ctx.prec
+    if old != EAGER_BITS:
+        ctx.prec = EAGER_BITS
+    try:
+        r._ball = fn(a._ball if a._kind > _CONST else _eager_arg(a),
+                     b._ball if b._kind > _CONST else _eager_arg(b))
+    finally:
+        if old != EAGER_BITS:
+            ctx.prec = old
+    r._prec = EAGER_BITS
     return r
+
+
+#: Exact leaves for small integers, shared: a leaf never changes value and its cached ball is
+#: valid in every DAG, so programs that scale by ``delRes = 1000`` reuse one (and its ball).
+_INT_LEAVES: dict[int, Real] = {}
+_INT_LEAF_RANGE: Final = 1 << 16
 
 
 def coerce(value: object, field: str = "value") -> Real:
     """``value`` as a :class:`Real` (int/Fraction/fmpq exactly); floats and others rejected."""
+    tv = type(value)  # exact type tests first: the hot path, a few ns each
+    if tv is Real:
+        return cast(Real, value)
+    if tv is Fraction:
+        return _exact(cast(Fraction, value))
+    if tv is int:
+        v = cast(int, value)
+        r = _INT_LEAVES.get(v)
+        if r is None:
+            r = _exact(Fraction(v))
+            if -_INT_LEAF_RANGE <= v <= _INT_LEAF_RANGE:
+                _INT_LEAVES[v] = r
+        return r
     if isinstance(value, Real):
         return value
     q = _to_fraction(value, field)
@@ -412,7 +510,8 @@ def _run(order: list[Real], p: int) -> None:
             elif k == _BIN:
                 n._ball = n._fn(n._a._ball, n._b._ball)  # type: ignore[misc,union-attr]
             elif k == _EXACT:
-                n._ball = arb(n._fq)
+                _leaf_ball(n)  # sets its own precision (dyadic leaves: every precision)
+                continue
             else:
                 n._ball = n._fn()  # type: ignore[misc]
             n._prec = p
@@ -420,12 +519,50 @@ def _run(order: list[Real], p: int) -> None:
         ctx.prec = old
 
 
+#: DAGs up to this depth are evaluated by recursion (no topological order to build: cheaper for
+#: the fresh, small DAGs of a program); deeper ones by the cached order (no recursion limit).
+_RECURSIVE_DEPTH: Final = 200
+
+
+def _pass(root: Real, p: int) -> None:
+    """One pass at working precision ``p`` over the DAG of ``root``."""
+    if root._depth > _RECURSIVE_DEPTH or root._order is not None:
+        _run(root._topo(), p)
+        return
+    old = ctx.prec
+    ctx.prec = p
+    try:
+        _eval(root, p)
+    finally:
+        ctx.prec = old
+
+
+def _eval(n: Real, p: int) -> Arb:
+    """The ball of ``n`` at precision ``p`` (``ctx.prec`` is ``p``), recomputing each node below
+    ``p`` once (shared nodes are then cached); constants are re-rounded to ``p``."""
+    q = n._prec
+    if q >= p and (q == p or n._kind != _CONST):
+        return n._ball
+    k = n._kind
+    if k == _UN:
+        b = n._fn(_eval(n._a, p))  # type: ignore[misc,arg-type]
+    elif k == _BIN:
+        b = n._fn(_eval(n._a, p), _eval(n._b, p))  # type: ignore[misc,arg-type]
+    elif k == _EXACT:
+        return _leaf_ball(n)
+    else:
+        b = n._fn()  # type: ignore[misc]
+    n._ball = b
+    n._prec = p
+    return b
+
+
 def _log2_upper(v: Arb) -> int:
     """An integer ``k`` with ``|v| < 2^k`` for an exact finite arb (a radius or bound);
     a very negative number for 0."""
     if v.is_zero():
         return -(1 << 60)
-    m, e = v.mid().man_exp()
+    m, e = v.man_exp()
     return int(e) + int(m.bit_length())
 
 
@@ -436,8 +573,15 @@ def _magnitude(b: Arb) -> int:
     return _log2_upper(b.abs_upper())
 
 
+_last_target: tuple[object, int] = (None, 0)  # (eps, t) of the last call: programs reuse one ε
+
+
 def _target_bits(eps: object) -> int:
     """The least ``t`` with ``2^-t ≤ eps`` for a positive rational ``eps``."""
+    global _last_target
+    last_eps, last_t = _last_target  # one tuple: consistent even if another thread replaces it
+    if eps is last_eps:
+        return last_t
     if type(eps) is not Fraction or eps.numerator <= 0:  # the common case skips the checks
         if isinstance(eps, float):
             raise InputError(f"eps: floats are not accepted (got {eps!r}); use Fraction('...')",
@@ -453,16 +597,19 @@ def _target_bits(eps: object) -> int:
     small, big = eps.numerator, eps.denominator
     t = big.bit_length() - small.bit_length()
     fits = (small << t >= big) if t >= 0 else (small >= big << -t)
-    return t if fits else t + 1
+    if not fits:
+        t += 1
+    _last_target = (eps, t)
+    return t
 
 
 def _dyadic(num: int, k: int) -> Fraction:
     """``num / 2^k`` as a Fraction without a big gcd (the only common factors are twos)."""
     if num == 0:
-        return Fraction(0)
+        return _coprime(0, 1)
     tz = (num & -num).bit_length() - 1
     if k <= tz:
-        return Fraction(num >> k if k >= 0 else num << -k)
+        return _coprime(num >> k if k >= 0 else num << -k, 1)
     num >>= tz
     k -= tz
     return _coprime(num, 1 << k)
@@ -472,27 +619,56 @@ def _coprime_fallback(num: int, den: int) -> Fraction:
     return Fraction(num, den)
 
 
-# Fraction's gcd on a 30,000-bit dyadic costs a millisecond; numerator and denominator are
-# coprime by construction, so use the constructor that skips it where Python has one.
-_coprime: Callable[[int, int], Fraction] = getattr(Fraction, "_from_coprime_ints",
-                                                   _coprime_fallback)
-if _coprime is _coprime_fallback:
-    _fraction_any: Any = Fraction  # Python 3.11's private keyword is not in the stubs
+def _coprime_slots(num: int, den: int) -> Fraction:
+    # Python 3.11's Fraction is two slots; the public constructor (even with _normalize=False)
+    # spends ~0.8 µs on type checks, this ~0.2 µs.  Checked below against the public one.
+    f: Any = object.__new__(Fraction)
+    f._numerator = num
+    f._denominator = den
+    return cast(Fraction, f)
+
+
+def _pick_coprime() -> Callable[[int, int], Fraction]:
+    """Fraction's gcd on a 30,000-bit dyadic costs a millisecond; numerator and denominator are
+    coprime by construction, so build it without one (3.12+: ``_from_coprime_ints``)."""
+    fn = getattr(Fraction, "_from_coprime_ints", None)
+    if fn is not None:
+        return cast(Callable[[int, int], Fraction], fn)
     try:
-        _fraction_any(3, 4, _normalize=False)
-
-        def _coprime_311(num: int, den: int) -> Fraction:
-            return cast(Fraction, _fraction_any(num, den, _normalize=False))
-
-        _coprime = _coprime_311
-    except TypeError:  # pragma: no cover - neither private constructor exists
+        q = _coprime_slots(-3, 4)
+        if q == Fraction(-3, 4) and hash(q) == hash(Fraction(-3, 4)) and str(q) == "-3/4":
+            return _coprime_slots
+    except (AttributeError, TypeError):  # pragma: no cover - a Fraction with other slots
         pass
+    return _coprime_fallback  # pragma: no cover
 
 
-def _midpoint(b: Arb) -> Fraction:
-    """The exact (dyadic) midpoint of ``b``; within rad(b) of every point of ``b``."""
+_coprime: Final = _pick_coprime()
+
+
+def _grid_point(b: Arb, t: int) -> tuple[int, int]:
+    """``(num, k)`` with ``num / 2^k`` the midpoint of ``b`` rounded to the nearest multiple of
+    ``2^-t`` (``k ≤ t``; ``k`` may be negative): within ``2^-(t+1)`` of the midpoint, so within
+    ``rad(b) + 2^-(t+1)`` of every point of ``b``.  Far fewer bits than the midpoint when the
+    pass ran at a much higher precision than ``t`` needs."""
     m, ex = b.mid().man_exp()
-    return _dyadic(int(m), -int(ex))
+    num, e = int(m), int(ex)
+    s = -t - e  # bits to drop so that the exponent becomes -t
+    if s > 0:
+        return (num + (1 << (s - 1))) >> s, t  # round half up: error ≤ 2^(s-1)·2^e = 2^-(t+1)
+    return num, -e
+
+
+def _round_dyadic(b: Arb, t: int) -> Fraction:
+    """:func:`_grid_point` as a Fraction."""
+    num, k = _grid_point(b, t)
+    return _dyadic(num, k)
+
+
+def grid_approx(x: Real, t: int) -> tuple[int, int]:
+    """``(num, k)`` with ``|x − num/2^k| ≤ 2^-t`` for a non-exact ``x`` (the value
+    :meth:`Real.approx` returns, before it becomes a Fraction)."""
+    return _grid_point(x._enclose(t + 1), t)
 
 
 # -- failure diagnosis ------------------------------------------------------------------------
@@ -639,56 +815,89 @@ def _pow(a: Arb, b: Arb) -> Arb:
     return a ** b
 
 
+def _q_of(v: object, field: str) -> Fraction | None:
+    """The exact value of an operand, or None for a non-exact Real, without building a leaf
+    for a Fraction (exact operations fold before any node is needed)."""
+    tv = type(v)
+    if tv is Real:
+        return v._q  # type: ignore[attr-defined, no-any-return]
+    if tv is Fraction:
+        return v  # type: ignore[return-value]
+    return coerce(v, field)._q
+
+
+def _int_pair(qa: Fraction, qb: Fraction) -> tuple[int, int] | None:
+    """Both numerators when both are integers (Fraction arithmetic's gcds and dispatch cost
+    ~1 µs; programs on integer targets fold ``x·x + y·y`` in plain ints)."""
+    if qa.denominator == 1 and qb.denominator == 1:
+        return qa.numerator, qb.numerator
+    return None
+
+
+def _qdiv(qa: Fraction, qb: Fraction) -> Fraction:
+    """``qa / qb`` (``qb ≠ 0``); integers through the one-gcd constructor."""
+    ij = _int_pair(qa, qb)
+    return qa / qb if ij is None else Fraction(ij[0], ij[1])
+
+
 def add(a: Operand, b: Operand) -> Real:
     """``a + b``."""
-    x, y = coerce(a, "a"), coerce(b, "b")
-    if x._q is not None:
-        if y._q is not None:
-            return _exact(x._q + y._q)
-        if x._q == 0:
-            return y
-    elif y._q == 0:
-        return x
-    return _binary("+", _add, x, y)
+    qa, qb = _q_of(a, "a"), _q_of(b, "b")
+    if qa is not None:
+        if qb is not None:
+            ij = _int_pair(qa, qb)
+            return _exact(qa + qb if ij is None else _coprime(ij[0] + ij[1], 1))
+        if qa == 0:
+            return coerce(b, "b")
+    elif qb == 0:
+        return coerce(a, "a")
+    return _binary("+", _add, coerce(a, "a"), coerce(b, "b"))
 
 
 def sub(a: Operand, b: Operand) -> Real:
     """``a − b``."""
-    x, y = coerce(a, "a"), coerce(b, "b")
-    if x._q is not None and y._q is not None:
-        return _exact(x._q - y._q)
-    if y._q == 0:
-        return x
-    return _binary("-", _sub, x, y)
+    qa, qb = _q_of(a, "a"), _q_of(b, "b")
+    if qa is not None and qb is not None:
+        ij = _int_pair(qa, qb)
+        return _exact(qa - qb if ij is None else _coprime(ij[0] - ij[1], 1))
+    if qb == 0:
+        return coerce(a, "a")
+    return _binary("-", _sub, coerce(a, "a"), coerce(b, "b"))
 
 
 def mul(a: Operand, b: Operand) -> Real:
     """``a · b``."""
-    x, y = coerce(a, "a"), coerce(b, "b")
-    if x._q is not None:
-        if y._q is not None:
-            return _exact(x._q * y._q)
-        if x._q == 1:
-            return y
-    elif y._q == 1:
-        return x
-    return _binary("*", _mul, x, y)
+    qa, qb = _q_of(a, "a"), _q_of(b, "b")
+    if qa is not None:
+        if qb is not None:
+            ij = _int_pair(qa, qb)
+            return _exact(qa * qb if ij is None else _coprime(ij[0] * ij[1], 1))
+        if qa == 1:
+            return coerce(b, "b")
+    elif qb == 1:
+        return coerce(a, "a")
+    return _binary("*", _mul, coerce(a, "a"), coerce(b, "b"))
 
 
 def div(a: Operand, b: Operand) -> Real:
     """``a / b``; ``b`` must be apart from zero (CoRN's ``CRinvT`` needs an apartness witness):
     an exact zero raises ``DomainError``, a real that cannot be separated from zero within the
     precision cap raises ``PrecisionError`` when evaluated."""
-    x, y = coerce(a, "a"), coerce(b, "b")
-    if y._q is not None:
-        if y._q == 0:
-            raise DomainError(f"division of {_expr_str(x, 4)} by exact zero", field="divisor",
-                              allowed="a real apart from 0")
-        if x._q is not None:
-            return _exact(x._q / y._q)
-        if y._q == 1:
-            return x
-    return _binary("/", _div, x, y)
+    qa, qb = _q_of(a, "a"), _q_of(b, "b")
+    if qb is not None:
+        if qb.numerator == 0:
+            raise DomainError(f"division of {_expr_str(coerce(a, 'a'), 4)} by exact zero",
+                              field="divisor", allowed="a real apart from 0")
+        if qa is not None:
+            return _exact(_qdiv(qa, qb))
+        if qb == 1:
+            return coerce(a, "a")
+        n = qb.numerator
+        if n & (n - 1) == 0 or -n & (-n - 1) == 0:
+            # 1/qb is dyadic (x / (1/10) = x · 10): an exact factor, one rounding fewer
+            inv = _coprime(qb.denominator, n) if n > 0 else _coprime(-qb.denominator, -n)
+            return _binary("*", _mul, coerce(a, "a"), _exact(inv))
+    return _binary("/", _div, coerce(a, "a"), coerce(b, "b"))
 
 
 def neg(a: Operand) -> Real:
@@ -726,12 +935,18 @@ def rmax(a: Operand, b: Operand) -> Real:
 def _exact_root(q: Fraction, n: int) -> Fraction | None:
     """The exact ``n``-th root of ``q ≥ 0`` when it is rational."""
     def iroot(v: int) -> int | None:
-        r = int(fmpz(v).root(n))
+        f = fmpz(v)
+        if n == 2:
+            return int(f.isqrt()) if f.is_square() else None  # one test for the common case
+        r = int(f.root(n))
         return r if r ** n == v else None
-    num, den = iroot(q.numerator), iroot(q.denominator)
-    if num is None or den is None:
+    num = iroot(q.numerator)
+    if num is None:
         return None
-    return Fraction(num, den)
+    den = iroot(q.denominator)
+    if den is None:
+        return None
+    return _coprime(num, den)  # roots of coprime integers are coprime
 
 
 def _pow_int(x: Real, n: int) -> Real:
@@ -790,7 +1005,7 @@ def sqrt(a: Operand) -> Real:
     """``√a`` for ``a ≥ 0`` (exact for rational squares)."""
     x = coerce(a, "sqrt")
     if x._q is not None:
-        if x._q < 0:
+        if x._q.numerator < 0:
             raise DomainError(f"sqrt of the negative number {x._q}", field="sqrt",
                               allowed="argument ≥ 0")
         r = _exact_root(x._q, 2)
@@ -911,7 +1126,7 @@ e: Final[Real] = _const("e", arb.const_e)
 
 def _qsign_q(q: Fraction, a: Any) -> Any:
     """ROSCoq ``QSign``: ``−a`` if ``q < 0`` else ``a`` (so ``QSign(0, a) = a``)."""
-    return -a if q < 0 else a
+    return -a if q.numerator < 0 else a
 
 
 def atan2(y: Operand, x: Operand) -> Real:
@@ -926,12 +1141,12 @@ def atan2(y: Operand, x: Operand) -> Real:
     continuous function away from the origin and the negative x-axis; a point that cannot be
     separated from them within the precision cap raises ``PrecisionError``.
     """
-    yy, xx = coerce(y, "y"), coerce(x, "x")
-    if xx._q is not None and yy._q is not None:
-        if xx._q == 0:
-            return mul(pi, _qsign_q(yy._q, Fraction(1, 2)))
-        alpha = atan(_exact(yy._q / xx._q))
-        if xx._q < 0:
-            return add(alpha, _qsign_q(yy._q, pi))
+    qy, qx = _q_of(y, "y"), _q_of(x, "x")
+    if qx is not None and qy is not None:
+        if qx.numerator == 0:
+            return mul(pi, _qsign_q(qy, Fraction(1, 2)))
+        alpha = atan(_qdiv(qy, qx))
+        if qx.numerator < 0:
+            return add(alpha, _qsign_q(qy, pi))
         return alpha
-    return _binary("atan2", polar_angle_ball, yy, xx)
+    return _binary("atan2", polar_angle_ball, coerce(y, "y"), coerce(x, "x"))
