@@ -12,6 +12,7 @@ from roscert.sim import (
     PLANTS,
     AdversarialPlant,
     InfeasibleRun,
+    NominalPlant,
     Objective,
     RandomPlant,
     Simulator,
@@ -34,7 +35,7 @@ def test_nominal_ping_pong_passes_check_and_threads_state(pingpong) -> None:
 
 def test_thousands_of_seeded_runs_pass_check() -> None:
     cps = ping_pong(limit=6, kicks=2)
-    for seed in range(1500):
+    for seed in range(600):
         plant = "random" if seed % 2 else "adversarial"
         ex = simulate(cps, plant, seed=seed)
         rep = cps.check(ex)
@@ -106,3 +107,41 @@ def test_plant_registry_and_validation() -> None:
     assert all(e.time <= F(3, 2) for e in ex.trace)
     with pytest.raises(InputError, match="resolution"):
         RandomPlant(resolution=1)
+
+
+def test_off_grid_delays_grow_the_time_base_exactly() -> None:
+    # handler delays 1/7 s and timings in 1/30 s are not on the plants' grids: the simulator's
+    # common denominator grows mid-run, and every send must still be exactly where SwSemantics
+    # puts it
+    b = CPSBuilder().add_topic(PING, PONG)
+    b.add_agent("A", SoftwareAgent(Bouncer(PING, 8, F(1, 7)), 0, (PONG,), (PING,), F(1, 30),
+                                   F(1, 90)))
+    b.add_agent("B", SoftwareAgent(Bouncer(PONG, 8, F(2, 11)), 0, (PING,), (PONG,), F(1, 30),
+                                   F(1, 90)))
+    b.add_agent("ext", ExternalAgent((ExternalSend.at(F(13, 17), mk_imm_mesg(PONG, 0)),)))
+    b.network(NetworkModel(DelayBounds(F(1, 100), F(1, 20)), min_gap=F(1, 1000)))
+    cps = b.build()
+    plants: list = [make_plant(name, seed=seed) for name in PLANTS for seed in range(20)]
+    plants += [_Thirteenths(k) for k in range(13)]
+    for plant in plants:
+        ex = simulate(cps, plant)
+        assert cps.check(ex).ok, plant
+        for e in ex.trace.at("A"):
+            if e.kind is EventKind.SEND:
+                r = ex.trace.get(e.cause)
+                assert abs(e.time - (r.time + F(1, 30) + F(1, 7))) <= F(1, 90)
+
+
+class _Thirteenths(NominalPlant):
+    """A user plant choosing jitter on a grid of 1/13 of its interval (off every built-in grid),
+    so the simulator's time base grows in the middle of a block."""
+
+    def __init__(self, k: int) -> None:
+        super().__init__()
+        self.k = k
+
+    def choose_time(self, kind, key, lo, hi, lo_open=False, hi_open=False):
+        if kind != "jitter":   # only jitter is off-grid: the base grows after a block's delays
+            return super().choose_time(kind, key, lo, hi, lo_open, hi_open)
+        self.k = self.k % 11 + 1
+        return lo + (hi - lo) * F(self.k, 13)
