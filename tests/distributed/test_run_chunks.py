@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -10,7 +9,6 @@ import pytest
 
 from roscert.distributed import (
     chunk_seeds,
-    cluster,
     map_seed_ranges,
     probe,
     run_chunks,
@@ -69,13 +67,6 @@ def test_worst_picks_first_of_ties() -> None:
 def test_map_seed_ranges_checks_result_count() -> None:
     with pytest.raises(InputError, match="one result per seed"):
         map_seed_ranges(lambda r: [0], 0, 4, chunk_size=2)
-
-
-@pytest.fixture(scope="module")
-def client() -> Iterator[Any]:
-    with cluster(workers=2) as c:
-        c.wait_for_workers(2, timeout=30)
-        yield c
 
 
 def test_two_workers_keep_chunk_order(client: Any) -> None:

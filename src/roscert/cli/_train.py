@@ -59,18 +59,38 @@ def add_simulate_arguments(p: argparse.ArgumentParser) -> None:
                    help="how the plant picks inside the specs (default nominal)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
+    from roscert.distributed import add_cluster_arguments
+
+    add_cluster_arguments(p)
+
+
+def _simulate_range(params: Any, plant: str, seeds: range) -> list[Any]:
+    """Runs and their checks for one chunk of seeds (a Dask task when ``--workers``/``--scheduler``)."""
+    from roscert.robots.train import campaign
+
+    return [(r, r.check()) for r in campaign(params, plant, len(seeds), seed=seeds.start)]
 
 
 def run_simulate(args: argparse.Namespace) -> int:
-    from roscert.robots.train import campaign
+    import functools
+
+    from roscert._progress import progress
+    from roscert.distributed import cluster_target, map_seed_ranges
 
     if args.runs < 1:
         raise InputError(f"--runs must be >= 1, got {args.runs}", field="--runs",
                          allowed="integer >= 1")
     params = _params(args)
     t0 = time.perf_counter()
-    runs = campaign(params, args.plant, args.runs, seed=args.seed)
-    reports = [r.check() for r in runs]
+    target = cluster_target(args)
+    # Each run depends on its seed only, so the chunk size changes nothing but the overhead.
+    chunk = 1 if target["workers"] is None and target["scheduler"] is None else 4
+    with progress(args.runs, f"simulate train ({args.plant})", json_output=args.json,
+                  unit="runs") as bar:
+        done = map_seed_ranges(functools.partial(_simulate_range, params, args.plant), args.seed,
+                               args.runs, chunk_size=chunk, on_done=bar.advance, **target)
+    runs = [r for r, _ in done]
+    reports = [rep for _, rep in done]
     dt = time.perf_counter() - t0
     rows = [{"seed": args.seed + i, "events": r.events, "checked": rep.ok,
              "max_pos": r.max_pos, "min_pos": r.min_pos, "clearance": r.clearance,

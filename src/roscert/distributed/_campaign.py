@@ -15,8 +15,6 @@ import functools
 from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
-import numpy as np
-
 from roscert.distributed._run import run_chunks, seed_ranges
 from roscert.errors import InputError
 
@@ -59,6 +57,8 @@ def simulate_many_chunked(cps: Any, plant: str, first_seed: int, n: int, *, chun
 def chunk_seeds(seed: int, n: int, chunk_size: int) -> list[tuple[int, int]]:
     """``(runs, seed)`` of each chunk of a vectorised campaign of ``n`` runs: chunk ``k`` gets an
     integer seed drawn from the ``k``-th child of ``SeedSequence(seed)``."""
+    import numpy as np
+
     ranges = seed_ranges(0, n, chunk_size)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError(f"seed must be an integer >= 0, got {seed!r}", field="seed",
@@ -82,6 +82,8 @@ def unicycle_campaign_chunked(commands: Sequence[tuple[float, float]],
     ``chunk_size`` runs, each on a worker; returns one ``CampaignResult`` with the chunks' runs
     concatenated in chunk order. ``on_done(k)`` is told each finished chunk's number of runs
     ``k``."""
+    import numpy as np
+
     from roscert.sim import CampaignResult, unicycle_campaign
 
     plan = chunk_seeds(seed, n, chunk_size)

@@ -3,6 +3,14 @@
 from __future__ import annotations
 
 import argparse
+from typing import TypedDict
+
+
+class ClusterTarget(TypedDict):
+    """Where to run: a scheduler address, a number of local workers, or neither (in-process)."""
+
+    scheduler: str | None
+    workers: int | None
 
 
 def add_cluster_arguments(parser: argparse.ArgumentParser) -> None:
@@ -15,7 +23,8 @@ def add_cluster_arguments(parser: argparse.ArgumentParser) -> None:
                             "(e.g. tcp://127.0.0.1:8786)")
 
 
-def cluster_target(args: argparse.Namespace) -> dict[str, object]:
+def cluster_target(args: argparse.Namespace) -> ClusterTarget:
     """``{"scheduler": …, "workers": …}`` from parsed :func:`add_cluster_arguments` options, to pass
     on as keyword arguments of :func:`~roscert.distributed.run_chunks` and friends."""
-    return {"scheduler": getattr(args, "scheduler", None), "workers": getattr(args, "workers", None)}
+    return ClusterTarget(scheduler=getattr(args, "scheduler", None),
+                         workers=getattr(args, "workers", None))

@@ -128,7 +128,7 @@ def _on_client(client: Any, fn: Callable[[C], R], chunks: Sequence[C],
 
 def probe(chunk: tuple[T, float]) -> T:
     """A do-nothing task: ``probe((value, seconds))`` sleeps ``seconds`` and returns ``value``.
-    Used to measure Dask's per-task overhead (``benchmarks/distributed.py``) and to make chunks
+    Used to measure Dask's per-task overhead (``benchmarks/cluster.py``) and to make chunks
     finish out of order (tests)."""
     value, seconds = chunk
     if seconds > 0:
