@@ -16,7 +16,7 @@ from typing import Any
 
 from roscert.agents import PureHandler, SoftwareAgent
 from roscert.errors import InputError
-from roscert.geometry import Cart2D, Polar2D, cart2polar, polar_theta_sign
+from roscert.geometry import Cart2D, Polar2D, polar_theta, polar_theta_sign
 from roscert.loe import Message, Topic, mk_delayed_mesg
 from roscert.reals import REALS, Field, Real
 from roscert.robots.icreate._params import ICreateParams
@@ -46,23 +46,46 @@ def robot_pure_program(target: Cart2D[Any], params: ICreateParams, field: Field[
     3. ``(delay, {linspeed, 0})`` — start driving;
     4. ``(tapprox translDuration delRes delEps, {0, 0})`` — stop.
 
-    ``delay`` overrides ``params.delay`` (the stateful variant of §2.6 passes ``|q|``).
-    The target ``(0, 0)`` is allowed here (the program turns by π/2 and drives 0, as in Coq);
-    certificates need ``nztp``.
+    The two durations are computed as ``θ p · (polarθSign/rotspeed)`` (``|polarTheta t| =
+    polarTheta t · polarθSign t``, lemma ``polarθSignCorr1``) and ``√(|target|²/linspeed²)``:
+    the same reals with fewer operations. ``delay`` overrides ``params.delay`` (the stateful
+    variant of §2.6 passes ``|q|``). The target ``(0, 0)`` is allowed here (the program turns by
+    π/2 and drives 0, as in Coq); certificates need ``nztp``.
     """
     p = params
     d = p.delay if delay is None else delay
-    polar = cart2polar(target, field)
-    rot = field.div(field.abs(polar.theta), field.const(p.rotspeed))
-    trans = field.div(polar.rad, field.const(p.linspeed))
-    w = p.rotspeed * polar_theta_sign(target, field)
-    d1 = field.tapprox(rot, p.del_res, p.del_eps)
-    d3 = field.tapprox(trans, p.del_res, p.del_eps)
-    if field is REALS:
+    f = field
+    sign = polar_theta_sign(target, f)
+    theta = polar_theta(target, f)
+    rot = f.mul(theta, f.const(Fraction(sign) / p.rotspeed))
+    n2 = f.add(f.mul(target.x, target.x), f.mul(target.y, target.y))
+    trans = f.sqrt(f.mul(n2, f.const(1 / (p.linspeed * p.linspeed))))
+    d1 = f.tapprox(rot, p.del_res, p.del_eps)
+    d3 = f.tapprox(trans, p.del_res, p.del_eps)
+    if f is REALS:
         d1, d3 = _exact(d1), _exact(d3)
-    zero = Q(0)
-    return [(zero, Polar2D(zero, w)), (d1, Polar2D(zero, zero)), (d, Polar2D(p.linspeed, zero)),
-            (d3, Polar2D(zero, zero))]
+    turn, stop, drive = _commands(p, sign)
+    return [(_ZERO, turn), (d1, stop), (d, drive), (d3, stop)]
+
+
+_ZERO = Fraction(0)
+
+
+def _commands(p: ICreateParams, sign: int) -> tuple[Polar2D[Fraction], Polar2D[Fraction],
+                                                     Polar2D[Fraction]]:
+    """The three distinct velocity commands (turn, stop, drive); immutable, so shared."""
+    key = (p.rotspeed, p.linspeed, sign)
+    cmds = _COMMANDS.get(key)
+    if cmds is None:
+        cmds = (Polar2D(_ZERO, p.rotspeed * sign), Polar2D(_ZERO, _ZERO),
+                Polar2D(p.linspeed, _ZERO))
+        if len(_COMMANDS) < 64:
+            _COMMANDS[key] = cmds
+    return cmds
+
+
+_COMMANDS: dict[tuple[Fraction, Fraction, int], tuple[Polar2D[Fraction], Polar2D[Fraction],
+                                                      Polar2D[Fraction]]] = {}
 
 
 def _exact(x: Real) -> Fraction:
@@ -76,11 +99,14 @@ def _target_payload(payload: Any) -> Cart2D[Fraction]:
     if not isinstance(payload, Cart2D):
         raise InputError(f"TARGETPOS payload must be a Cart2D, got {type(payload).__name__}",
                          field="TARGETPOS", allowed="Cart2D of exact rationals (metres)")
-    for name, v in (("x", payload.x), ("y", payload.y)):
+    x, y = payload.x, payload.y
+    if type(x) is Fraction and type(y) is Fraction:
+        return payload
+    for name, v in (("x", x), ("y", y)):
         if isinstance(v, bool) or not isinstance(v, (int, Fraction)):
             raise InputError(f"TARGETPOS.{name} must be an exact rational, got {v!r}",
                              field=f"TARGETPOS.{name}", allowed="int or Fraction (metres)")
-    return Cart2D(Q(payload.x), Q(payload.y))
+    return Cart2D(Q(x), Q(y))
 
 
 @dataclass(frozen=True)
