@@ -7,7 +7,8 @@ roscert's public API.
   topics :data:`VELOCITY`, :data:`TARGETPOS`, the controller :func:`controller` (pure) and
   :func:`doubling_controller` (the stateful variant of ``icreateConcrete.v``).
 * Specs and CPS: :func:`hw_agent` (``HwAgent``), :func:`external_agent`, :func:`network_model`,
-  :func:`icreate_cps` (locations ``MOVABLEBASE``, ``SWNODE``, ``EXTERNALCMD``).
+  :func:`icreate_cps` (locations ``MOVABLEBASE``, ``SWNODE``, ``EXTERNALCMD``), and
+  :func:`ros_example` for ``roscert run icreate``.
 * The paper's bounds: :func:`paper_bounds` → :class:`PaperBounds` / :class:`PaperBox`.
 * Certificates: :func:`certify_target` → :class:`ICreateCertificate` (proved boxes at ``mt3`` and
   at rest, witness, paper box, JSON); :func:`schedule_for` (the kernel's input for a target).
@@ -56,6 +57,7 @@ from roscert.robots.icreate._specs import (
     hw_device,
     icreate_cps,
     network_model,
+    ros_example,
 )
 
 __all__ = [
@@ -94,6 +96,7 @@ __all__ = [
     "params_sha256",
     "program_sha256",
     "robot_pure_program",
+    "ros_example",
     "schedule_for",
     "sim_witness",
 ]

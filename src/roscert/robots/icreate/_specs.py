@@ -21,7 +21,7 @@ from roscert.geometry import Cart2D, Polar2D
 from roscert.loe import mk_imm_mesg
 from roscert.physics import ICreate, UnicycleModel, VelocityActuator, check_icreate_physics
 from roscert.physics import polar_components as _polar_components
-from roscert.robots.icreate._params import ICreateParams
+from roscert.robots.icreate._params import DEFAULT_PARAMS, ICreateParams
 from roscert.robots.icreate._program import TARGETPOS, VELOCITY, controller, doubling_controller
 
 Q = Fraction
@@ -101,3 +101,15 @@ def icreate_cps(target: Cart2D[Fraction], params: ICreateParams, *, doubling: bo
             .network(network_model(params))
             .physics(UnicycleModel(), check=check_icreate_physics)
             .build())
+
+
+def ros_example(params: ICreateParams | None = None) -> Any:
+    """What ``roscert run icreate`` needs (:class:`roscert.ros.RosExample`): the controller, its
+    topics, the ``HwAgent`` spec (for a simulated robot) and the admissible delivery delays
+    ``[max(0, expected − var), expected + var]`` (seconds) the runtime monitor checks."""
+    from roscert.ros import RosExample
+
+    p = params if params is not None else DEFAULT_PARAMS
+    lo = max(Q(0), p.expected_deliv_delay - p.deliv_delay_var)
+    return RosExample(controller(p), TARGETPOS, VELOCITY, hw_agent(p),
+                      QInterval(lo, p.expected_deliv_delay + p.deliv_delay_var))
