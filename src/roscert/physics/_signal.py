@@ -93,7 +93,15 @@ class PiecewisePolynomial:
         self.knots: tuple[Fraction, ...] = ks
         self.coeffs: tuple[tuple[Fraction, ...], ...] = tuple(
             _trim([_q(c, "coeffs") for c in cs]) if len(cs) else (Q(0),) for cs in coeffs)
-        self._kf = np.array([float(k) for k in ks])
+        self._kf: np.ndarray | None = None   # float knots, built on first float evaluation
+
+    @classmethod
+    def _raw(cls, knots: tuple[Fraction, ...], coeffs: tuple[tuple[Fraction, ...], ...]
+             ) -> PiecewisePolynomial:
+        """An instance from already valid parts (no checks: internal fast paths only)."""
+        f = object.__new__(cls)
+        f.knots, f.coeffs, f._kf = knots, coeffs, None
+        return f
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
@@ -153,6 +161,8 @@ class PiecewisePolynomial:
     def at_float(self, ts: Any) -> np.ndarray:
         """Fast float evaluation at an array of times (for plots and campaigns, not proofs)."""
         t = np.asarray(ts, dtype=float)
+        if self._kf is None:
+            self._kf = np.array([float(k) for k in self.knots])
         idx = np.clip(np.searchsorted(self._kf, t, side="right") - 1, 0, len(self.knots) - 1)
         s = t - self._kf[idx]
         deg = self.degree
@@ -250,6 +260,18 @@ class PiecewisePolynomial:
         return f(b) - f(a)
 
     def _combine(self, other: PiecewisePolynomial, sign: int) -> PiecewisePolynomial:
+        # f ± c and c ± f (a constant, e.g. a wall position) touch only the constant terms
+        if len(other.knots) == 1 and len(other.coeffs[0]) == 1:
+            c = other.coeffs[0][0] if sign > 0 else -other.coeffs[0][0]
+            return PiecewisePolynomial._raw(self.knots, tuple(
+                (cs[0] + c, *cs[1:]) for cs in self.coeffs))
+        if len(self.knots) == 1 and len(self.coeffs[0]) == 1:
+            c = self.coeffs[0][0]
+            if sign > 0:
+                return PiecewisePolynomial._raw(other.knots, tuple(
+                    (cs[0] + c, *cs[1:]) for cs in other.coeffs))
+            return PiecewisePolynomial._raw(other.knots, tuple(
+                (c - cs[0], *(-x for x in cs[1:])) for cs in other.coeffs))
         knots = sorted(set(self.knots) | set(other.knots))
         a = self.refined(knots)
         b = other.refined(knots)
