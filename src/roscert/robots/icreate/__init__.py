@@ -26,7 +26,6 @@ from roscert.robots.icreate._certify import (
     params_json,
     params_sha256,
     program_sha256,
-    schedule_for,
     sim_witness,
 )
 from roscert.robots.icreate._params import (
@@ -47,6 +46,7 @@ from roscert.robots.icreate._program import (
     doubling_controller,
     robot_pure_program,
 )
+from roscert.robots.icreate._schedule import schedule_for
 from roscert.robots.icreate._specs import (
     EXTERNALCMD,
     MOVABLEBASE,

@@ -28,8 +28,9 @@ from typing import Any
 import numpy as np
 
 from roscert.geometry import Cart2D
-from roscert.robots.icreate._certify import _as_target, schedule_for
+from roscert.robots.icreate._certify import _as_target
 from roscert.robots.icreate._params import ICreateParams
+from roscert.robots.icreate._schedule import schedule_for
 
 COORDS = ("x", "y", "theta", "xp", "yp", "phi")
 

@@ -1,11 +1,6 @@
-"""Certify one target: run the program exactly, prove the pose boxes with the verifier's kernel,
-attach a witness execution, compare with the paper's box (design §3, §3a).
-
-Review note (trusted base): this module is the iCreate instantiation of the kernel — it maps the
-parameters to the kernel's inputs (the program's actual commands, ``motorPrec`` of each command,
-``reacTime``, the ``SwSemantics``/``accDelDelay`` timing numbers). A mistake here would prove a
-box for the wrong specs, so it is listed in ``docs/trusted-base.md`` and kept to that mapping.
-"""
+"""Certify one target: run the program exactly, prove the pose boxes with the verifier's kernel
+(on the inputs :func:`~roscert.robots.icreate.schedule_for` maps the parameters to), attach a
+witness execution, compare with the paper's box (design §3, §3a)."""
 
 from __future__ import annotations
 
@@ -23,19 +18,16 @@ from roscert.geometry import Cart2D, Polar2D
 from roscert.robots.icreate import _program
 from roscert.robots.icreate._bounds import PaperBounds, PaperBox, paper_bounds
 from roscert.robots.icreate._params import AffineMotorPrec, ICreateParams, TableMotorPrec
-from roscert.robots.icreate._program import robot_pure_program
+from roscert.robots.icreate._schedule import schedule_for
 from roscert.robots.icreate._specs import MOVABLEBASE, icreate_cps
 from roscert.verify import (
     PoseBox,
     Proved,
     UnicycleReach,
-    UnicycleSchedule,
-    VelocityCommand,
     Witness,
     interval_json,
     prove_reach,
     q_str,
-    receive_intervals,
 )
 
 Q = Fraction
@@ -102,23 +94,6 @@ def _as_target(target: Any) -> Cart2D[Fraction]:
             raise InputError(f"{name} must be an exact rational, got {v!r}", field=name,
                              allowed="int or Fraction (metres)")
     return Cart2D(Q(xy[0]), Q(xy[1]))
-
-
-def schedule_for(target: Cart2D[Fraction], params: ICreateParams
-                 ) -> tuple[list[tuple[Fraction, Polar2D[Fraction]]], UnicycleSchedule]:
-    """The program's exact commands for ``target`` and the kernel's view of them: each command
-    with ``motorPrec`` and the interval of its receive time at ``MOVABLEBASE`` (seconds after the
-    controller's receipt of the target: ``SwSemantics`` + ``accDelDelay``)."""
-    cmds = robot_pure_program(target, params)
-    p = params
-    ivs = receive_intervals([d for d, _ in cmds], p.proc_time, p.send_time_acc,
-                            p.expected_deliv_delay - p.deliv_delay_var,
-                            p.expected_deliv_delay + p.deliv_delay_var)
-    vcs = []
-    for iv, (_, c) in zip(ivs, cmds, strict=True):
-        ev, ew = p.eps(c)
-        vcs.append(VelocityCommand(iv, c.rad, c.theta, ev, ew))
-    return cmds, UnicycleSchedule(tuple(vcs), p.reac_time, reference=(target.x, target.y))
 
 
 def sim_witness(target: Cart2D[Fraction], params: ICreateParams) -> Witness | None:
