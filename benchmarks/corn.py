@@ -6,10 +6,10 @@
   The two integers are compared (they may differ by one: both are within 10^-N of x).
   C04, C06, C07, C11, C12 are left out: CoRN has no ``atanh``/``asin``/``asinh`` on ``CR``, and
   ``exp(π√2011)`` / ``π^1000`` did not finish in minutes at 10 digits.
-* The iCreate handler ``robotPureProgam`` (spec §2.4: ``polarTheta``, ``|target|``, ``tapprox`` with
-  ``delRes = 1000``, ``delEps = 1/10000``) on a batch of targets, written in Coq exactly as the spec
-  states it; roscert: the same formula from ``roscert.geometry``/``roscert.reals``. The outputs
-  (the two rounded durations per target) are compared.
+* The iCreate handler ``robotPureProgam`` (spec §2.4: ``polarTheta``, ``|target|``, ``tapprox``;
+  the parameters of ``roscert.robots.icreate.DEFAULT_PARAMS``: ``delRes = 1000``,
+  ``delEps = 1/10000``) on a batch of targets, written in Coq as the spec states it; roscert:
+  ``robot_pure_program`` on exact reals. The outputs (the delays in ms) are compared.
 
 Detected at run time: needs ``coqc`` and CoRN (Debian ``coq``, ``libcoq-corn``); otherwise the
 table says "not installed". Run: ``python benchmarks/corn.py [--digits 10] [--targets 20]``.
@@ -30,7 +30,8 @@ from pathlib import Path
 
 import roscert.reals as rr
 from _table import Row, Table, print_rows
-from roscert.geometry import Cart2D, norm, polar_theta
+from roscert.geometry import Cart2D
+from roscert.robots.icreate import DEFAULT_PARAMS, robot_pure_program
 
 _PRELUDE = """\
 Require Import CoRN.reals.fast.CRtrans.
@@ -75,8 +76,11 @@ PROBLEMS = [
     ("C03", "sin((e+1)^3)", lambda: rr.sin((rr.e + 1) ** 3)),
     ("C05", "exp(exp(exp(1/2)))", lambda: rr.exp(rr.exp(rr.exp(Fraction(1, 2))))),
 ]
-ROTSPEED, LINSPEED, DELAY, DELRES = Fraction(1, 2), Fraction(1, 10), Fraction(1), 1000
-DELEPS = Fraction(1, 10000)  # small, so both sides round r·delRes to the same integer
+P = DEFAULT_PARAMS  # rotspeed 1/2 rad/s, linspeed 1/10 m/s, delRes 1000, delEps 1/10000, delay 1 s
+
+
+def _coq_q(q: Fraction) -> str:
+    return f"({q.numerator}#{q.denominator})"
 
 
 def targets(k: int) -> list[tuple[int, int]]:
@@ -131,11 +135,9 @@ def _best(fn: object, repeat: int = 5) -> float:
     return best
 
 
-def _roscert_handler(x: int, y: int) -> tuple[Fraction, Fraction]:
-    c = Cart2D(Fraction(x), Fraction(y))
-    rot = rr.tapprox(abs(polar_theta(c)) / ROTSPEED, DELRES, DELEPS)
-    trans = rr.tapprox(norm(c) / LINSPEED, DELRES, DELEPS)
-    return rot, trans
+def _roscert_handler(x: int, y: int) -> list[Fraction]:
+    """The delays of roscert's ``robot_pure_program`` (the iCreate example's real program)."""
+    return [d for d, _ in robot_pure_program(Cart2D(Fraction(x), Fraction(y)), P)]
 
 
 def rows(digits: int = 10, n_targets: int = 20, timeout: float = 240) -> Table:
@@ -146,8 +148,9 @@ def rows(digits: int = 10, n_targets: int = 20, timeout: float = 240) -> Table:
         return Table(title, [], [f"CoRN peer: {why}."])
     cmds = [f"digits {name.lower()} {digits}" for name, _, _ in PROBLEMS]
     tg = targets(n_targets)
-    batch = "; ".join(f"durations (robotPureProgam (1#2) (1#10) 1 1000 (1#10000) ({x}) ({y}))"
-                      for x, y in tg)
+    prog = (f"robotPureProgam {_coq_q(P.rotspeed)} {_coq_q(P.linspeed)} {_coq_q(P.delay)} "
+            f"{P.del_res} {_coq_q(P.del_eps)}")
+    batch = "; ".join(f"durations ({prog} ({x}) ({y}))" for x, y in tg)
     cmds.append(f"[{batch}]")
     res = run_coq(cmds, timeout)
     out: list[Row] = []
@@ -167,8 +170,7 @@ def rows(digits: int = 10, n_targets: int = 20, timeout: float = 240) -> Table:
     corn_vals = [int(v) for v in re.findall(r"-?\d+", value)]
     ours_vals = []
     for x, y in tg:
-        rot, trans = _roscert_handler(x, y)
-        ours_vals += [0, int(rot * 1000), int(DELAY * 1000), int(trans * 1000)]
+        ours_vals += [int(d * 1000) for d in _roscert_handler(x, y)]
     if corn_vals != ours_vals:
         raise RuntimeError("iCreate handler: roscert and CoRN outputs differ")
     t = _best(lambda: [_roscert_handler(x, y) for x, y in tg])

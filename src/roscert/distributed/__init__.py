@@ -11,6 +11,8 @@ merged in chunk order — so a run on N workers returns exactly what one process
 * :func:`probe` — a no-op task (per-task overhead, out-of-order completion).
 * :func:`worst` — the worst result in chunk order (ties: the first), for region certificates.
 * :func:`map_seed_ranges` — a per-seed campaign ``fn(range) -> list`` in seed order.
+* :func:`grid`, :func:`prove_region` — region certificates: a fixed split into sub-boxes, one
+  task each, the worst sub-box reported.
 * :func:`simulate_many_chunked`, :func:`unicycle_campaign_chunked` — the simulator's campaigns.
 * :func:`add_cluster_arguments` — ``--workers N`` / ``--scheduler ADDR`` for CLI commands.
 """
@@ -23,9 +25,14 @@ from roscert.distributed._campaign import (
     unicycle_campaign_chunked,
 )
 from roscert.distributed._cli import add_cluster_arguments, cluster_target
+from roscert.distributed._region import Box, RegionResult, grid, prove_region
 from roscert.distributed._run import ProgressHook, cluster, probe, run_chunks, seed_ranges, worst
 
 __all__ = [
+    "Box",
+    "RegionResult",
+    "grid",
+    "prove_region",
     "DEFAULT_CHUNK",
     "ProgressHook",
     "add_cluster_arguments",

@@ -1,0 +1,76 @@
+"""Region certificates on Dask: a fixed split of a box into sub-boxes, one task per sub-box, the
+worst result reported (ties: the first sub-box in grid order).
+
+The split is decided before any task runs (``splits`` per axis, exact rational cut points), so the
+same region gives the same sub-boxes on one process and on a cluster; each task may refine its
+sub-box further (branch-and-bound inside the task is the prover's business and must be
+deterministic). A sub-box the prover rejects (e.g. one touching an excluded zone) must come back
+as a result saying so — it is reported, never dropped.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any, Generic, TypeVar
+
+from roscert.distributed._run import run_chunks, worst
+from roscert.errors import InputError
+
+R = TypeVar("R")
+Interval = tuple[Fraction, Fraction]
+Box = tuple[Interval, ...]
+
+
+def grid(box: Sequence[tuple[Fraction | int, Fraction | int]],
+         splits: int | Sequence[int]) -> list[Box]:
+    """``box`` (one ``(lo, hi)`` per axis, exact) cut into ``splits`` equal parts per axis (an int
+    for every axis, or one per axis); sub-boxes in row-major order (last axis fastest). Adjacent
+    sub-boxes share their boundary, so their union is exactly ``box``."""
+    axes = [(Fraction(lo), Fraction(hi)) for lo, hi in box]
+    if not axes:
+        raise InputError("the region needs at least one axis", field="box", allowed="≥ 1 interval")
+    for i, (lo, hi) in enumerate(axes):
+        if not lo <= hi:
+            raise InputError(f"axis {i}: lo {lo} > hi {hi}", field=f"box[{i}]",
+                             allowed="lo <= hi")
+    per = [splits] * len(axes) if isinstance(splits, int) else list(splits)
+    if len(per) != len(axes) or any(isinstance(k, bool) or not isinstance(k, int) or k < 1
+                                    for k in per):
+        raise InputError(f"splits must be an integer >= 1 per axis, got {splits!r}",
+                         field="splits", allowed=f"int >= 1 or {len(axes)} of them")
+    cuts = [[(lo + (hi - lo) * Fraction(j, k), lo + (hi - lo) * Fraction(j + 1, k))
+             for j in range(k)] for (lo, hi), k in zip(axes, per, strict=True)]
+    return [tuple(c) for c in itertools.product(*cuts)]
+
+
+@dataclass(frozen=True)
+class RegionResult(Generic[R]):
+    """Every sub-box with its result (grid order) and the worst one (``worst_index`` into both)."""
+
+    boxes: list[Box]
+    results: list[R]
+    worst_index: int
+
+    @property
+    def worst_box(self) -> Box:
+        return self.boxes[self.worst_index]
+
+    @property
+    def worst(self) -> R:
+        return self.results[self.worst_index]
+
+
+def prove_region(prove: Callable[[Box], R], box: Sequence[tuple[Fraction | int, Fraction | int]],
+                 splits: int | Sequence[int], *, key: Callable[[R], Any],
+                 scheduler: str | None = None, workers: int | None = None, client: Any = None,
+                 on_done: Callable[[int], None] | None = None) -> RegionResult[R]:
+    """``prove(sub_box)`` on every sub-box of :func:`grid` (in-process or on Dask) and the worst
+    by ``key`` (the largest key; e.g. the width of the proved bound). ``on_done(1)`` per sub-box."""
+    boxes = grid(box, splits)
+    hook = None if on_done is None else (lambda _i: on_done(1))
+    results = run_chunks(prove, boxes, scheduler, workers, client=client, on_done=hook)
+    i, _ = worst(results, key)
+    return RegionResult(boxes, results, i)
