@@ -188,9 +188,16 @@ class UnicycleReach:
                                       strict=True):
                 lo, hi = _bounds_of(val)
                 if hi < iv.lo or lo > iv.hi:
-                    out.append(f"{name}.{coord} = [{float(lo):.6g}, {float(hi):.6g}] is outside "
-                               f"the proved [{float(iv.lo):.6g}, {float(iv.hi):.6g}]")
+                    out.append(f"{name}.{coord} = [{_dec(lo)}, {_dec(hi)}] is outside "
+                               f"the proved [{_dec(iv.lo)}, {_dec(iv.hi)}]")
         return out
+
+
+def _dec(q: Fraction) -> str:
+    """``q`` to 6 decimals (for messages only; exact integer arithmetic, no floats)."""
+    n = round(q * 10**6)
+    sign, n = ("-" if n < 0 else ""), abs(n)
+    return f"{sign}{n // 10**6}.{n % 10**6:06d}"
 
 
 def _bounds_of(val: Any) -> tuple[Fraction, Fraction]:
@@ -552,7 +559,8 @@ class _Integrator:
 
 def prove_reach(schedule: UnicycleSchedule, *, events: Mapping[str, int] | None = None,
                 rest: bool = True, tolerance: Fraction = Fraction(1, 10**4),
-                budget: int = 20000, prec: int = 96) -> Proved[UnicycleReach]:
+                budget: int = 20000, prec: int = 96, samples: Sequence[Fraction] = ()
+                ) -> Proved[UnicycleReach]:
     """Prove boxes for the unicycle's pose under ``schedule``.
 
     * ``events`` — instant name → command index ``k``: a box for the pose at the receipt of
@@ -560,7 +568,10 @@ def prove_reach(schedule: UnicycleSchedule, *, events: Mapping[str, int] | None 
     * ``rest`` — a box for the pose at rest after the last command (it must be ``(0, 0)`` with
       ``ε = 0``, ``motorPrec0``), named ``"rest"``;
     * ``tolerance`` — target for the refinement slack of each position bound per integration span
-      (metres); ``budget`` — maximum number of bisections; ``prec`` — arb working precision (bits).
+      (metres); ``budget`` — maximum number of bisections; ``prec`` — arb working precision (bits);
+    * ``samples`` — extra times (seconds) at which ``position_tube``/``heading_tube`` are recorded
+      (a finer time index, e.g. for :func:`~roscert.verify.prove_sweep`); splitting an element at
+      more points keeps its velocity bounds, so soundness is unaffected.
     """
     events = dict(events or {})
     cmds = schedule.commands
@@ -572,6 +583,7 @@ def prove_reach(schedule: UnicycleSchedule, *, events: Mapping[str, int] | None 
             raise SpecError("'rest' is reserved for the rest instant", field="events",
                             allowed="another name")
     tolerance = _q(tolerance, "tolerance")
+    extra = [_q(t, "samples") for t in samples]
     if tolerance <= 0 or budget < 0:
         raise SpecError("tolerance must be > 0 and budget >= 0", field="tolerance",
                         allowed="tolerance > 0 metres, budget >= 0")
@@ -615,7 +627,7 @@ def prove_reach(schedule: UnicycleSchedule, *, events: Mapping[str, int] | None 
             if t in mark_set:
                 at_mark[t] = (tl, th, list(sums.lo), list(sums.hi))
 
-        integ.run(_elements(env, Q(0), horizon, marks), Q(0), Q(0), False, record)
+        integ.run(_elements(env, Q(0), horizon, [*marks, *extra]), Q(0), Q(0), False, record)
 
         def make_box(name: str, time: QInterval, th: tuple[Fraction, Fraction],
                      lo: list[arb], hi: list[arb]) -> PoseBox:
