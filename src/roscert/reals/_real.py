@@ -165,13 +165,13 @@ class Real:
         """A rational ``q`` with ``|self − q| ≤ eps`` (CoRN ``approximate``), guaranteed.
 
         ``eps`` is a positive ``int`` or ``Fraction``.  An exact value is returned as is;
-        otherwise ``q`` is a dyadic rational with at most ``t`` bits after the binary point
-        (``2^-t ≤ eps``).  Raises ``PrecisionError``/``DomainError`` when the expression cannot
+        otherwise ``q`` is a dyadic rational with at most ``t + 64`` bits after the binary point
+        (``2^-t ≤ eps``), however precise the cached ball is.  Raises ``PrecisionError``/``DomainError`` when the expression cannot
         be evaluated within the precision cap (see :data:`PRECISION_CAP_EXTRA_BITS`)."""
         t = _target_bits(eps)
         if self._q is not None:
             return self._q
-        # radius ≤ 2^-(t+1) and rounding the midpoint to the grid 2^-t (error ≤ 2^-(t+1))
+        # radius ≤ 2^-(t+1), and the midpoint moved by at most 2^-(t+1) (see _grid_point)
         return _round_dyadic(self._enclose(t + 1), t)
 
     def _topo(self) -> list[Real]:
@@ -182,24 +182,20 @@ class Real:
 
     def _enclose(self, t: int, extra_cap: int = PRECISION_CAP_EXTRA_BITS) -> Arb:
         """A finite ball around the value with radius ≤ 2^-t (t may be negative)."""
-        lim = _LIMITS.get(t)
-        if lim is None:
-            lim = _LIMITS[t] = arb((1, -t))
-            if len(_LIMITS) > 256:
-                _LIMITS.clear()
+        lim = _limit(t)
         b = self._ball
         if b is None:  # an exact leaf asked through lt_eps: enclose it
             b = _leaf_ball_at(self, max(t + _GUARD_BITS, EAGER_BITS))
-        if b.rad() <= lim and b.is_finite():
-            return b  # the eager enclosure (or an earlier pass) already suffices
         refinements = 0
         while True:
             # the next precision comes from the ball of the last pass (the eager one at first):
             # its radius shows how many bits are missing, whatever the magnitude or the loss
             p = self._prec
             if b.is_finite():
-                deficit = _log2_upper(b.rad()) + t
-                step = deficit + _GUARD_BITS
+                rad = b.rad()
+                if rad <= lim:
+                    return b  # the eager enclosure, an earlier pass or the last one suffices
+                step = _log2_upper(rad) + t + _GUARD_BITS
                 if refinements:
                     step = max(step, p // 2)  # the estimate failed once: grow geometrically
             else:
@@ -215,8 +211,6 @@ class Real:
                     nxt = cap
             _pass(self, nxt)
             b = self._ball
-            if b.rad() <= lim and b.is_finite():
-                return b
 
     # -- arithmetic ---------------------------------------------------------------------------
 
@@ -470,6 +464,16 @@ _epoch = [0]
 _LIMITS: dict[int, Arb] = {}  # exact 2^-t balls, reused across requests of the same precision
 
 
+def _limit(t: int) -> Arb:
+    """The exact ball ``2^-t``."""
+    lim = _LIMITS.get(t)
+    if lim is None:
+        if len(_LIMITS) > 256:
+            _LIMITS.clear()
+        lim = _LIMITS[t] = arb((1, -t))
+    return lim
+
+
 def _topological(root: Real) -> list[Real]:
     """Children before parents, each node once; iterative (deep DAGs need no recursion).
     Exact dyadic leaves, valid at every precision, are left out."""
@@ -605,14 +609,14 @@ def _target_bits(eps: object) -> int:
 
 def _dyadic(num: int, k: int) -> Fraction:
     """``num / 2^k`` as a Fraction without a big gcd (the only common factors are twos)."""
+    if num & 1:  # odd (arb mantissas are; rounded ones half the time): already in lowest terms
+        return _coprime(num, 1 << k) if k >= 0 else _coprime(num << -k, 1)
     if num == 0:
         return _coprime(0, 1)
     tz = (num & -num).bit_length() - 1
     if k <= tz:
         return _coprime(num >> k if k >= 0 else num << -k, 1)
-    num >>= tz
-    k -= tz
-    return _coprime(num, 1 << k)
+    return _coprime(num >> tz, 1 << (k - tz))
 
 
 def _coprime_fallback(num: int, den: int) -> Fraction:
@@ -646,15 +650,21 @@ def _pick_coprime() -> Callable[[int, int], Fraction]:
 _coprime: Final = _pick_coprime()
 
 
+#: A midpoint with at most this many bits beyond the 2^-t grid is returned as it is (its odd
+#: mantissa needs no normalisation); a longer one is rounded to the grid.
+_GRID_SLACK_BITS: Final = 64
+
+
 def _grid_point(b: Arb, t: int) -> tuple[int, int]:
-    """``(num, k)`` with ``num / 2^k`` the midpoint of ``b`` rounded to the nearest multiple of
-    ``2^-t`` (``k ≤ t``; ``k`` may be negative): within ``2^-(t+1)`` of the midpoint, so within
-    ``rad(b) + 2^-(t+1)`` of every point of ``b``.  Far fewer bits than the midpoint when the
-    pass ran at a much higher precision than ``t`` needs."""
+    """``(num, k)`` with ``num / 2^k`` within ``2^-(t+1)`` of the midpoint of ``b``, so within
+    ``rad(b) + 2^-(t+1)`` of every point of ``b``: the midpoint itself when it has at most
+    ``t + 64`` bits after the binary point (the usual case after a predicted pass), otherwise the
+    midpoint rounded to the nearest multiple of ``2^-t`` (``k = t``), so that a ball from a much
+    more precise pass does not make the rational needlessly long."""
     m, ex = b.mid().man_exp()
     num, e = int(m), int(ex)
-    s = -t - e  # bits to drop so that the exponent becomes -t
-    if s > 0:
+    s = -t - e  # bits beyond the grid
+    if s > _GRID_SLACK_BITS:
         return (num + (1 << (s - 1))) >> s, t  # round half up: error ≤ 2^(s-1)·2^e = 2^-(t+1)
     return num, -e
 
@@ -932,13 +942,19 @@ def rmax(a: Operand, b: Operand) -> Real:
     return _binary("max", _max, x, y)
 
 
+#: Bit i is set when i is a square modulo 64: rejects 82 % of non-squares with one shift.
+_SQUARES_MOD_64: Final = sum(1 << r for r in {i * i % 64 for i in range(64)})
+
+
 def _exact_root(q: Fraction, n: int) -> Fraction | None:
     """The exact ``n``-th root of ``q ≥ 0`` when it is rational."""
     def iroot(v: int) -> int | None:
-        f = fmpz(v)
         if n == 2:
-            return int(f.isqrt()) if f.is_square() else None  # one test for the common case
-        r = int(f.root(n))
+            if not (_SQUARES_MOD_64 >> (v & 63)) & 1:
+                return None
+            f = fmpz(v)
+            return int(f.isqrt()) if f.is_square() else None
+        r = int(fmpz(v).root(n))
         return r if r ** n == v else None
     num = iroot(q.numerator)
     if num is None:
