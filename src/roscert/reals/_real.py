@@ -45,6 +45,12 @@ Operand: TypeAlias = "Real | int | Fraction"
 #: (e.g. ``1/(sqrt(2) - sqrt(2))``, ``tan(pi/2)``, ``atan2(sin(pi), -1)``).
 PRECISION_CAP_EXTRA_BITS: Final = 16384
 
+#: Absolute ceiling on any working precision and on the size of an exact power, bits: a value
+#: such as ``exp(exp(exp(9)))`` (about 2^(10^3519)) cannot be approximated to an absolute ε, and
+#: ``10^10^10`` cannot be stored exactly; both end in ``PrecisionError`` instead of an overflow
+#: or a hang. 2^22 bits ≈ 1.26 million decimal digits (``roscert eval`` allows 100,000).
+MAX_PRECISION_BITS: Final = 1 << 22
+
 #: Extra bits added on top of the estimated deficit when the precision is raised.
 _GUARD_BITS: Final = 16
 #: Precision (bits) of the eager enclosure computed when a node is built.  flint's default
@@ -204,7 +210,10 @@ class Real:
             refinements += 1
             nxt = p + step
             if nxt > t + extra_cap:  # the magnitude only matters near the cap
-                cap = t + max(0, _magnitude(b)) + extra_cap
+                need = t + max(0, _magnitude(b))  # bits an absolute 2^-t of this value takes
+                if need >= MAX_PRECISION_BITS:
+                    _fail(self, self._topo(), t)  # no pass within the ceiling can do it
+                cap = min(need + extra_cap, MAX_PRECISION_BITS)
                 if nxt > cap:
                     if p >= cap:
                         _fail(self, self._topo(), t)
@@ -755,7 +764,11 @@ def _expr_str(n: Real, depth: int) -> str:
 
 def _expr_str_rec(n: Real, depth: int) -> str:
     if n._kind == _EXACT:
-        return str(n._q)
+        q = n._q
+        assert q is not None
+        bits = max(abs(q.numerator).bit_length(), q.denominator.bit_length())
+        # str() of a >4300-digit int raises ValueError; messages only need the size
+        return str(q) if bits <= 4096 else f"<rational of {bits} bits>"
     if n._kind == _CONST:
         return n._op
     if depth <= 0:
@@ -970,7 +983,12 @@ def _pow_int(x: Real, n: int) -> Real:
         if x._q == 0 and n < 0:
             raise DomainError("0 raised to a negative power", field="base",
                               allowed="a real apart from 0 for a negative exponent")
-        return _exact(x._q ** n)
+        q = x._q
+        if (abs(q.numerator) <= 1 and q.denominator == 1) or abs(n) * max(
+                abs(q.numerator).bit_length(), q.denominator.bit_length()) <= MAX_PRECISION_BITS:
+            return _exact(q ** n)
+        # an exact power with more than MAX_PRECISION_BITS bits (10^10^10) would take hours and
+        # gigabytes: keep it lazy, so it is approximated in arb (or fails with PrecisionError)
     if n == 1:
         return x
     if n == 0:
