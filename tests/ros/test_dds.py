@@ -497,3 +497,55 @@ def test_live_loop_over_dds_goal_from_another_process(domain: int) -> None:
     assert v.valid, v.breaches
     assert v.checked_receives == 2 and v.checked_sends == 2 and v.checked_odometry > 5
     assert v.unchecked_receives == 1  # the goal from the outside process
+
+
+def test_icreate_controller_over_dds_reaches_target(domain: int) -> None:
+    """The iCreate go-to-point controller (roscert.robots.icreate, ROSCoq ``robotPureProgam``) with
+    its ``HwAgent`` spec driving the simulated robot, all over DDS; the goal is published by a
+    separate process. Faster program constants than the paper's (2 rad/s, 1/2 m/s, 1/2 s pause)
+    keep the run short; ``delayLargeEnough`` still holds (the parameters are validated)."""
+    from roscert.agents import QInterval
+    from roscert.robots.icreate import DEFAULT_PARAMS, TARGETPOS, VELOCITY, controller, hw_agent
+    from roscert.ros._loop import LiveLoop, LoopNames
+    from roscert.ros._monitor import MonitorBounds
+    from roscert.sim import make_plant
+
+    params = DEFAULT_PARAMS.replace(rotspeed=Fraction(2), linspeed=Fraction(1, 2),
+                                    delay=Fraction(1, 2))
+    target = Cart2D(Fraction(1, 2), Fraction(1, 2))
+    params.check_target(target)
+    names = LoopNames(goal="/ic/goal", velocity="/ic/icreate_vel", cmd_vel="/ic/cmd_vel",
+                      odom="/ic/odom", heartbeat="/ic/heartbeat")
+    with DdsTransport("icreate") as tr:
+        loop = LiveLoop(tr, controller(params), target_topic=TARGETPOS, velocity_topic=VELOCITY,
+                        actuator=hw_agent(params), plant=make_plant("nominal"), names=names,
+                        bounds=MonitorBounds(delivery=QInterval(Fraction(0), Fraction(1, 10))))
+        try:
+            peer = _roscert("pub", "/ic/goal", "geometry_msgs/PoseStamped",
+                            json.dumps({"header": {"frame_id": "map"},
+                                        "pose": {"position": {"x": 0.5, "y": 0.5}}}),
+                            "--domain", str(domain))
+            _, err = peer.communicate(timeout=20)
+            assert peer.returncode == 0, err
+            # turn π/4 at 2 rad/s, pause 1/2 s, drive √2/2 m at 1/2 m/s: about 2.3 s in all
+            assert _wait(lambda: len(loop.trace().at("MOVABLEBASE")) == 4, 10.0)
+            time.sleep(float(params.reac_time) + 0.15)  # past the last reaction time
+            loop.poll()
+        finally:
+            loop.close()
+    sw = list(loop.trace().at("SWNODE"))
+    assert [e.kind for e in sw] == [EventKind.RECEIVE] + [EventKind.SEND] * 4
+    assert sw[0].message.payload == target
+    cmds = [e.message.payload for e in sw[1:]]
+    assert [c.rad for c in cmds] == [0, 0, Fraction(1, 2), 0]
+    assert cmds[0].theta == 2 and cmds[1].theta == cmds[2].theta == cmds[3].theta == 0
+    hw = list(loop.trace().at("MOVABLEBASE"))
+    assert [e.message.payload for e in hw] == cmds and [e.cause for e in hw] == [e.ref for e in sw[1:]]
+    end = loop.odometry[-1][1]
+    # the nominal plant follows each command after its reaction-time ramp: the robot ends at the
+    # target up to the program's own rounding and the live timing jitter of the two stops
+    assert abs(end.x - target.x) < Fraction(5, 100) and abs(end.y - target.y) < Fraction(5, 100), \
+        (float(end.x), float(end.y))
+    assert end.v == 0 and end.omega == 0
+    v = loop.verdict()
+    assert v.valid, v.breaches
