@@ -83,3 +83,36 @@ def test_check_groups_violations_by_checker() -> None:
     assert rep.violations["network"] and rep.violations["agent:sw"]
     assert not rep.violations["agent:ext"]
     assert "violation" in str(rep)
+
+
+def test_emission_models_are_validated() -> None:
+    from roscert.cps import DeviceAgent, SendWindow, ZoneAlert
+    from roscert.physics import PiecewisePolynomial
+
+    class Spec:
+        def check(self, physics, local_events):
+            return []
+
+        def envelope(self, local_events):
+            return {}
+
+    def builder(dev: DeviceAgent) -> CPSBuilder:
+        b = CPSBuilder().add_topic(A)
+        b.add_agent("dev", dev).add_agent("sw", SoftwareAgent(
+            PureHandler(A, A, lambda n: []), None, (A,), (), F(1, 10), F(1, 100)))
+        return b.network(NetworkModel(DelayBounds(F(1, 100), F(1, 10)), min_gap=F(1, 1000)))
+
+    alert = ZoneAlert(F(1), F(1), mk_imm_mesg(A, 1))
+    builder(DeviceAgent(Spec(), publishes=(A,), emission=alert)).build()
+    with pytest.raises(SpecError, match="emission is a"):
+        builder(DeviceAgent(Spec(), publishes=(A,), emission="soon")).build()  # type: ignore
+    with pytest.raises(SpecError, match="publishes nothing"):
+        b2 = CPSBuilder().add_topic(A)
+        b2.add_agent("quiet", DeviceAgent(Spec(), subscribes=(A,), emission=alert))
+        b2.add_agent("ext", ExternalAgent((ExternalSend.at(1, mk_imm_mesg(A, 1)),)))
+        b2.network(NetworkModel(DelayBounds(F(1, 100), F(1, 10)), min_gap=F(1, 1000))).build()
+    with pytest.raises(SpecError, match="empty send window"):
+        SendWindow(F(2), F(2), mk_imm_mesg(A, 1))
+    w = SendWindow(F(1), F(2), lambda t: mk_imm_mesg(A, int(t * 10)), lo_open=False)
+    assert w.contains(F(1)) and not w.contains(F(2)) and w.message_at(F(3, 2)).payload == 15
+    assert alert.next_send(PiecewisePolynomial.constant(0), [], F(0)).lo == 0

@@ -18,6 +18,7 @@ from roscert.sim import (
     Simulator,
     make_plant,
     simulate,
+    simulate_many,
 )
 
 
@@ -145,3 +146,17 @@ class _Thirteenths(NominalPlant):
             return super().choose_time(kind, key, lo, hi, lo_open, hi_open)
         self.k = self.k % 11 + 1
         return lo + (hi - lo) * F(self.k, 13)
+
+
+def test_simulate_many_is_chunkable_by_seed_ranges() -> None:
+    cps = ping_pong(limit=4, kicks=2)
+
+    def last(ex):
+        return max(e.time for e in ex.trace)
+
+    whole = simulate_many(cps, "random", range(0, 12), measure=last)
+    parts = simulate_many(cps, "random", range(0, 5), measure=last) + simulate_many(
+        cps, "random", range(5, 12), measure=last)
+    assert whole == parts and len(set(whole)) > 6
+    exs = simulate_many(cps, "adversarial", [3], resolution=10)
+    assert exs[0].trace == simulate(cps, AdversarialPlant(resolution=10, seed=3)).trace

@@ -11,6 +11,7 @@ from fractions import Fraction
 from typing import Any
 
 from roscert.agents import SoftwareAgent, check_sw_semantics, check_sw_semantics_legacy
+from roscert.cps._emission import SensorEmission
 from roscert.cps._parts import Agent, DeviceAgent, ExternalAgent, NetworkModel, PhysicalModel
 from roscert.errors import SpecError
 from roscert.loe import (
@@ -224,6 +225,13 @@ class CPSBuilder:
                                         f"{s.window.lo}, not after minGap = {gap}",
                                         field=f"{loc}.sends[{i}]", allowed=f"times > {gap}")
             if isinstance(a, DeviceAgent):
+                if a.emission is not None and not isinstance(a.emission, SensorEmission):
+                    raise SpecError(f"device {loc!r}: emission is a {type(a.emission).__name__}",
+                                    field=f"{loc}.emission",
+                                    allowed="a SensorEmission (an object with next_send)")
+                if a.emission is not None and not a.publishes:
+                    raise SpecError(f"device {loc!r} has an emission model but publishes nothing",
+                                    field=f"{loc}.emission", allowed="publishes=(topic, ...)")
                 for dev_sig, model_sig in a.drives.items():
                     if model_sig not in model_signals:
                         raise SpecError(f"device {loc!r} drives {dev_sig!r} as model signal "

@@ -22,7 +22,11 @@ Semantics realised (spec §1.4–§1.7), with every time an exact rational:
   kept).
 
 Times are kept internally as integers over one common denominator (exact, no re-normalisation
-in the hot loop); the denominator grows when a value off the current grid appears.
+in the hot loop); the denominator grows when a value off the current grid appears. A send time
+whose interval reaches past the delivery deadline of a message already in flight to the sender
+is offered only up to that deadline (minus ``minGap``), so the waiting message stays receivable;
+apart from that cap (which only narrows intervals when messages wait for a busy agent) a seed
+gives the same run as before the integer-time rewrite.
 """
 
 from __future__ import annotations
