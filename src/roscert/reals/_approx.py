@@ -94,6 +94,8 @@ def _q2z_dyadic(num: int, k: int) -> int:
 
 
 def _check_den(den: object) -> int:
+    if type(den) is int and den > 0:
+        return den
     if isinstance(den, bool) or not isinstance(den, int) or den <= 0:
         raise InputError(f"den must be a positive integer, got {den!r}", field="den",
                          allowed="integer ≥ 1")
@@ -101,7 +103,7 @@ def _check_den(den: object) -> int:
 
 
 def _check_eps(eps: object) -> Fraction:
-    if type(eps) is Fraction and eps > 0:
+    if type(eps) is Fraction and eps.numerator > 0:  # the hot path: no abc checks
         return eps
     if isinstance(eps, bool) or not isinstance(eps, (int, Fraction)) or eps <= 0:
         raise InputError(f"eps must be a positive rational, got {eps!r}", field="eps",

@@ -287,7 +287,7 @@ def is_negative(q: Any) -> bool:
     separation from zero on other Reals (``PrecisionError`` if impossible), by certainty on arb
     balls (``BranchUndecided`` for a ball straddling 0)."""
     if type(q) is Fraction:
-        return q < 0  # the common case (ROSCoq's rational targets): no Real needed
+        return q.numerator < 0  # the common case (ROSCoq's rational targets): no Real needed
     if isinstance(q, arb):
         if q < 0:
             return True

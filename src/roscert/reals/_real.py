@@ -124,11 +124,7 @@ class Real:
     _depth: int
 
     def __new__(cls, value: Real | int | Fraction) -> Real:
-        if isinstance(value, Real):
-            return value
-        q = _to_fraction(value, "value")
-        assert q is not None
-        return _exact(q)
+        return coerce(value, "value")
 
     # -- construction -------------------------------------------------------------------------
 
