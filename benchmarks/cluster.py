@@ -4,8 +4,8 @@ processes (results checked identical), and Dask's per-task overhead.
 Figures (peer = the single-process run of the same chunks, measured in this run):
 
 * wall time of an adversarial unicycle campaign of ``--runs`` runs (iCreate-like schedule, chunks
-  of 8,192 runs) on 1 and on 2 workers — the ratio is the inverse speed-up; cluster start-up is
-  reported separately and not included;
+  of 8,192 runs) in one process and on 1 and 2 workers, best of interleaved rounds — the ratio is
+  the inverse speed-up; cluster start-up is not included;
 * per-task overhead: ``--tasks`` no-op tasks (:func:`roscert.distributed.probe`) through the
   2-worker cluster, per task, against a plain in-process call.
 
@@ -36,42 +36,48 @@ def _campaign(runs: int, client: object = None) -> tuple[float, object]:
     return time.perf_counter() - t, res
 
 
-def rows(runs: int = 200_000, tasks: int = 400) -> Table:
+def rows(runs: int = 200_000, tasks: int = 400, rounds: int = 3) -> Table:
     out: list[Row] = []
-    t_one, ref = _campaign(runs)
-    starts = {}
-    for n in (1, 2):
+    t_ref, ref = _campaign(runs)
+    with cluster(workers=1) as c1, cluster(workers=2) as c2:
+        c1.wait_for_workers(1, timeout=60)
+        c2.wait_for_workers(2, timeout=60)
+        for c in (c1, c2):
+            _campaign(CHUNK, c)  # warm-up: imports numpy/roscert in the workers
+        # Interleaved rounds, best of each: load from other work on a shared machine hits all
+        # three alike.
+        best = {0: t_ref, 1: float("inf"), 2: float("inf")}
+        for _ in range(rounds):
+            for n, c in ((0, None), (1, c1), (2, c2)):
+                t_n, res = _campaign(runs, c)
+                best[n] = min(best[n], t_n)
+                for a, b in ((ref.x, res.x), (ref.y, res.y), (ref.theta, res.theta)):  # type: ignore[attr-defined]
+                    if not np.array_equal(a, b):
+                        raise RuntimeError(f"{n}-worker campaign differs from the single process")
+        chunks = [(i, 0.0) for i in range(tasks)]
+        run_chunks(probe, chunks[:20], client=c2)
         t = time.perf_counter()
-        with cluster(workers=n) as client:
-            client.wait_for_workers(n, timeout=60)
-            starts[n] = time.perf_counter() - t
-            _campaign(CHUNK, client)  # warm-up: imports numpy/roscert in the workers
-            t_n, res = _campaign(runs, client)
-            for a, b in ((ref.x, res.x), (ref.y, res.y), (ref.theta, res.theta)):  # type: ignore[attr-defined]
-                if not np.array_equal(a, b):
-                    raise RuntimeError(f"{n}-worker campaign differs from the single process")
-            if n == 2:
-                chunks = [(i, 0.0) for i in range(tasks)]
-                run_chunks(probe, chunks[:20], client=client)
-                t = time.perf_counter()
-                if run_chunks(probe, chunks, client=client) != list(range(tasks)):
-                    raise RuntimeError("probe results out of order")
-                t_task = (time.perf_counter() - t) / tasks
+        if run_chunks(probe, chunks, client=c2) != list(range(tasks)):
+            raise RuntimeError("probe results out of order")
+        t_task = (time.perf_counter() - t) / tasks
+    for n in (1, 2):
         out.append(Row(f"campaign {runs:,} adversarial runs, {n} worker{'s' * (n > 1)}", "s",
-                       t_n, t_one, "1 process, same chunks", "lower",
-                       f"speed-up {t_one / t_n:.2f}×"))
+                       best[n], best[0], "1 process, same chunks", "lower",
+                       f"speed-up {best[0] / best[n]:.2f}×"))
+    out.append(Row(f"campaign {runs:,} runs, 2 workers vs 1 worker", "s", best[2], best[1],
+                   "1 Dask worker", "lower", f"speed-up {best[1] / best[2]:.2f}×"))
     t = time.perf_counter()
     for i in range(tasks):
         probe((i, 0.0))
     t_call = (time.perf_counter() - t) / tasks
     out.append(Row(f"per-task overhead, {tasks} no-op tasks on 2 workers", "ms", t_task * 1e3,
                    t_call * 1e3, "in-process call"))
-    notes = [f"LocalCluster start-up (not in the times above): 1 worker {starts[1]:.1f} s, "
-             f"2 workers {starts[2]:.1f} s.",
+    notes = [f"Best of {rounds} interleaved rounds; LocalCluster start-up is not included.",
              f"Chunks of {CHUNK:,} runs; every distributed result was checked equal (bit for bit) "
              "to the single-process one.",
-             "On a shared 2-core machine the 2-worker speed-up is bounded by the cores the other "
-             "work leaves free."]
+             "Dask workers run numpy with one BLAS thread (Dask's default), the single process "
+             "may use both cores; on a shared 2-core machine the 2-worker speed-up is bounded by "
+             "the cores the other work leaves free."]
     return Table("Dask", out, notes)
 
 

@@ -105,3 +105,11 @@ def test_worker_exception_is_raised_here(client: Any) -> None:
     with pytest.raises(InputError, match="strategy"):
         unicycle_campaign_chunked(CMDS, TIMES, 0.2, EPS, 10, 18.0, strategy="sideways",
                                   client=client)
+
+
+def test_local_cluster_is_loopback_only_without_dashboard(client: Any) -> None:
+    info = client.scheduler_info()
+    assert client.scheduler.address.startswith("tcp://127.0.0.1:")
+    assert len(info["workers"]) == 2
+    assert all(addr.startswith("tcp://127.0.0.1:") for addr in info["workers"])
+    assert "dashboard" not in info.get("services", {})

@@ -67,8 +67,11 @@ def cluster(scheduler: str | None = None, workers: int | None = None) -> Iterato
         finally:
             client.close()
         return
+    # Dashboard off; the scheduler's small HTTP server (health, metrics) on a free loopback
+    # port instead of 8787, so that two clusters do not collide.
     local = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                         host="127.0.0.1", dashboard_address=None, silence_logs=40)
+                         host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                         scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     try:
         client = Client(local)
         try:
