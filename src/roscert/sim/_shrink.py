@@ -179,6 +179,18 @@ class _Shrinker:
             return True
         return False
 
+    def truncate_pass(self) -> bool:
+        """Shortest failing prefix by bisection (a choice sequence's tail often only pads)."""
+        changed = False
+        lo, hi = 0, len(self.items)   # hi: a known failing length
+        while lo < hi and self.calls < self.budget:
+            mid = (lo + hi) // 2
+            if self.attempt(self.items[:mid]):
+                changed, hi = True, mid
+            else:
+                lo = mid + 1
+        return changed
+
     def delete_pass(self) -> bool:
         changed = False
         for width in (8, 4, 2, 1):
@@ -215,6 +227,7 @@ class _Shrinker:
         return changed
 
     def run(self) -> None:
+        self.truncate_pass()
         while self.calls < self.budget:
             a = self.delete_pass()
             b = self.simplify_pass()
