@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import urllib.error
+import urllib.request
 from typing import Any
 
 import numpy as np
@@ -112,4 +114,10 @@ def test_local_cluster_is_loopback_only_without_dashboard(client: Any) -> None:
     assert client.scheduler.address.startswith("tcp://127.0.0.1:")
     assert len(info["workers"]) == 2
     assert all(addr.startswith("tcp://127.0.0.1:") for addr in info["workers"])
-    assert "dashboard" not in info.get("services", {})
+    # Only the scheduler's health/metrics server listens (on loopback); the dashboard's pages
+    # are not served.
+    port = info["services"]["dashboard"]
+    assert urllib.request.urlopen(f"http://127.0.0.1:{port}/health", timeout=10).status == 200
+    with pytest.raises(urllib.error.HTTPError) as exc:
+        urllib.request.urlopen(f"http://127.0.0.1:{port}/status", timeout=10)
+    assert exc.value.code == 404
