@@ -3,22 +3,24 @@ interop with separate processes (``roscert dds pub/echo``, plain Cyclone DDS wit
 
 Real Cyclone DDS on 127.0.0.1, never mocked. The module refuses to run (errors, not skips) unless
 ``CYCLONEDDS_URI`` is a loopback-only configuration; it installs roscert's when unset. A domain id
-derived from the test process id keeps concurrent test runs apart.
+reserved with a lock file keeps concurrent test sessions apart.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import struct
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Iterator
 from fractions import Fraction
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import pytest
 
@@ -59,17 +61,36 @@ from roscert.ros._runner import NodeRunner, ReceiveInfo, RosData, TopicBinding
 pytestmark = pytest.mark.dds
 
 
+def _reserve_domain() -> tuple[int, IO[str]]:
+    """A DDS domain id in 100..199 that no other roscert test session on this machine holds: an
+    exclusive ``flock`` on a per-id lock file, held until the returned file is closed. Two
+    concurrent sessions (helpers run the suite in parallel) must never share a domain, or one
+    session's robot odometry would reach the other's loop."""
+    start = os.getpid() % 100
+    for k in range(100):
+        did = 100 + (start + k) % 100
+        f = open(Path(tempfile.gettempdir()) / f"roscert-dds-domain-{did}.lock", "w")  # noqa: SIM115
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        return did, f
+    raise RuntimeError("all DDS test domains 100..199 are held by other sessions")
+
+
 @pytest.fixture(scope="module")
 def domain() -> Iterator[int]:
     """Loopback configuration (checked: a non-loopback CYCLONEDDS_URI fails every test here) and a
-    test-specific domain id in ROS_DOMAIN_ID, for this process and its children."""
+    DDS domain reserved for this session in ROS_DOMAIN_ID, for this process and its children."""
     saved = {k: os.environ.get(k) for k in (CONFIG_ENV, DOMAIN_ENV)}
     ensure_loopback_env()
-    did = 150 + os.getpid() % 80
+    did, lock = _reserve_domain()
     os.environ[DOMAIN_ENV] = str(did)
     try:
         yield did
     finally:
+        lock.close()
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)
@@ -252,13 +273,17 @@ def test_no_participant_without_loopback_config(monkeypatch: pytest.MonkeyPatch)
 
 def test_connect_installs_loopback_config_when_unset(monkeypatch: pytest.MonkeyPatch,
                                                     domain: int) -> None:
-    monkeypatch.delenv(CONFIG_ENV)
-    with connect("cli", domain_id=domain + 1) as tr:  # another domain: no cross-talk with others
-        assert os.environ[CONFIG_ENV] == loopback_config() and tr.domain_id == domain + 1
-    monkeypatch.setenv(CONFIG_ENV, loopback_config().replace("<AllowMulticast>false",
-                                                             "<AllowMulticast>true"))
-    with pytest.raises(InputError, match="AllowMulticast"):
-        connect("cli", domain_id=domain + 1)
+    other, lock = _reserve_domain()  # a second domain: its configuration may differ from ours
+    try:
+        monkeypatch.delenv(CONFIG_ENV)
+        with connect("cli", domain_id=other) as tr:
+            assert os.environ[CONFIG_ENV] == loopback_config() and tr.domain_id == other
+        monkeypatch.setenv(CONFIG_ENV, loopback_config().replace("<AllowMulticast>false",
+                                                                 "<AllowMulticast>true"))
+        with pytest.raises(InputError, match="AllowMulticast"):
+            connect("cli", domain_id=other)
+    finally:
+        lock.close()
     assert os.environ[CONFIG_ENV] != loopback_config()  # a set configuration is never overridden
 
 
@@ -549,3 +574,46 @@ def test_icreate_controller_over_dds_reaches_target(domain: int) -> None:
     assert end.v == 0 and end.omega == 0
     v = loop.verdict()
     assert v.valid, v.breaches
+
+
+def test_cli_run_icreate_dds_sim_robot(domain: int, tmp_path: Path) -> None:
+    """``roscert run icreate --dds --sim-robot`` in its own process with the paper's program
+    constants (1/2 rad/s, 1/10 m/s, 1 s pause); this process sends the goal and watches /odom."""
+    from roscert.loe import read_jsonl
+    from roscert.robots.icreate import TARGETPOS
+
+    trace_file = tmp_path / "run.jsonl"
+    run = subprocess.Popen([sys.executable, "-m", "roscert", "run", "icreate", "--dds",
+                            "--sim-robot", "--duration", "7", "--trace", str(trace_file)],
+                           text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                           env=dict(os.environ))
+    goal = bind(TARGETPOS, "/move_base_simple/goal", pose_stamped_cart2d())
+    odom = bind(Topic("ODOM", object), "/odom", odometry_sample())
+    seen: list[Any] = []
+    try:
+        assert run.stdout is not None and "running" in run.stdout.readline()
+        with DdsTransport("operator") as tr:
+            tr.subscribe(odom, lambda d, i: seen.append(odom.from_ros(d)))
+            tr.advertise(goal)
+            assert tr.wait_for_subscribers(goal, 1, 10.0)
+            tr.publish(goal, goal.to_ros(Cart2D(Fraction(1, 5), Fraction(1, 5))))
+            out, err = run.communicate(timeout=30)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.wait()
+    # turn π/4 at 1/2 rad/s (1.57 s), pause 1 s, drive 0.283 m at 1/10 m/s (2.83 s): at rest by 7 s
+    end = seen[-1]
+    assert abs(end.x - Fraction(1, 5)) < Fraction(3, 100) and abs(end.y - Fraction(1, 5)) < \
+        Fraction(3, 100), (float(end.x), float(end.y))
+    assert end.v == 0 and end.omega == 0
+    # exit 0 = the monitor saw every assumption hold; on this shared machine a timing assumption
+    # (10 ms delivery, 10 ms send accuracy) may break under load, and then it must say which
+    assert run.returncode == 0 or (run.returncode == 1 and "CERTIFICATE VOID" in out and
+                                   ("accDelDelay" in out or "timingAcc" in out)), out + err
+    trace = read_jsonl(trace_file)
+    sw = list(trace.at("SWNODE"))
+    assert [e.kind for e in sw] == [EventKind.RECEIVE] + [EventKind.SEND] * 4
+    assert sw[0].message.payload == Cart2D(Fraction(1, 5), Fraction(1, 5))
+    hw = list(trace.at("MOVABLEBASE"))
+    assert [e.cause for e in hw] == [e.ref for e in sw[1:]]
