@@ -72,3 +72,37 @@ def test_first_exit_and_last_entry() -> None:
     assert f.first_exit(F(0), F(-5), F(5)) is None
     assert f.last_entry(F(4), F(3, 2), F(3)) == F(3, 2)
     assert f.last_entry(F(6), F(-3), F(3)) == 0
+
+
+def test_first_at_most_brackets_the_first_entry_exactly() -> None:
+    import random
+
+    rng = random.Random(4)
+    tol = F(1, 1000)
+    for _ in range(120):
+        pts = [(F(0), F(rng.randint(-5, 5)))]
+        t = F(0)
+        for _ in range(rng.randint(0, 4)):
+            t += F(rng.randint(1, 8), 4)
+            pts.append((t, F(rng.randint(-5, 5))))
+        f = PP.piecewise_linear(pts).integral(F(rng.randint(-5, 5)))  # deg 2
+        start, level = F(rng.randint(0, 20), 4), F(rng.randint(-10, 10), 3)
+        br = f.first_at_most(start, level, tol)
+        grid = [start + F(k, 200) for k in range(0, 2000)]
+        first = next((g for g in grid if f(g) <= level), None)
+        if br is None:
+            assert first is None
+            continue
+        a, b = br
+        assert start <= a <= b and b - a <= tol
+        assert all(f(g) > level for g in grid if g < a)       # nothing earlier is in the set
+        if first is not None:
+            assert a <= first
+        # f reaches the level within the bracket: f(b) <= level or a crossing lies in [a, b]
+        assert f.value_range(a, b)[0] <= level
+    # an irrational crossing: 10 − t²/3 = 2 at t = √24
+    q = PP([0], [[10, 0, F(-1, 3)]])
+    a, b = q.first_at_most(0, 2, F(1, 10**6))
+    assert a * a < 24 < b * b and b - a <= F(1, 10**6)
+    assert q.first_at_least(0, 11) is None and q.first_at_least(0, 2) == (0, 0)
+    assert q.first_at_least(5, 2) is None   # q(5) = 5/3 and q only decreases after 0
