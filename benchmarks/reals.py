@@ -1,17 +1,27 @@
-"""Benchmark: roscert.reals vs raw python-flint (arb) vs mpmath on the Many Digits problems.
+"""Benchmark: roscert.reals vs raw python-flint (arb) vs mpmath.
 
-For each problem and each digit count N the three contenders compute the value to within 10^-N:
+1. **Many Digits** problems (C01–C07, C11, C12) to within 10^-N, N = 1,000 and 10,000 by default:
 
-* **roscert** — builds the expression from ``roscert.reals`` (fresh, nothing cached in the DAG)
-  and calls ``approx(x, 10^-N)``: adaptive precision, guaranteed result, rational returned.
-* **flint** — the same formula written directly on ``arb`` at the *oracle* precision: the least
-  working precision whose ball already has radius ≤ 10^-N (found before timing).  This is the
-  limit: one evaluation, no adaptivity, no conversion.
-* **mpmath** — the same formula at the same oracle precision (no error guarantee), with the
-  backend printed (``gmpy`` when gmpy2 is installed).
+   * **roscert** — builds the expression from ``roscert.reals`` (fresh, nothing cached in the DAG)
+     and calls ``approx(x, 10^-N)``: adaptive precision, guaranteed, a ``Fraction`` returned.
+   * **flint** — the same formula written directly on ``arb`` at the *oracle* precision: the least
+     working precision whose ball already has radius ≤ 10^-N (found before timing).  The limit:
+     one evaluation, no adaptivity, no conversion of the result.
+   * **mpmath** — the same formula at the same oracle precision (backend printed; ``gmpy`` with
+     gmpy2), no error guarantee.  Like with like: both mpmath and roscert return a binary number
+     (an ``mpf``, a dyadic ``Fraction``), neither converts to decimal digits.
 
-Usage: ``python benchmarks/reals.py [--digits 1000 10000] [--markdown FILE] [--repeat K]``.
-Targets: roscert ≤ 1.5× flint on every problem, ≥ 3× faster than mpmath on the median problem.
+2. **Robot hot path** (a ROS handler's arithmetic, small ε): ``approx(atan2(1,1)/(1/2), 10^-7)``,
+   ``approx(sqrt(2)/(1/10), 10^-7)`` and the iCreate program ``robot_pure_program`` for the target
+   (1, 1) (two ``tapprox(…, 1000, 1/10000)``), median of interleaved single calls, against the
+   same formulas on raw arb at flint's default 53 bits (radius checked) with the midpoint turned
+   into a ``Fraction`` (the delays rounded in integers for the program) and, for the two
+   expressions, mpmath at 53 bits.
+
+Usage: ``python benchmarks/reals.py [--digits 1000 10000] [--repeat K] [--calls N]
+[--markdown FILE]``.  ``run(...)`` returns a :class:`_table.Table` for ``benchmarks/run_all``.
+Targets: roscert ≤ 1.5× flint on every problem, ≥ 3× faster than mpmath on the median problem;
+the iCreate handler ≤ 30 µs median.
 """
 
 from __future__ import annotations
@@ -21,13 +31,20 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from fractions import Fraction
+from pathlib import Path
 from typing import Any
 
 import mpmath
-from flint import arb, ctx
+from flint import arb, ctx, fmpq
 
 import roscert.reals as rr
+from roscert.geometry import Cart2D
+from roscert.robots.icreate import DEFAULT_PARAMS, robot_pure_program
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _table import Row, Table  # noqa: E402
 
 Problem = tuple[str, str, Callable[[], Any], Callable[[], Any], Callable[[], Any]]
 
@@ -94,20 +111,19 @@ def _oracle_prec(flint_fn: Callable[[], Any], eps: Any) -> int:
     return hi
 
 
-def _time3(fns: list[Callable[[], Any]], repeat: int) -> list[float]:
+def _time_best(fns: list[Callable[[], Any]], repeat: int) -> list[float]:
     """Best-of-``repeat`` wall time (seconds) of each function, measured interleaved (A B C A B
     C …) so that load from other processes on a shared machine hits all of them alike.  Each
     sample is the mean over enough calls to last ≥ 2 ms."""
     loops = []
     for fn in fns:
-        fn()  # warm-up (arb's and mpmath's constant caches, roscert's π/e nodes)
-        n, t = 1, 0.0
+        fn()  # warm-up (arb's and mpmath's constant caches)
+        n = 1
         while True:
             t0 = time.perf_counter()
             for _ in range(n):
                 fn()
-            t = time.perf_counter() - t0
-            if t >= 2e-3:
+            if time.perf_counter() - t0 >= 2e-3:
                 break
             n *= 2
         loops.append(n)
@@ -122,25 +138,40 @@ def _time3(fns: list[Callable[[], Any]], repeat: int) -> list[float]:
     return best
 
 
-def _fmt(seconds: float) -> str:
-    return f"{seconds * 1e3:.3f}"
+def _time_median(fns: list[Callable[[], Any]], calls: int) -> list[float]:
+    """Median wall time (seconds) of single calls of each function, interleaved."""
+    for fn in fns:
+        for _ in range(50):
+            fn()
+    clock = time.perf_counter_ns
+    samples: list[list[int]] = [[] for _ in fns]
+    for _ in range(calls):
+        for i, fn in enumerate(fns):
+            t0 = clock()
+            fn()
+            samples[i].append(clock() - t0)
+    return [statistics.median(s) * 1e-9 for s in samples]
 
 
-def run(digit_counts: list[int], repeat: int) -> str:
-    lines = [
-        f"mpmath backend: {mpmath.libmp.BACKEND}; python-flint threads: {ctx.threads}",
-        "",
-        "| problem | digits | oracle prec (bits) | roscert ms | flint ms | mpmath ms "
-        "| roscert/flint | mpmath/roscert |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    summary: list[str] = []
+@dataclass
+class DigitsResult:
+    name: str
+    text: str
+    digits: int
+    oracle_bits: int
+    roscert: float  # seconds
+    flint: float
+    mpmath: float
+
+
+def many_digits(digit_counts: list[int], repeat: int) -> list[DigitsResult]:
+    """Time every problem at every digit count (see the module docstring)."""
+    out = []
     for n in digit_counts:
         eps_q = Fraction(1, 10 ** n)
         with ctx.workprec(4 * n + 64):
             eps_arb = (arb(10) ** (-n)).lower()
-        ratios_flint, ratios_mp = [], []
-        for name, _text, build, raw, mpf in _problems():
+        for name, text, build, raw, mpf in _problems():
             p = _oracle_prec(raw, eps_arb)
 
             def ours(build: Callable[[], Any] = build, eps_q: Fraction = eps_q) -> Fraction:
@@ -157,40 +188,213 @@ def run(digit_counts: list[int], repeat: int) -> str:
             # correctness cross-check (outside timing): all three agree to 10^-n
             q = ours()
             with ctx.workprec(p):
-                fb = raw()
-            assert fb.rad() <= eps_arb
+                assert raw().rad() <= eps_arb
             with mpmath.workprec(p + 64):
-                ref = mpf()
-                diff = abs(mpmath.mpf(q.numerator) / q.denominator - ref)
+                diff = abs(mpmath.mpf(q.numerator) / q.denominator - mpf())
             assert diff <= mpmath.mpf(10) ** (-n) * 2, (name, n, diff)
 
-            t_ours, t_flint, t_mp = _time3([ours, flint_once, mp_once], repeat)
-            rf, rm = t_ours / t_flint, t_mp / t_ours
-            ratios_flint.append(rf)
-            ratios_mp.append(rm)
-            lines.append(f"| {name} | {n} | {p} | {_fmt(t_ours)} | {_fmt(t_flint)} | {_fmt(t_mp)} "
-                         f"| {rf:.2f} | {rm:.1f} |")
-        summary.append(f"{n} digits: roscert/flint max {max(ratios_flint):.2f}, median "
-                       f"{statistics.median(ratios_flint):.2f}; mpmath/roscert median "
-                       f"{statistics.median(ratios_mp):.1f}, min {min(ratios_mp):.1f}")
-    lines.append("")
-    lines.extend(summary)
-    lines.append("")
-    lines.append("Targets: roscert/flint ≤ 1.5 on every problem; mpmath/roscert ≥ 3 on the median.")
-    return "\n".join(lines)
+            t_ours, t_flint, t_mp = _time_best([ours, flint_once, mp_once], repeat)
+            out.append(DigitsResult(name, text, n, p, t_ours, t_flint, t_mp))
+    return out
+
+
+# -- robot hot path ---------------------------------------------------------------------------
+
+_E7 = Fraction(1, 10 ** 7)
+_HALF, _TENTH = Fraction(1, 2), Fraction(1, 10)
+
+
+def _arb_q(b: Any) -> Fraction:
+    m, e = b.mid().man_exp()
+    mi, ei = int(m), int(e)
+    return Fraction(mi << ei) if ei >= 0 else Fraction(mi, 1 << -ei)
+
+
+# The raw peers run at flint's default 53 bits without switching precision (enough here, radius
+# checked): the cheapest correct way to get these values from arb.
+_ARB_E7 = arb(fmpq(1, 10 ** 7))
+_ARB_HALF, _ARB_TENTH = arb(fmpq(1, 2)), arb(fmpq(1, 10))
+
+
+def _raw_atan2() -> Fraction:
+    b = arb.atan2(arb(1), arb(1)) / _ARB_HALF
+    assert b.rad() <= _ARB_E7
+    return _arb_q(b)
+
+
+def _raw_sqrt() -> Fraction:
+    b = arb(2).sqrt() / _ARB_TENTH
+    assert b.rad() <= _ARB_E7
+    return _arb_q(b)
+
+
+def _mp_atan2() -> Any:
+    with mpmath.workprec(53):
+        return mpmath.atan2(1, 1) / (mpmath.mpf(1) / 2)
+
+
+def _mp_sqrt() -> Any:
+    with mpmath.workprec(53):
+        return mpmath.sqrt(2) / (mpmath.mpf(1) / 10)
+
+
+class _RawProgram:
+    """The iCreate program's two delays on raw arb at flint's default 53 bits:
+    ``|θ|·delRes/rotspeed`` and ``|target|·delRes/linspeed``, radius checked against delEps,
+    midpoint rounded half down in integers (Q2Zapprox); constants converted once.  The limit for
+    this arithmetic on arb."""
+
+    def __init__(self) -> None:
+        p = DEFAULT_PARAMS
+        with ctx.workprec(53):
+            self.k_rot = arb(p.del_res) / arb(fmpq(p.rotspeed.numerator, p.rotspeed.denominator))
+            self.k_trans = arb(p.del_res) / arb(fmpq(p.linspeed.numerator,
+                                                     p.linspeed.denominator))
+            self.eps = arb(fmpq(p.del_eps.numerator, p.del_eps.denominator))
+        self.den = p.del_res
+
+    def _round(self, b: Any) -> int:
+        assert b.rad() <= self.eps
+        m, e = b.mid().man_exp()
+        num, k = int(m), -int(e)
+        if k <= 0:
+            return num << -k
+        fl = num >> k
+        return fl if 2 * (num - (fl << k)) <= 1 << k else fl + 1
+
+    def __call__(self, x: Fraction, y: Fraction) -> tuple[Fraction, Fraction]:
+        bx = arb(fmpq(x.numerator, x.denominator))
+        by = arb(fmpq(y.numerator, y.denominator))
+        d1 = self._round(abs(arb.atan2(by, bx)) * self.k_rot)
+        d3 = self._round((bx * bx + by * by).sqrt() * self.k_trans)
+        return Fraction(d1, self.den), Fraction(d3, self.den)
+
+
+@dataclass
+class HotResult:
+    what: str
+    roscert: float  # seconds, median
+    flint: float
+    mpmath: float | None
+
+
+def hot_path(calls: int) -> list[HotResult]:
+    """Median single-call times of the robot-sized requests (see the module docstring)."""
+    target = Cart2D(Fraction(1), Fraction(1))
+    raw_program = _RawProgram()
+
+    def ours_atan2() -> Fraction:
+        return rr.approx(rr.atan2(1, 1) / _HALF, _E7)
+
+    def ours_sqrt() -> Fraction:
+        return rr.approx(rr.sqrt(2) / _TENTH, _E7)
+
+    def ours_program() -> Any:
+        return robot_pure_program(target, DEFAULT_PARAMS)
+
+    def raw_prog() -> tuple[Fraction, Fraction]:
+        return raw_program(target.x, target.y)
+
+    # cross-checks: within 10^-7 of mpmath; the program's delays equal the raw ones
+    for ours, ref in ((ours_atan2, lambda: mpmath.pi / 2), (ours_sqrt, lambda: 10 * mpmath.sqrt(2))):
+        q = ours()
+        with mpmath.workprec(128):
+            assert abs(mpmath.mpf(q.numerator) / q.denominator - ref()) <= mpmath.mpf(10) ** -7
+    cmds = ours_program()
+    assert (cmds[1][0], cmds[3][0]) == raw_prog(), "raw arb disagrees with roscert"
+
+    a = _time_median([ours_atan2, _raw_atan2, _mp_atan2], calls)
+    s = _time_median([ours_sqrt, _raw_sqrt, _mp_sqrt], calls)
+    g = _time_median([ours_program, raw_prog], calls)
+    return [HotResult("approx(atan2(1,1)/(1/2), 10^-7)", a[0], a[1], a[2]),
+            HotResult("approx(sqrt(2)/(1/10), 10^-7)", s[0], s[1], s[2]),
+            HotResult("iCreate robot_pure_program((1,1)): 2 × tapprox(·, 1000, 1/10000)",
+                      g[0], g[1], None)]
+
+
+# -- reporting --------------------------------------------------------------------------------
+
+_FLINT_PEER = "raw python-flint at the oracle precision"
+_MP_PEER = f"mpmath ({mpmath.libmp.BACKEND}) at the same precision"
+
+
+def _summary(res: list[DigitsResult], hot: list[HotResult]) -> list[str]:
+    lines = []
+    for n in sorted({r.digits for r in res}):
+        rs = [r for r in res if r.digits == n]
+        rf = [r.roscert / r.flint for r in rs]
+        rm = [r.mpmath / r.roscert for r in rs]
+        worst = max(rs, key=lambda r: r.roscert / r.flint)
+        lines.append(f"{n} digits: roscert/flint max {max(rf):.2f} ({worst.name}), median "
+                     f"{statistics.median(rf):.2f}; mpmath/roscert median "
+                     f"{statistics.median(rm):.1f} (mpmath/flint median "
+                     f"{statistics.median(r.mpmath / r.flint for r in rs):.1f})")
+    for h in hot:
+        lines.append(f"{h.what}: roscert {h.roscert * 1e6:.1f} µs median, raw arb "
+                     f"{h.flint * 1e6:.1f} µs (×{h.roscert / h.flint:.2f})")
+    lines.append("Targets: roscert/flint ≤ 1.5 on every problem; mpmath/roscert ≥ 3 on the median "
+                 "problem; iCreate handler ≤ 30 µs median (here: the program's arithmetic alone).")
+    lines.append("mpmath and roscert both return a binary value (mpf / dyadic Fraction), neither a "
+                 "decimal string; only roscert's carries an error guarantee.")
+    return lines
+
+
+def text_report(res: list[DigitsResult], hot: list[HotResult]) -> str:
+    """Side-by-side tables (markdown) and the summary."""
+    lines = [f"mpmath backend: {mpmath.libmp.BACKEND}; python-flint threads: {ctx.threads}", "",
+             "| problem | digits | oracle prec (bits) | roscert ms | flint ms | mpmath ms "
+             "| roscert/flint | mpmath/roscert |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in res:
+        lines.append(f"| {r.name} | {r.digits} | {r.oracle_bits} | {r.roscert * 1e3:.3f} | "
+                     f"{r.flint * 1e3:.3f} | {r.mpmath * 1e3:.3f} | {r.roscert / r.flint:.2f} | "
+                     f"{r.mpmath / r.roscert:.1f} |")
+    if hot:
+        lines += ["", "| robot hot path (median of single calls) | roscert µs | raw arb µs "
+                      "| mpmath µs | roscert/arb |", "|---|---:|---:|---:|---:|"]
+        for h in hot:
+            mp = "—" if h.mpmath is None else f"{h.mpmath * 1e6:.1f}"
+            lines.append(f"| {h.what} | {h.roscert * 1e6:.1f} | {h.flint * 1e6:.1f} | {mp} | "
+                         f"{h.roscert / h.flint:.2f} |")
+    return "\n".join(lines + [""] + _summary(res, hot))
+
+
+def run(digit_counts: list[int] | None = None, repeat: int = 5, calls: int = 2000) -> Table:
+    """All figures as a :class:`Table` (``benchmarks/run_all``): per problem and digit count a
+    row against flint and one against mpmath (ms), then the hot-path rows (µs)."""
+    res = many_digits(digit_counts or [1000, 10000], repeat)
+    hot = hot_path(calls) if calls > 0 else []
+    rows = []
+    for r in res:
+        fig = f"{r.name} {r.text}, {r.digits} digits"
+        rows.append(Row(fig, "ms", r.roscert * 1e3, r.flint * 1e3, _FLINT_PEER,
+                        note=f"oracle {r.oracle_bits} bits"))
+        rows.append(Row(fig, "ms", r.roscert * 1e3, r.mpmath * 1e3, _MP_PEER))
+    for h in hot:
+        rows.append(Row(h.what, "µs", h.roscert * 1e6, h.flint * 1e6,
+                        "raw arb at 53 bits (+ Fraction)", note="median"))
+        if h.mpmath is not None:
+            rows.append(Row(h.what, "µs", h.roscert * 1e6, h.mpmath * 1e6,
+                            "mpmath at 53 bits", note="median"))
+    return Table("Real arithmetic: roscert.reals vs raw python-flint (arb) and mpmath", rows,
+                 _summary(res, hot))
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     ap.add_argument("--digits", type=int, nargs="+", default=[1000, 10000])
-    ap.add_argument("--repeat", type=int, default=7, help="timed calls per measurement")
-    ap.add_argument("--markdown", metavar="FILE", help="also write the table to FILE")
+    ap.add_argument("--repeat", type=int, default=7, help="timed samples per measurement")
+    ap.add_argument("--calls", type=int, default=3000,
+                    help="single calls per hot-path contender (0: skip the hot path)")
+    ap.add_argument("--markdown", metavar="FILE", help="also write the tables to FILE")
     args = ap.parse_args(argv)
-    table = run(args.digits, args.repeat)
-    print(table)
+    res = many_digits(args.digits, args.repeat)
+    hot = hot_path(args.calls) if args.calls > 0 else []
+    report = text_report(res, hot)
+    print(report)
     if args.markdown:
         with open(args.markdown, "w", encoding="utf-8") as fh:
-            fh.write("# roscert.reals benchmark\n\n" + table + "\n")
+            fh.write("# roscert.reals benchmark\n\n" + report + "\n")
     return 0
 
 
