@@ -4,11 +4,14 @@ witness execution, compare with the paper's box (design §3, §3a)."""
 
 from __future__ import annotations
 
+import datetime
+import functools
 import hashlib
 import inspect
+import platform
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from fractions import Fraction
 from typing import Any
 
@@ -36,6 +39,11 @@ SCHEMA = "roscert.icreate-certificate/1"
 
 WitnessProvider = Callable[[Cart2D[Fraction], ICreateParams], Witness | None]
 """Produces a witness execution for a target (``None``: none could be found → ``vacuous``)."""
+
+PROPERTY = ("for every behaviour HwAgent, SwSemantics and accDelDelay allow, the pose at rest lies "
+            "in final_box and the pose at each receive instant mt1-mt3 in its event box (world "
+            "x, y, theta; target frame X', Y', phi of spec §2.5)")
+"""The claim of an iCreate certificate, in words (the certificate's ``property``)."""
 
 EVENTS = {"mt1": 1, "mt2": 2, "mt3": 3}
 """Instants named as in the paper: ``mt_n`` = the robot's receipt of command ``n``."""
@@ -79,6 +87,27 @@ def params_sha256(params: ICreateParams) -> str:
 
     text = json.dumps(params_json(params), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+@functools.cache
+def library_versions() -> dict[str, str]:
+    """Versions of what a certificate's numbers depend on: the arithmetic (python-flint), the
+    solvers (z3, cvc5), numpy (campaigns) and Python; ``"absent"`` for one not installed."""
+    from importlib import metadata
+
+    out: dict[str, str] = {}
+    for name, dist in (("python-flint", "python-flint"), ("z3", "z3-solver"), ("cvc5", "cvc5"),
+                       ("numpy", "numpy")):
+        try:
+            out[name] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[name] = "absent"
+    out["python"] = platform.python_version()
+    return out
+
+
+def _utc_now() -> str:
+    return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
 
 
 def _as_target(target: Any) -> Cart2D[Fraction]:
@@ -135,7 +164,8 @@ class ICreateCertificate:
       roscert's proof);
     * ``proof`` — the kernel's :class:`~roscert.verify.Proved` result;
     * ``program_sha256`` — of the program's source file; ``params_sha256`` — of the parameters;
-    * ``seconds`` — wall time of the certification.
+    * ``seconds`` — wall time of the certification; ``created`` — when it was made (UTC,
+      ISO 8601).
     """
 
     target: Cart2D[Fraction]
@@ -151,6 +181,7 @@ class ICreateCertificate:
     program_sha256: str
     params_sha256: str
     seconds: float
+    created: str = field(default_factory=_utc_now)
 
     @property
     def label(self) -> str:
@@ -172,20 +203,27 @@ class ICreateCertificate:
             out["exact"] = {k: [q_str(v.lo), q_str(v.hi)] for k, v in coords.items()}
             return out
 
+        from roscert import __version__
+
         claim = self.proof.claim
         w = self.witness
         return {
             "schema": SCHEMA,
+            "roscert_version": __version__,
+            "created": self.created,
+            "versions": dict(library_versions()),
             "cps": "icreateMoveToLoc",
             "target": [q_str(self.target.x), q_str(self.target.y)],
             "label": self.label,
+            "property": PROPERTY,
             "program_sha256": self.program_sha256,
             "params_sha256": self.params_sha256,
             "params": params_json(self.params),
             "assumptions": ["motorPrec0", "delayLargeEnough", "nztp", "ThetaErrLe90",
                             "speedTransErrTrans", "HwAgent", "SwSemantics",
                             "EOReliableDelivery with accDelDelay"],
-            "commands": [{"delay": q_str(d), "linear": q_str(c.rad), "angular": q_str(c.theta),
+            "commands": [{"topic": _program.VELOCITY.name, "delay": q_str(d),
+                          "linear": q_str(c.rad), "angular": q_str(c.theta),
                           "eps": [q_str(e) for e in self.params.eps(c)]}
                          for d, c in self.commands],
             "receive_times": {"origin": "T0 = SWNODE's receipt of the target",
