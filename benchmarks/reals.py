@@ -296,7 +296,9 @@ def hot_path(calls: int) -> list[HotResult]:
         return raw_program(target.x, target.y)
 
     # cross-checks: within 10^-7 of mpmath; the program's delays equal the raw ones
-    for ours, ref in ((ours_atan2, lambda: mpmath.pi / 2), (ours_sqrt, lambda: 10 * mpmath.sqrt(2))):
+    checks: list[tuple[Callable[[], Fraction], Callable[[], Any]]] = [
+        (ours_atan2, lambda: mpmath.pi / 2), (ours_sqrt, lambda: 10 * mpmath.sqrt(2))]
+    for ours, ref in checks:
         q = ours()
         with mpmath.workprec(128):
             assert abs(mpmath.mpf(q.numerator) / q.denominator - ref()) <= mpmath.mpf(10) ** -7
