@@ -104,7 +104,7 @@ def test_a_planned_send_is_dropped_when_the_physics_changes() -> None:
         rep = cps.check(ex)
         assert rep.ok, (plant, str(rep))
         times = [e.time for e in ex.trace.at("sensor")]
-        assert times[0] > 8 and times[-1] > 29 and len(times) > 22
+        assert times[0] > 8 and times[-1] > 29 and len(times) >= 21
         assert all(b - a < 1 for a, b in zip(times, times[1:], strict=False))
 
 
@@ -177,3 +177,14 @@ def test_publishing_device_needs_an_emission_model() -> None:
     b.physics(cast(PhysicalModel, TrainModel(F(0), F(1))))
     with pytest.raises(SpecError, match="emission"):
         Simulator(b.build())
+
+
+def test_adversarial_sensor_sends_as_late_as_allowed() -> None:
+    cps = _line_cps(F(41, 5), F(30))
+    ex = simulate(cps, "adversarial", seed=2, horizon=F(30))
+    times = [e.time for e in ex.trace.at("sensor")]
+    # zone from t = 8 (open window (8, 9)): the first alert one grid step before 9
+    assert times[0] == 9 - F(1, 1000)
+    nominal = simulate(cps, horizon=F(30))
+    assert nominal.trace.at("sensor")[0].time == F(17, 2)
+    assert len(times) < len(nominal.trace.at("sensor"))

@@ -173,8 +173,9 @@ class Objective:
 
     * ``signals`` — model signal name (e.g. ``"lin_vel"``, ``"omega"``) → ``+1`` (push the signal
       up: bang-bang at ``v + ε``) or ``−1`` (down, ``v − ε``);
-    * ``timing`` — ``+1`` late (delays at their upper bounds, jitter ``+timingAcc``), ``−1``
-      early, ``0`` random corners;
+    * ``timing`` — ``+1`` late (delays at their upper bounds, jitter ``+timingAcc``, sensor
+      sends at the end of their windows), ``−1`` early, ``0`` random corners (sensor sends then
+      still default to late);
     * ``overrides`` — per-decision signs (decision keys as a plant records them), which the
       search uses to flip single choices.
 
@@ -230,7 +231,10 @@ class AdversarialPlant:
     def choose_time(self, kind: str, key: DecisionKey, lo: Fraction, hi: Fraction,
                     lo_open: bool = False, hi_open: bool = False) -> Fraction:
         res = self.resolution
-        if self._sign((kind, *key), self.objective.timing) > 0:
+        # a sensor alerting as late as its spec allows is the adversary's default (design
+        # §3a: late alerts push the plant towards what they guard against)
+        pref = self.objective.timing or (1 if kind == "emission" else 0)
+        if self._sign((kind, *key), pref) > 0:
             return _at(lo, hi, res - 1, res) if hi_open else hi
         return _at(lo, hi, 1, res) if lo_open else lo
 
