@@ -13,9 +13,13 @@ shortcut) and this process as the outside world:
 * **goal → first cmd_vel** — a ``geometry_msgs/PoseStamped`` goal goes to the controller node,
   whose first output (``geometry_msgs/Vector3`` on ``/icreate_vel``) goes through the driver adapter
   to a ``geometry_msgs/Twist`` on ``/cmd_vel``; latency is goal publish → Twist arrival. roscert:
-  NodeRunner + :class:`~roscert.ros._driver.DriverAdapter` on :class:`~roscert.ros._dds.DdsTransport`
-  (payload conversions to exact rationals and back, trace recording). Peer: two plain DDS relays
-  (goal → Vector3 → Twist) with no conversion, no scheduler, no trace.
+  the iCreate controller (:func:`roscert.robots.icreate.controller`: ``robotPureProgam`` on
+  computable reals) in a NodeRunner + :class:`~roscert.ros._driver.DriverAdapter` on
+  :class:`~roscert.ros._dds.DdsTransport` (payload conversions to exact rationals and back, trace
+  recording), with program constants scaled (1000 rad/s, 100 m/s, 5 ms pause, procTime 0) so that a
+  whole four-command block lasts a few milliseconds; the next goal is sent after it. Peer: two
+  plain DDS relays (goal → Vector3 → Twist, turn direction = sign of y) with no program, no
+  conversion, no scheduler, no trace.
 
 Usage: ``python benchmarks/ros_dds.py [--blocks 100] [--goals 200]``; ``dds_figures()`` returns the
 rows for ``benchmarks/ros.py``. Ratio = roscert / peer (lower is better for roscert).
@@ -39,6 +43,7 @@ from typing import Any
 from roscert.agents import PureHandler, SoftwareAgent
 from roscert.geometry import Cart2D, Polar2D
 from roscert.loe import Topic
+from roscert.robots.icreate import TARGETPOS, VELOCITY
 from roscert.ros._convert import Codec, bind, pose_stamped_cart2d, twist_polar2d, vector3_polar2d
 from roscert.ros._dds import DOMAIN_ENV, DdsTransport, ensure_loopback_env
 from roscert.ros._driver import DriverAdapter
@@ -46,11 +51,10 @@ from roscert.ros._runner import NS_PER_S, NodeRunner, ReceiveInfo, RosData, Topi
 
 BLOCK = 10
 IN_T, OUT_T = Topic("BENCH_IN", int), Topic("BENCH_OUT", int)
-GOAL_T, VEL_T = Topic("TARGETPOS", Cart2D), Topic("VELOCITY", Polar2D)
 INT64 = Codec("std_msgs/Int64", lambda p: {"data": int(p)}, lambda d: int(d["data"]))
 B_IN, B_OUT = bind(IN_T, "/bench_in", INT64), bind(OUT_T, "/bench_out", INT64)
-B_GOAL = bind(GOAL_T, "/bench_goal", pose_stamped_cart2d())
-B_VEL = bind(VEL_T, "/bench_icreate_vel", vector3_polar2d())
+B_GOAL = bind(TARGETPOS, "/bench_goal", pose_stamped_cart2d())
+B_VEL = bind(VELOCITY, "/bench_icreate_vel", vector3_polar2d())
 CMD_VEL = "/bench_cmd_vel"
 B_TWIST = bind(Topic("CMD_VEL", Polar2D), CMD_VEL, twist_polar2d())
 
@@ -60,13 +64,28 @@ def block_delays(b: int) -> list[Fraction]:
     return [Fraction((b * 7 + i * 3) % 5, 1000) for i in range(BLOCK)]
 
 
+ROT = Fraction(1000)
+"""The scaled turning speed (rad/s): the first command of goal ``g`` is ``(0, ±ROT)``."""
+
+
 def goal_of(g: int) -> Cart2D[Fraction]:
-    """Goal ``g``: distinct y so its first command (turn rate = y) identifies it."""
-    return Cart2D(Fraction(1), Fraction(g + 1, 256))
+    """Goal ``g``: the sign of y alternates, so consecutive first commands differ."""
+    return Cart2D(Fraction(1, 10), Fraction(1 if g % 2 == 0 else -1, 10) * Fraction(g + 10, 20))
 
 
-def _goal_program(target: Cart2D[Fraction]) -> list[tuple[Fraction, Polar2D[Fraction]]]:
-    return [(Fraction(0), Polar2D(Fraction(0), target.y))]
+def first_turn(g: int) -> float:
+    """The angular velocity (rad/s) of goal ``g``'s first command."""
+    return float(ROT if goal_of(g).y > 0 else -ROT)
+
+
+def _icreate_agent() -> SoftwareAgent[None]:
+    from roscert.robots.icreate import DEFAULT_PARAMS, controller
+
+    params = DEFAULT_PARAMS.replace(
+        rotspeed=ROT, linspeed=Fraction(100), delay=Fraction(5, 1000), reac_time=Fraction(0),
+        proc_time=Fraction(0), send_time_acc=Fraction(1, 1000),
+        expected_deliv_delay=Fraction(1, 1000), deliv_delay_var=Fraction(1, 1000))
+    return controller(params)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -77,8 +96,7 @@ def _child_roscert() -> dict[str, Any]:
     delay_agent = SoftwareAgent(
         PureHandler(IN_T, OUT_T, lambda b: [(d, b * BLOCK + i) for i, d in enumerate(block_delays(b))]),
         None, (IN_T,), (OUT_T,), Fraction(0), Fraction(1, 1000))
-    goal_agent = SoftwareAgent(PureHandler(GOAL_T, VEL_T, _goal_program), None, (GOAL_T,),
-                               (VEL_T,), Fraction(0), Fraction(1, 1000))
+    goal_agent = _icreate_agent()
     tr = DdsTransport("bench_node")
     delay_runner = NodeRunner(delay_agent, tr, [B_IN, B_OUT], loc="DELAYNODE")
     goal_runner = NodeRunner(goal_agent, tr, [B_GOAL, B_VEL], loc="SWNODE")
@@ -135,7 +153,8 @@ def _child_peer() -> dict[str, Any]:
                             due += d * NS_PER_S
                             requested.append(round(due))
                     elif r is r_goal:
-                        w_vel.write(Vector3(0.0, s.pose.position.y, 0.0))
+                        w_vel.write(Vector3(0.0, float(ROT) if s.pose.position.y > 0
+                                            else -float(ROT), 0.0))
                     else:
                         w_twist.write(Twist(Vector3(s.x, 0.0, 0.0), Vector3(0.0, 0.0, s.y)))
 
@@ -233,12 +252,13 @@ def _measure(kind: str, blocks: int, goals: int) -> dict[str, list[int]]:
             lis.wait(lambda b=b: len(lis.out) >= (b + 1) * BLOCK)
         latencies: list[int] = []
         for g in range(goals):
-            y = float(goal_of(g).y)
+            w = first_turn(g)
             start = len(lis.twists)
             t0 = time.monotonic_ns()
             tr.publish(B_GOAL, B_GOAL.to_ros(goal_of(g)))
-            lis.wait(lambda y=y, start=start: any(z == y for z, _ in lis.twists[start:]))
-            latencies.append(next(t for z, t in lis.twists[start:] if z == y) - t0)
+            lis.wait(lambda w=w, start=start: any(z == w for z, _ in lis.twists[start:]))
+            latencies.append(next(t for z, t in lis.twists[start:] if z == w) - t0)
+            time.sleep(0.02)  # the rest of the block (< 10 ms): the next goal is not queued
         out, err = child.communicate(timeout=20)  # closing its stdin ends the child
         if child.returncode != 0:
             raise RuntimeError(f"benchmark child ({kind}) failed: {err}")
