@@ -33,8 +33,11 @@ DecisionKey = tuple[Hashable, ...]
 
 
 class Plant(Protocol):
-    """Resolves the choices a spec leaves open. ``kind`` is ``"delivery"``, ``"jitter"`` or
-    ``"external"``; ``key`` identifies the decision uniquely within a run (for replay)."""
+    """Resolves the choices a spec leaves open. ``kind`` is ``"delivery"``, ``"jitter"``,
+    ``"external"`` or ``"emission"`` (a sensor's send time in its window); ``key`` identifies
+    the decision uniquely within a run (for replay). A plant may declare ``time_grid`` (an int):
+    its times are multiples of ``1/(time_grid·den)`` for ``den`` the interval ends'
+    denominators, which lets the simulator fix its time base once."""
 
     name: str
 
