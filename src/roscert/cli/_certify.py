@@ -16,9 +16,11 @@ from typing import Any
 
 CERTIFY_ROBOTS: dict[str, str] = {
     "train": "roscert.cli._train",
+    "pair": "roscert.cli._user_cps",
 }
 SIMULATE_ROBOTS: dict[str, str] = {
     "train": "roscert.cli._train",
+    "pair": "roscert.cli._user_cps",
 }
 
 
@@ -32,6 +34,8 @@ def _register(subparsers: Any, command: str, help_text: str, table: dict[str, st
         sub = robots.add_parser(name, help=f"{command} the {name} example")
         getattr(mod, f"add_{kind}_arguments")(sub)
         sub.set_defaults(func=getattr(mod, f"run_{kind}"))
+    if kind == "certify":  # also FILE.py:NAME, a user's own CPS
+        importlib.import_module("roscert.cli._user_cps").install(robots)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

@@ -1,5 +1,6 @@
 """A cyber-physical system: locations → agents, topics, the network model and the physical
-model, validated at build time; ``CPS.check(execution)`` runs every checker (spec §1.8)."""
+model, validated at build time; ``CPS.check(execution)`` runs every checker (spec §1.8);
+``validate`` and friends check a user's CPS before any verification (``_validate.py``)."""
 
 from roscert.cps._emission import SendWindow, SensorEmission, ZoneAlert
 from roscert.cps._parts import (
@@ -12,12 +13,19 @@ from roscert.cps._parts import (
     PhysicalModel,
 )
 from roscert.cps._system import CPS, CheckReport, CPSBuilder, Execution
+from roscert.cps._validate import (
+    Conflict,
+    check_device_commands,
+    check_output_timing,
+    validate,
+)
 
 __all__ = [
     "CPS",
     "Agent",
     "CPSBuilder",
     "CheckReport",
+    "Conflict",
     "DelayBounds",
     "DeviceAgent",
     "Execution",
@@ -28,4 +36,7 @@ __all__ = [
     "SendWindow",
     "SensorEmission",
     "ZoneAlert",
+    "check_device_commands",
+    "check_output_timing",
+    "validate",
 ]

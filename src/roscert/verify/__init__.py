@@ -8,9 +8,15 @@
   with :class:`PoseBox` per instant (``"rest"``, or the receipt of a command such as ``"mt3"``).
 * Building blocks: :func:`receive_intervals` (``SwSemantics`` + ``accDelDelay`` → when each output
   can arrive), :func:`changes_to_envelope` (the ``changesTo`` envelope of a command sequence).
+* Over all time: :func:`prove_sweep` (a reach proof → :class:`SweptTube`, boxes covering every
+  instant), :class:`Placement` (a robot's frame in the world), :func:`separation_bound` (proved
+  lower bound on the distance between two robots, :class:`Separation`).
+* CPS → kernel inputs: :func:`cps_schedules` (exact handler outputs and receive-time intervals
+  through a whole CPS, one :class:`UnicycleSchedule` per actuator).
 * Certificate formatting: :func:`q_str` (``"p/q"``), :func:`interval_json` (outward decimals).
 """
 
+from roscert.verify._cps_reach import Delivery, MessageFlow, cps_message_flow, cps_schedules
 from roscert.verify._format import interval_json, q_str
 from roscert.verify._kernel._proved import Claim, Proved, Witness
 from roscert.verify._kernel._reach import (
@@ -20,11 +26,29 @@ from roscert.verify._kernel._reach import (
     VelocityCommand,
     prove_reach,
 )
+from roscert.verify._kernel._sweep import (
+    Placement,
+    Separation,
+    SweptPiece,
+    SweptTube,
+    prove_sweep,
+    separation_bound,
+)
 from roscert.verify._kernel._timing import receive_intervals
 from roscert.verify._kernel._tube import changes_to_envelope
 
 __all__ = [
     "Claim",
+    "Delivery",
+    "MessageFlow",
+    "cps_message_flow",
+    "cps_schedules",
+    "Placement",
+    "Separation",
+    "SweptPiece",
+    "SweptTube",
+    "prove_sweep",
+    "separation_bound",
     "PoseBox",
     "Proved",
     "UnicycleReach",

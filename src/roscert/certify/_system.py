@@ -1,0 +1,645 @@
+"""A user's own certifiable system: a CPS, the robots in it, a property; validated eagerly,
+then **proved** (kernel tubes over all time), witnessed (**checked**: a simulated execution
+passing ``CPS.check``), or **refuted** (a shrunk counterexample), or **vacuous** / **unknown**.
+
+The pipeline of :meth:`CertifiableSystem.certify`:
+
+1. :meth:`CertifiableSystem.validate` — bad input raises :class:`~roscert.errors.SpecError` naming
+   the agent, topic or field (undeclared topic, empty device envelope, unknown robot, a property
+   that cannot be evaluated); specs that admit no execution are collected as conflicts and the
+   result is ``vacuous`` with the conflicting specs named — before any proof starts;
+2. :func:`roscert.verify.cps_message_flow` / :func:`~roscert.verify.cps_schedules` — each robot's
+   commands and their receive-time intervals; :func:`~roscert.verify.prove_reach` with a time
+   index every ``sample_step`` seconds, :func:`~roscert.verify.prove_sweep` → boxes covering all
+   time;
+3. the property's proof from those tubes (:class:`StaysBelow`, :class:`KeepApart`);
+4. a witness execution from :mod:`roscert.sim` (nominal plant), checked by ``CPS.check``, in
+   which every robot receives all its commands and the property holds at every sampled instant;
+5. if the proof fails: the nominal run, then an adversarial search
+   (:func:`roscert.sim.search_extreme`) for a run that passes ``CPS.check`` and certainly breaks
+   the property at some instant; it is shrunk (:func:`roscert.sim.shrink`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+from typing import Any, Literal, Protocol
+
+from flint import arb, fmpq
+
+from roscert.cps import (
+    CPS,
+    Conflict,
+    DeviceAgent,
+    Execution,
+    check_device_commands,
+    check_output_timing,
+    validate,
+)
+from roscert.errors import RoscertError, SpecError
+from roscert.loe import Loc, Trace
+from roscert.physics import PiecewisePolynomial, VelocityActuator
+from roscert.verify import (
+    MessageFlow,
+    Placement,
+    Proved,
+    SweptTube,
+    UnicycleSchedule,
+    Witness,
+    cps_message_flow,
+    cps_schedules,
+    prove_reach,
+    prove_sweep,
+    q_str,
+    separation_bound,
+)
+
+Q = Fraction
+SCHEMA = "roscert.system-certificate/1"
+
+
+def _q(value: Any, name: str) -> Fraction:
+    if isinstance(value, bool) or not isinstance(value, int | Fraction):
+        raise SpecError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
+                        field=name, allowed="int or fractions.Fraction")
+    return Fraction(value)
+
+
+def _ball(q: Fraction) -> arb:
+    return arb(fmpq(q.numerator, q.denominator))
+
+
+def _lo(x: arb) -> Fraction:
+    m, e = x.lower().mid().man_exp()
+    return Fraction(int(m) << int(e)) if int(e) >= 0 else Fraction(int(m), 1 << -int(e))
+
+
+def _hi(x: arb) -> Fraction:
+    m, e = x.upper().mid().man_exp()
+    return Fraction(int(m) << int(e)) if int(e) >= 0 else Fraction(int(m), 1 << -int(e))
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A robot of the CPS as the certifier sees it.
+
+    * ``loc`` — its actuator location: a :class:`~roscert.cps.DeviceAgent` whose spec is a
+      :class:`~roscert.physics.VelocityActuator` with one signal (a robot on a line, ``x' = v``)
+      or two (``linear``, ``angular``: a unicycle, ROSCoq's ``HwAgent``);
+    * ``position`` — how to read its position from a run's physics (robot frame, metres): a
+      planar path (``enclose(t) -> (x, y)`` balls, e.g. ``ICreate.position``) or, on a line, a
+      :class:`~roscert.physics.PiecewisePolynomial` ``x(t)``;
+    * ``placement`` — its frame in the world (:class:`~roscert.verify.Placement`);
+    * ``radius`` — its body's radius (metres, ≥ 0)."""
+
+    loc: Loc
+    position: Callable[[Any], Any]
+    placement: Placement = field(default_factory=Placement)
+    radius: Fraction = Q(0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", _q(self.radius, f"robot {self.loc}.radius"))
+        if self.radius < 0:
+            raise SpecError(f"robot {self.loc!r} radius {self.radius} < 0",
+                            field=f"robot {self.loc}.radius", allowed="metres >= 0")
+
+    def world_enclose(self, physics: Any, t: Fraction) -> tuple[arb, arb]:
+        """Balls containing the world position at time ``t`` (seconds) of a run."""
+        path = self.position(physics)
+        if isinstance(path, PiecewisePolynomial):
+            x, y = path.enclose(t), arb(0)
+        else:
+            x, y = path.enclose(t)
+        p = self.placement
+        c, s = _ball(p.cos), _ball(p.sin)
+        return _ball(p.x) + c * x - s * y, _ball(p.y) + s * x + c * y
+
+    def world_float(self, physics: Any, ts: Sequence[float]) -> tuple[list[float], list[float]]:
+        """Float world positions at ``ts`` (for pictures only)."""
+        path = self.position(physics)
+        if isinstance(path, PiecewisePolynomial):
+            xs, ys = list(path.at_float(ts)), [0.0] * len(ts)
+        else:
+            xs, ys = (list(v) for v in path.at_float(ts))
+        p = self.placement
+        c, s = float(p.cos), float(p.sin)
+        return ([float(p.x) + c * x - s * y for x, y in zip(xs, ys, strict=True)],
+                [float(p.y) + s * x + c * y for x, y in zip(xs, ys, strict=True)])
+
+
+@dataclass(frozen=True)
+class PropertyProof:
+    """A property's verdict from the proved tubes: ``holds`` iff ``margin`` (a proved lower
+    bound, metres) is ≥ 0; ``numbers`` for the report; ``proof`` the kernel result it rests
+    on."""
+
+    holds: bool
+    margin: Fraction
+    numbers: Mapping[str, str]
+    proof: Proved[Any]
+
+
+class Property(Protocol):
+    """What a certifiable system must satisfy at **every** time: ``robots`` it talks about,
+    ``describe``, ``prove`` from the robots' proved swept tubes, and ``margin_at`` — an exact
+    interval containing the margin (metres; negative = violated) on a concrete run at time
+    ``t``."""
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def robots(self) -> tuple[Loc, ...]: ...
+
+    def describe(self) -> str: ...
+
+    def prove(self, tubes: Mapping[Loc, Proved[SweptTube]], robots: Mapping[Loc, Robot]
+              ) -> PropertyProof: ...
+
+    def margin_at(self, execution: Execution, robots: Mapping[Loc, Robot], t: Fraction
+                  ) -> tuple[Fraction, Fraction]: ...
+
+
+@dataclass(frozen=True)
+class StaysBelow:
+    """The robot's body never passes ``bound`` (metres) along the world ``axis`` (``"x"`` or
+    ``"y"``): ``centre + radius ≤ bound`` at every time (e.g. a wall)."""
+
+    robot: Loc
+    bound: Fraction
+    axis: str = "x"
+    name: str = "StaysBelow"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "bound", _q(self.bound, "property.bound"))
+        if self.axis not in ("x", "y"):
+            raise SpecError(f"property axis {self.axis!r}", field="property.axis",
+                            allowed="'x' or 'y'")
+
+    @property
+    def robots(self) -> tuple[Loc, ...]:
+        return (self.robot,)
+
+    def describe(self) -> str:
+        return f"{self.robot}: {self.axis} + radius <= {q_str(self.bound)} m at every time"
+
+    def prove(self, tubes: Mapping[Loc, Proved[SweptTube]], robots: Mapping[Loc, Robot]
+              ) -> PropertyProof:
+        r = robots[self.robot]
+        tube = tubes[self.robot]
+        ex, ey = tube.claim.extent(r.placement)
+        top = (ex if self.axis == "x" else ey).hi
+        margin = self.bound - (top + r.radius)
+        return PropertyProof(margin >= 0, margin,
+                             {f"sup {self.axis}": q_str(top), "margin_m": q_str(margin)}, tube)
+
+    def margin_at(self, execution: Execution, robots: Mapping[Loc, Robot], t: Fraction
+                  ) -> tuple[Fraction, Fraction]:
+        r = robots[self.robot]
+        x, y = r.world_enclose(execution.physics, t)
+        c = x if self.axis == "x" else y
+        return self.bound - r.radius - _hi(c), self.bound - r.radius - _lo(c)
+
+
+@dataclass(frozen=True)
+class KeepApart:
+    """Two robots' bodies never come closer than ``clearance`` (metres): the distance of their
+    centres is at least ``radius_a + radius_b + clearance`` at every time."""
+
+    a: Loc
+    b: Loc
+    clearance: Fraction
+    name: str = "KeepApart"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "clearance", _q(self.clearance, "property.clearance"))
+        if self.a == self.b:
+            raise SpecError("KeepApart needs two different robots", field="property.b",
+                            allowed=f"a robot other than {self.a!r}")
+
+    @property
+    def robots(self) -> tuple[Loc, ...]:
+        return (self.a, self.b)
+
+    def describe(self) -> str:
+        return (f"{self.a} and {self.b}: bodies at least {q_str(self.clearance)} m apart at "
+                f"every time")
+
+    def required(self, robots: Mapping[Loc, Robot]) -> Fraction:
+        """The least admissible centre distance, metres."""
+        return robots[self.a].radius + robots[self.b].radius + self.clearance
+
+    def prove(self, tubes: Mapping[Loc, Proved[SweptTube]], robots: Mapping[Loc, Robot]
+              ) -> PropertyProof:
+        ra, rb = robots[self.a], robots[self.b]
+        sep = separation_bound(tubes[self.a], ra.placement, tubes[self.b], rb.placement)
+        need = self.required(robots)
+        min_sq = sep.claim.min_sq
+        d_lo = _lo(_ball(min_sq).sqrt())     # a rational ≤ the proved minimum distance
+        margin = d_lo - need                 # rounded down; `holds` is decided exactly
+        ta, tb = sep.claim.closest
+        return PropertyProof(min_sq >= need * need, margin,
+                             {"min_centre_distance_sq_m2": q_str(min_sq),
+                              "min_centre_distance_m_at_least": q_str(d_lo),
+                              "required_centre_distance_m": q_str(need),
+                              "closest_times_s": f"{ta} / {tb}",
+                              "piece_pairs": str(sep.claim.pairs)}, sep)
+
+    def margin_at(self, execution: Execution, robots: Mapping[Loc, Robot], t: Fraction
+                  ) -> tuple[Fraction, Fraction]:
+        ax, ay = robots[self.a].world_enclose(execution.physics, t)
+        bx, by = robots[self.b].world_enclose(execution.physics, t)
+        d = ((ax - bx) ** 2 + (ay - by) ** 2).sqrt()
+        need = self.required(robots)
+        return _lo(d) - need, _hi(d) - need
+
+
+@dataclass
+class SystemCertificate:
+    """What :meth:`CertifiableSystem.certify` established. ``label``: ``proved`` (kernel proof
+    and a passing witness), ``refuted`` (a counterexample run, **checked**), ``vacuous`` (no
+    execution found, or conflicting specs: ``conflicts``), ``unknown`` (neither proved nor
+    refuted)."""
+
+    system: str
+    property: str
+    label: str
+    conflicts: list[str] = field(default_factory=list)
+    proof: PropertyProof | None = None
+    schedules: dict[str, UnicycleSchedule] = field(default_factory=dict)
+    witness: Witness | None = None
+    witness_execution: Execution | None = None
+    counterexample: Execution | None = None
+    counterexample_at: Fraction | None = None
+    counterexample_margin: tuple[Fraction, Fraction] | None = None
+    shrink_steps: int = 0
+    reason: str = ""
+    program_sha256: str = ""
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-ready data (exact rationals as ``p/q``)."""
+        out: dict[str, Any] = {"schema": SCHEMA, "system": self.system,
+                               "property": self.property, "label": self.label,
+                               "program_sha256": self.program_sha256,
+                               "seconds": {k: round(v, 4) for k, v in self.seconds.items()}}
+        if self.conflicts:
+            out["conflicts"] = list(self.conflicts)
+        if self.reason:
+            out["reason"] = self.reason
+        if self.proof is not None:
+            out["proof"] = {"label": "proved" if self.proof.holds else "not proved",
+                            "method": self.proof.proof.method,
+                            "margin_m": q_str(self.proof.margin), **dict(self.proof.numbers)}
+        if self.schedules:
+            out["receive_times"] = {str(loc): [[q_str(c.receive.lo), q_str(c.receive.hi)]
+                                               for c in s.commands]
+                                    for loc, s in self.schedules.items()}
+        if self.witness is not None:
+            out["witness"] = {"label": "checked" if self.witness.ok else "failed",
+                              "source": self.witness.source,
+                              "violations": {k: list(v) for k, v in self.witness.checks.items()
+                                             if v}}
+        if self.counterexample is not None:
+            assert self.counterexample_at is not None and self.counterexample_margin is not None
+            ev = self.counterexample.trace.by_time()
+            out["counterexample"] = {
+                "label": "checked", "events": len(ev), "shrink_steps": self.shrink_steps,
+                "violated_at_s": q_str(self.counterexample_at),
+                "margin_m": [q_str(self.counterexample_margin[0]),
+                             q_str(self.counterexample_margin[1])],
+                "schedule": [{"loc": str(e.loc), "index": e.index, "time": q_str(e.time),
+                              "kind": e.kind.value, "topic": e.message.topic.name}
+                             for e in ev]}
+        return out
+
+    def summary(self) -> str:
+        """Plain-text lines for the terminal."""
+        lines = [f"{self.system}: {self.label.upper()}  ({self.property})"]
+        for c in self.conflicts:
+            lines.append(f"  conflict  {c}")
+        if self.reason:
+            lines.append(f"  {self.reason}")
+        if self.proof is not None:
+            tag = "proved  " if self.proof.holds else "NOT proved"
+            nums = ", ".join(f"{k} {_short(v)}" for k, v in self.proof.numbers.items())
+            lines.append(f"  {tag} margin >= {float(self.proof.margin):.4f} m ({nums})")
+        if self.witness is not None:
+            lines.append(f"  {'checked ' if self.witness.ok else 'FAILED  '} witness: "
+                         f"{self.witness.source}")
+        if self.counterexample is not None and self.counterexample_margin is not None:
+            lines.append(f"  refuted  counterexample: {len(self.counterexample.trace)} events "
+                         f"(shrunk in {self.shrink_steps} steps), at t = "
+                         f"{float(self.counterexample_at or 0):.4f} s the margin is in "
+                         f"[{float(self.counterexample_margin[0]):.4f}, "
+                         f"{float(self.counterexample_margin[1]):.4f}] m (< 0: violated)")
+        return "\n".join(lines)
+
+
+def _short(text: str) -> str:
+    """A long exact rational shown as a decimal for the terminal (JSON keeps it exact)."""
+    try:
+        q = Fraction(text)
+    except (ValueError, ZeroDivisionError):
+        return text
+    return text if len(text) <= 12 else f"{float(q):.6g}"
+
+
+@dataclass(frozen=True)
+class Validation:
+    """The result of :meth:`CertifiableSystem.validate`: the exact message ``flow`` and the
+    ``conflicts`` that make the system vacuous (empty: none found before verification)."""
+
+    flow: MessageFlow
+    conflicts: tuple[Conflict, ...]
+
+
+def _sample_times(ex: Execution, step: Fraction, extra: Fraction) -> list[Fraction]:
+    end = max((e.time for e in ex.trace), default=Q(0)) + extra
+    n = int(end / step) + 1
+    ts = {step * k for k in range(n + 1)} | {e.time for e in ex.trace}
+    return sorted(ts)
+
+
+@dataclass(frozen=True)
+class CertifiableSystem:
+    """A user's CPS with its robots and property — the object ``roscert certify FILE:NAME``
+    loads (``docs/tutorial.md``).
+
+    * ``name`` — for reports; ``cps`` — the :class:`~roscert.cps.CPS`; ``robots`` — its
+      :class:`Robot` s; ``property`` — a :class:`Property` (:class:`StaysBelow`,
+      :class:`KeepApart`, or your own with the same methods);
+    * ``sample_step`` — time index of the proved tubes (seconds; smaller: tighter, slower);
+    * ``source`` — files whose sha256 names the program in the certificate (optional)."""
+
+    name: str
+    cps: CPS
+    robots: tuple[Robot, ...]
+    property: Property
+    sample_step: Fraction = Q(1, 4)
+    source: tuple[str, ...] = ()
+
+    def _robots(self) -> dict[Loc, Robot]:
+        return {r.loc: r for r in self.robots}
+
+    def validate(self) -> Validation:
+        """Validate eagerly (module doc, step 1). Raises :class:`~roscert.errors.SpecError` on
+        bad input; returns the flow and the conflicts."""
+        if not isinstance(self.cps, CPS):
+            raise SpecError(f"{self.name}: cps is a {type(self.cps).__name__}", field="cps",
+                            allowed="a roscert.cps.CPS")
+        conflicts = list(validate(self.cps))
+        if not self.robots:
+            raise SpecError(f"{self.name}: no robots declared", field="robots",
+                            allowed="at least one Robot")
+        robots = self._robots()
+        if len(robots) != len(self.robots):
+            raise SpecError(f"{self.name}: a robot is declared twice", field="robots",
+                            allowed="each location once")
+        for r in self.robots:
+            a = self.cps.agents.get(r.loc)
+            if not isinstance(a, DeviceAgent) or not isinstance(a.spec, VelocityActuator):
+                raise SpecError(f"robot {r.loc!r} is not a device location with a "
+                                f"VelocityActuator spec", field="robot.loc",
+                                allowed=", ".join(str(k) for k, v in self.cps.agents.items()
+                                                  if isinstance(v, DeviceAgent)) or "none")
+        for loc in self.property.robots:
+            if loc not in robots:
+                raise SpecError(f"property {self.property.name} names robot {loc!r}, which is "
+                                f"not declared", field=f"property.{self.property.name}",
+                                allowed=", ".join(map(str, robots)))
+        self._check_evaluable(robots)
+        flow = cps_message_flow(self.cps)
+        for r in self.robots:
+            spec = self.cps.agents[r.loc]
+            assert isinstance(spec, DeviceAgent)
+            check_device_commands(self.cps, r.loc,
+                                  [d.message for d in flow.receives.get(r.loc, ())])
+        for loc, blocks in flow.outputs.items():
+            for outs in blocks:
+                conflicts += check_output_timing(self.cps, loc, outs)
+        return Validation(flow, tuple(dict.fromkeys(conflicts)))
+
+    def _check_evaluable(self, robots: Mapping[Loc, Robot]) -> None:
+        phys_model = self.cps.physics
+        if phys_model is None:
+            raise SpecError(f"{self.name}: the CPS has no physical model", field="physics",
+                            allowed="CPSBuilder.physics(...)")
+        sigs = {k: PiecewisePolynomial.constant(v) for k, v in phys_model.initial_signals().items()}
+        try:
+            physics = phys_model.assemble(sigs)
+        except (RoscertError, KeyError, TypeError, AttributeError, ValueError) as exc:
+            raise SpecError(f"the physical model cannot assemble its own initial signals: "
+                            f"{exc!r}", field="physics.assemble",
+                            allowed="assemble(initial_signals as constant signals)") from exc
+        ex = Execution(physics, Trace())
+        for loc in self.property.robots:
+            try:
+                robots[loc].world_enclose(physics, Q(0))
+            except (RoscertError, KeyError, TypeError, AttributeError, ValueError) as exc:
+                raise SpecError(f"property {self.property.name} cannot be evaluated: robot "
+                                f"{loc!r}.position fails on the physics ({exc!r})",
+                                field=f"robot {loc}.position",
+                                allowed="physics -> planar path (enclose) or PiecewisePolynomial"
+                                ) from exc
+        try:
+            lo, hi = self.property.margin_at(ex, robots, Q(0))
+            if not (isinstance(lo, Fraction) and isinstance(hi, Fraction)):
+                raise TypeError(f"margin_at returned {lo!r}, {hi!r}")
+        except (RoscertError, KeyError, TypeError, AttributeError, ValueError) as exc:
+            raise SpecError(f"property {self.property.name} cannot be evaluated: {exc!r}",
+                            field=f"property.{self.property.name}",
+                            allowed="margin_at(execution, robots, t) -> (Fraction, Fraction)"
+                            ) from exc
+
+    # -- certification -----------------------------------------------------------------------
+
+    def certify(self, *, refute: bool = True, search_budget: int = 30,
+                shrink_budget: int = 40) -> SystemCertificate:
+        """Validate, prove, witness, and (if the proof fails) refute (module doc)."""
+        t_all = time.perf_counter()
+        cert = SystemCertificate(self.name, self.property.describe(), "unknown",
+                                 program_sha256=self._sha256())
+        v = self.validate()
+        cert.seconds["validate"] = time.perf_counter() - t_all
+        if v.conflicts:
+            cert.label = "vacuous"
+            cert.conflicts = [str(c) for c in v.conflicts]
+            cert.reason = "the specs admit no execution; nothing was verified"
+            return cert
+        robots = self._robots()
+        t0 = time.perf_counter()
+        schedules = cps_schedules(self.cps, [r.loc for r in self.robots], flow=v.flow)
+        cert.schedules = {str(k): s for k, s in schedules.items()}
+        tubes: dict[Loc, Proved[SweptTube]] = {}
+        for loc, s in schedules.items():
+            rest = s.commands[-1].receive.hi + s.reaction_time
+            n = int(rest / self.sample_step)
+            samples = [self.sample_step * k for k in range(1, n + 1)]
+            tubes[loc] = prove_sweep(prove_reach(s, samples=samples))
+        pp = self.property.prove(tubes, robots)
+        cert.proof = pp
+        cert.seconds["prove"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        w, wex, infeasible = self._witness(schedules, robots, pp)
+        cert.seconds["witness"] = time.perf_counter() - t0
+        if infeasible is not None:
+            cert.label = "vacuous"
+            cert.conflicts = [infeasible]
+            cert.reason = "the simulator found no execution of these specs"
+            return cert
+        cert.witness, cert.witness_execution = w, wex
+        if pp.holds:
+            assert w is not None
+            try:
+                attached = pp.proof.with_witness(w)
+            except RoscertError as exc:
+                cert.label, cert.reason = "unknown", str(exc)
+                return cert
+            cert.label = attached.label
+            if cert.label == "vacuous":
+                cert.reason = "no witness execution passed every check"
+            cert.seconds["total"] = time.perf_counter() - t_all
+            return cert
+        if refute:
+            t0 = time.perf_counter()
+            self._refute(cert, robots, search_budget, shrink_budget)
+            cert.seconds["refute"] = time.perf_counter() - t0
+        if cert.counterexample is None:
+            cert.reason = "the proved margin is negative and no counterexample was found"
+        cert.seconds["total"] = time.perf_counter() - t_all
+        return cert
+
+    def _sha256(self) -> str:
+        h = hashlib.sha256()
+        for f in self.source:
+            h.update(Path(f).read_bytes())
+        return h.hexdigest() if self.source else ""
+
+    def _witness(self, schedules: Mapping[Loc, UnicycleSchedule], robots: Mapping[Loc, Robot],
+                 pp: PropertyProof) -> tuple[Witness | None, Execution | None, str | None]:
+        from roscert.sim import InfeasibleRun, simulate
+
+        try:
+            ex = simulate(self.cps, "nominal")
+        except InfeasibleRun as exc:
+            return None, None, str(exc)
+        rep = self.cps.check(ex)
+        checks: dict[str, tuple[str, ...]] = {
+            f"CPS.check {k}": tuple(str(x) for x in vs) for k, vs in rep.violations.items()}
+        missing = [f"{loc} received {len(ex.trace.at(loc))} of {len(s.commands)} commands"
+                   for loc, s in schedules.items()
+                   if len([e for e in ex.trace.at(loc) if e.is_receive]) != len(s.commands)]
+        checks["exercises"] = tuple(missing)
+        bad: list[str] = []
+        poses: dict[str, tuple[Any, Any, Any]] = {}
+        ts = _sample_times(ex, self.sample_step, Q(1))
+        for t in ts:
+            lo, _ = self.property.margin_at(ex, robots, t)
+            if lo < 0:
+                bad.append(f"margin may be < 0 at t = {t}")
+        if isinstance(self.property, KeepApart):
+            ra, rb = robots[self.property.a], robots[self.property.b]
+            for t in ts[::4]:
+                poses[f"a@{t}"] = (*ra.world_enclose(ex.physics, t), Q(0))
+                poses[f"b@{t}"] = (*rb.world_enclose(ex.physics, t), Q(0))
+        else:
+            for loc in self.property.robots:
+                path = robots[loc].position(ex.physics)
+                for t in ts[::4]:
+                    if isinstance(path, PiecewisePolynomial):
+                        poses[f"t={t}"] = (path.enclose(t), Q(0), Q(0))
+                    else:
+                        poses[f"t={t}"] = (*path.enclose(t), Q(0))
+        checks["property"] = tuple(bad[:5])
+        src = (f"roscert.sim nominal plant, checked by CPS.check; property checked at "
+               f"{len(ts)} sampled instants")
+        return Witness(src, checks, poses, ex), ex, None
+
+    def _violation(self, ex: Execution, robots: Mapping[Loc, Robot]
+                   ) -> tuple[Fraction, tuple[Fraction, Fraction]] | None:
+        """The sampled instant where the property is violated worst (certainly: the margin's
+        upper end is < 0), with its margin interval; ``None`` if no sample is certain."""
+        worst: tuple[Fraction, tuple[Fraction, Fraction]] | None = None
+        for t in _sample_times(ex, self.sample_step / 4, Q(1)):
+            m = self.property.margin_at(ex, robots, t)
+            if m[1] < 0 and (worst is None or m[1] < worst[1][1]):
+                worst = (t, m)
+        return worst
+
+    def _min_margin(self, ex: Execution, robots: Mapping[Loc, Robot]) -> Fraction:
+        return min(self.property.margin_at(ex, robots, t)[1]
+                   for t in _sample_times(ex, self.sample_step, Q(1)))
+
+    def _refute(self, cert: SystemCertificate, robots: Mapping[Loc, Robot], search_budget: int,
+                shrink_budget: int) -> None:
+        from roscert.sim import InfeasibleRun, NominalPlant, Schedule, search_extreme, shrink
+
+        def fails(ex: Execution) -> bool:
+            return self._violation(ex, robots) is not None and self.cps.check(ex).ok
+
+        base: Callable[[], Any] = NominalPlant
+        sched, ex = Schedule.of(self.cps, NominalPlant())
+        if not fails(ex):
+            try:
+                res = search_extreme(self.cps, lambda e: self._min_margin(e, robots),
+                                     budget=search_budget, maximize=False)
+            except InfeasibleRun:
+                return
+            if not fails(res.execution):
+                return
+            from roscert.sim import AdversarialPlant, Objective
+
+            def base_fn() -> Any:
+                return AdversarialPlant(Objective(overrides=res.overrides), seed=res.plant_seed)
+
+            base = base_fn
+            sched, ex = Schedule.of(self.cps, base(), base=base)
+            if not fails(ex):
+                return
+        sr = shrink(sched, fails, budget=shrink_budget)
+        final = sr.execution if sr.execution is not None else ex
+        found = self._violation(final, robots)
+        assert found is not None
+        cert.counterexample = final
+        cert.counterexample_at, cert.counterexample_margin = found
+        cert.shrink_steps = sr.steps
+        cert.label = "refuted"
+
+
+def write_pictures(cert: SystemCertificate, system: CertifiableSystem, out_dir: Path
+                   ) -> list[Path]:
+    """The counterexample's (else the witness's) message-sequence diagram (SVG) and the robots'
+    world trajectories (PNG) in ``out_dir``; returns the files written."""
+    from roscert.report import Polyline, sequence_svg, trajectory_png, write_atomic
+
+    ex = cert.counterexample or cert.witness_execution
+    if ex is None:
+        return []
+    kind: Literal["counterexample", "nominal"] = (
+        "counterexample" if cert.counterexample is not None else "nominal")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    end = float(max(e.time for e in ex.trace)) + 1.0
+    ts = [end * i / 400 for i in range(401)]
+    lines = []
+    for i, r in enumerate(system.robots):
+        xs, ys = r.world_float(ex.physics, ts)
+        # the first robot in the run's style, the others in the neutral "run" style
+        lines.append(Polyline.from_xy(xs, ys, kind if i == 0 else "run",
+                                      name=f"{r.loc} ({kind})"))
+    what = (f"violated at t = {float(cert.counterexample_at or 0):.3f} s"
+            if cert.counterexample is not None else "witness")
+    stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in system.name) + f"-{kind}"
+    svg = sequence_svg(ex.trace, title=f"{system.name}: {kind} ({len(ex.trace)} events), {what}")
+    r0 = system.robots[0].placement
+    png = trajectory_png(lines, start=(r0.x, r0.y), zoom=False,
+                         title=f"{system.name}: {kind} trajectories ({what})")
+    f_svg, f_png = out_dir / f"{stem}.svg", out_dir / f"{stem}.png"
+    write_atomic(f_svg, svg.encode())
+    write_atomic(f_png, png)
+    return [f_svg, f_png]

@@ -1,0 +1,198 @@
+"""``roscert certify FILE.py:NAME`` (a user's own CPS), ``roscert certify pair`` and
+``roscert simulate pair`` (the two-robot example); registered in ``cli._certify``.
+
+``FILE.py:NAME`` — the file is loaded with :mod:`importlib` from its location (this runs the
+user's own file, at their request) and ``NAME`` is read from it. The documented protocol
+(``docs/tutorial.md``): an object with ``certify()`` returning a result with ``label``,
+``summary()`` and ``to_json()``, and optionally ``validate()`` (called first; its errors are bad
+input) — :class:`roscert.certify.CertifiableSystem` is the ready-made one. Bad input (missing
+file, missing name, an ill-formed CPS, a property that cannot be evaluated) is one line naming
+the file and the field, exit code 2; a proved result exits 0, anything else 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from roscert.errors import InputError, RoscertError
+
+FILE_SPEC = "FILE.py:NAME"
+
+
+class _RoutingMap(dict):  # type: ignore[type-arg]
+    """The robot sub-parser table of ``roscert certify``: registered names, plus any
+    ``something.py:NAME`` routed to the user-CPS parser."""
+
+    def __init__(self, base: dict[str, Any], user: Any) -> None:
+        super().__init__(base)
+        self._user = user
+
+    @staticmethod
+    def _is_user(key: object) -> bool:
+        return isinstance(key, str) and ".py:" in key
+
+    def __contains__(self, key: object) -> bool:
+        return self._is_user(key) or super().__contains__(key)
+
+    def __getitem__(self, key: str) -> Any:
+        if self._is_user(key):
+            return self._user
+        return super().__getitem__(key)
+
+
+def install(robots: Any) -> None:
+    """Let ``roscert certify`` accept ``FILE.py:NAME`` besides the registered robot names
+    (``robots`` is its sub-parser action)."""
+    sub = robots.add_parser(FILE_SPEC, help="certify your own CPS: a Python file and the name "
+                            "of its CertifiableSystem (docs/tutorial.md)")
+    add_certify_arguments(sub)
+    sub.set_defaults(func=run_certify)
+    table = _RoutingMap(robots._name_parser_map, sub)
+    robots._name_parser_map = table
+    robots.choices = table
+
+
+def add_certify_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print the certificate as JSON")
+    p.add_argument("--out", metavar="DIR", help="write the counterexample's (else the "
+                   "witness's) sequence diagram (SVG) and trajectories (PNG) here")
+    p.add_argument("--mutant", action="store_true",
+                   help="pair only: the coordinator that does not wait (refuted)")
+
+
+def load_system(spec: str) -> Any:
+    """The object named by ``FILE.py:NAME`` (module doc); :class:`InputError` naming the file
+    and what is wrong otherwise."""
+    path_s, sep, name = spec.rpartition(":")
+    if not sep or not path_s.endswith(".py") or not name.isidentifier():
+        raise InputError(f"{spec!r} is not FILE.py:NAME", field="system",
+                         allowed="path/to/file.py:IDENTIFIER")
+    path = Path(path_s)
+    if not path.is_file():
+        raise InputError(f"no such file {path_s!r}", field="system", allowed="an existing .py file")
+    mod_name = f"roscert_user_{abs(hash(path.resolve()))}"
+    mspec = importlib.util.spec_from_file_location(mod_name, path)
+    if mspec is None or mspec.loader is None:
+        raise InputError(f"cannot load {path_s!r} as a Python module", field="system",
+                         allowed="a Python source file")
+    module = importlib.util.module_from_spec(mspec)
+    sys.modules[mod_name] = module   # dataclasses resolve their module while the file runs
+    try:
+        mspec.loader.exec_module(module)
+    except RoscertError as exc:
+        raise InputError(f"{path_s}: {exc}", field=exc.field, allowed=exc.allowed) from exc
+    except Exception as exc:  # noqa: BLE001 — the user's file: report it as bad input, one line
+        raise InputError(f"{path_s} failed to load: {type(exc).__name__}: {exc}",
+                         field="system", allowed="a file that runs without error") from exc
+    if not hasattr(module, name):
+        found = [k for k, v in vars(module).items() if callable(getattr(v, "certify", None))
+                 and not isinstance(v, type)]
+        raise InputError(f"{path_s} has no {name!r}", field="system",
+                         allowed=", ".join(found) or "a name bound to a CertifiableSystem")
+    obj = getattr(module, name)
+    if not callable(getattr(obj, "certify", None)):
+        raise InputError(f"{path_s}:{name} is a {type(obj).__name__} without certify()",
+                         field="system", allowed="an object with certify() (CertifiableSystem)")
+    return obj
+
+
+def _pair_system(args: argparse.Namespace) -> Any:
+    from roscert.robots.pair import mutant_system, pair_system
+
+    return mutant_system() if args.mutant else pair_system()
+
+
+def run_certify(args: argparse.Namespace) -> int:
+    spec = args.robot
+    if spec == "pair":
+        system = _pair_system(args)
+    else:
+        if args.mutant:
+            raise InputError("--mutant is for the pair example", field="--mutant",
+                             allowed="roscert certify pair --mutant")
+        system = load_system(spec)
+    try:
+        if callable(getattr(system, "validate", None)):
+            system.validate()
+        cert = system.certify()
+    except RoscertError as exc:
+        if isinstance(exc, InputError):
+            raise
+        from roscert.errors import SpecError
+
+        if isinstance(exc, SpecError):
+            raise InputError(f"{spec}: {exc}", field=exc.field, allowed=exc.allowed) from exc
+        raise
+    files: list[str] = []
+    if args.out:
+        from roscert.certify import CertifiableSystem, SystemCertificate, write_pictures
+
+        if isinstance(system, CertifiableSystem) and isinstance(cert, SystemCertificate):
+            files = [str(f) for f in write_pictures(cert, system, Path(args.out))]
+    if args.json:
+        data = cert.to_json()
+        if files:
+            data["files"] = files
+        json.dump(data, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print(cert.summary())
+        for f in files:
+            print(f"  wrote {f}")
+    return 0 if cert.label == "proved" else 1
+
+
+def add_simulate_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--runs", type=int, default=5, metavar="N", help="number of runs (default 5)")
+    p.add_argument("--plant", default="random", choices=("nominal", "random", "adversarial"),
+                   help="how the plant picks inside the specs (default random)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0)")
+    p.add_argument("--mutant", action="store_true", help="the coordinator that does not wait")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    from fractions import Fraction
+
+    from roscert.sim import make_plant, simulate
+
+    if args.runs < 1:
+        raise InputError(f"--runs must be >= 1, got {args.runs}", field="--runs",
+                         allowed="integer >= 1")
+    system = _pair_system(args)
+    robots = {r.loc: r for r in system.robots}
+    rows = []
+    t0 = time.perf_counter()
+    for i in range(args.runs):
+        seed = args.seed + i
+        ex = simulate(system.cps, make_plant(args.plant, seed=seed))
+        rep = system.cps.check(ex)
+        end = max(e.time for e in ex.trace) + 1
+        step = Fraction(1, 8)
+        ts = [step * k for k in range(int(end / step) + 1)]
+        margins = [system.property.margin_at(ex, robots, t) for t in ts]
+        lo = min(m[0] for m in margins)
+        hi = min(m[1] for m in margins)
+        rows.append({"seed": seed, "events": len(ex.trace), "checked": rep.ok,
+                     "min_margin_m": [str(lo), str(hi)], "violated": hi < 0})
+    dt = time.perf_counter() - t0
+    bad = sum(1 for r in rows if not r["checked"] or r["violated"])
+    if args.json:
+        json.dump({"system": system.name, "plant": args.plant, "runs": rows, "violations": bad,
+                   "runs_per_second": round(len(rows) / dt, 2)}, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        for r in rows:
+            lo, _ = (Fraction(v) for v in r["min_margin_m"])
+            print(f"seed {r['seed']:>4}  {r['events']:>3} events  "
+                  f"{'checked' if r['checked'] else 'SPEC VIOLATED'}  min clearance margin "
+                  f"{float(lo):8.4f} m{'  VIOLATED' if r['violated'] else ''}")
+        print(f"{system.name}: {len(rows)} {args.plant} runs, {bad} with a violation, "
+              f"{len(rows) / dt:.1f} runs/s")
+    return 0 if bad == 0 else 1
