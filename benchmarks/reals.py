@@ -1,6 +1,7 @@
 """Benchmark: roscert.reals vs raw python-flint (arb) vs mpmath.
 
-1. **Many Digits** problems (C01–C07, C11, C12) to within 10^-N, N = 1,000 and 10,000 by default:
+1. **Many Digits** problems (C01–C07, C11, C12) to within 10^-N, N = 1,000 and 10,000 by default,
+   best-of-K process CPU time, the contenders interleaved:
 
    * **roscert** — builds the expression from ``roscert.reals`` (fresh, nothing cached in the DAG)
      and calls ``approx(x, 10^-N)``: adaptive precision, guaranteed, a ``Fraction`` returned.
@@ -112,18 +113,19 @@ def _oracle_prec(flint_fn: Callable[[], Any], eps: Any) -> int:
 
 
 def _time_best(fns: list[Callable[[], Any]], repeat: int) -> list[float]:
-    """Best-of-``repeat`` wall time (seconds) of each function, measured interleaved (A B C A B
-    C …) so that load from other processes on a shared machine hits all of them alike.  Each
-    sample is the mean over enough calls to last ≥ 2 ms."""
+    """Best-of-``repeat`` CPU time (seconds, this process only: other work on a shared machine
+    does not count) of each function, measured interleaved (A B C A B C …).  Each sample is the
+    mean over enough calls to last ≥ 2 ms."""
+    clock = time.process_time_ns
     loops = []
     for fn in fns:
         fn()  # warm-up (arb's and mpmath's constant caches)
         n = 1
         while True:
-            t0 = time.perf_counter()
+            t0 = clock()
             for _ in range(n):
                 fn()
-            if time.perf_counter() - t0 >= 2e-3:
+            if clock() - t0 >= 2_000_000:
                 break
             n *= 2
         loops.append(n)
@@ -131,10 +133,10 @@ def _time_best(fns: list[Callable[[], Any]], repeat: int) -> list[float]:
     for _ in range(repeat):
         for i, fn in enumerate(fns):
             n = loops[i]
-            t0 = time.perf_counter()
+            t0 = clock()
             for _ in range(n):
                 fn()
-            best[i] = min(best[i], (time.perf_counter() - t0) / n)
+            best[i] = min(best[i], (clock() - t0) * 1e-9 / n)
     return best
 
 

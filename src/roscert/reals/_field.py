@@ -86,8 +86,8 @@ def _real_sign(x: Real) -> int:
     q = x.exact_value
     if q is not None:
         return (q > 0) - (q < 0)
-    p = 64
-    b = x.ball(p)
+    p = R.EAGER_BITS
+    b = x.ball(p)  # the enclosure made when x was built: often already decides
     while True:
         if b > 0:
             return 1

@@ -438,7 +438,7 @@ def _binary(op: str, fn: Callable[[Arb, Arb], Arb], a: Real, b: Real) -> Real:
 #: Exact leaves for small integers, shared: a leaf never changes value and its cached ball is
 #: valid in every DAG, so programs that scale by ``delRes = 1000`` reuse one (and its ball).
 _INT_LEAVES: dict[int, Real] = {}
-_INT_LEAF_RANGE: Final = 1 << 16
+_INT_LEAF_RANGE: Final = 1 << 12  # at most 8193 shared leaves
 
 
 def coerce(value: object, field: str = "value") -> Real:
@@ -447,7 +447,12 @@ def coerce(value: object, field: str = "value") -> Real:
     if tv is Real:
         return cast(Real, value)
     if tv is Fraction:
-        return _exact(cast(Fraction, value))
+        fv = cast(Fraction, value)
+        if fv.denominator == 1:  # an integer: the shared leaf (its ball is made once)
+            r = _INT_LEAVES.get(fv.numerator)
+            if r is not None:
+                return r
+        return _exact(fv)
     if tv is int:
         v = cast(int, value)
         r = _INT_LEAVES.get(v)
@@ -856,7 +861,12 @@ def _int_pair(qa: Fraction, qb: Fraction) -> tuple[int, int] | None:
 def _qdiv(qa: Fraction, qb: Fraction) -> Fraction:
     """``qa / qb`` (``qb ≠ 0``); integers through the one-gcd constructor."""
     ij = _int_pair(qa, qb)
-    return qa / qb if ij is None else Fraction(ij[0], ij[1])
+    if ij is None:
+        return qa / qb
+    i, j = ij
+    if j == 1 or j == -1:
+        return _coprime(i * j, 1)
+    return Fraction(i, j)
 
 
 def add(a: Operand, b: Operand) -> Real:
@@ -955,20 +965,23 @@ def rmax(a: Operand, b: Operand) -> Real:
 _SQUARES_MOD_64: Final = sum(1 << r for r in {i * i % 64 for i in range(64)})
 
 
+def _iroot(v: int, n: int) -> int | None:
+    """The exact ``n``-th root of the integer ``v ≥ 0``, or None."""
+    if n == 2:
+        if not (_SQUARES_MOD_64 >> (v & 63)) & 1:
+            return None
+        f = fmpz(v)
+        return int(f.isqrt()) if f.is_square() else None
+    r = int(fmpz(v).root(n))
+    return r if r ** n == v else None
+
+
 def _exact_root(q: Fraction, n: int) -> Fraction | None:
     """The exact ``n``-th root of ``q ≥ 0`` when it is rational."""
-    def iroot(v: int) -> int | None:
-        if n == 2:
-            if not (_SQUARES_MOD_64 >> (v & 63)) & 1:
-                return None
-            f = fmpz(v)
-            return int(f.isqrt()) if f.is_square() else None
-        r = int(fmpz(v).root(n))
-        return r if r ** n == v else None
-    num = iroot(q.numerator)
+    num = _iroot(q.numerator, n)
     if num is None:
         return None
-    den = iroot(q.denominator)
+    den = _iroot(q.denominator, n)
     if den is None:
         return None
     return _coprime(num, den)  # roots of coprime integers are coprime
