@@ -3,11 +3,12 @@
 A :class:`Real` is a node of an expression DAG whose leaves are exact rationals or constants
 (π, e).  Every non-exact node is enclosed once, eagerly, at :data:`EAGER_BITS` when it is built;
 asked for a precision ε the DAG is evaluated at one working precision per pass, every node once,
-bottom-up over a cached topological order, and each node keeps the ball of its most precise pass.
-The first pass's precision is predicted from the eager ball (its magnitude and the accuracy the
-expression loses), so one pass almost always suffices; otherwise the precision is raised from the
-radius actually obtained until the root's ball has radius ≤ ε/2, and the rational returned is the
-midpoint rounded to the coarsest dyadic grid that keeps the error ≤ ε.  No floats.
+bottom-up (by recursion for DAGs up to depth 200, over a cached topological order beyond), and
+each node keeps the ball of its most precise pass.  The first pass's precision is predicted from
+the eager ball (its magnitude and the accuracy the expression loses), so one pass almost always
+suffices; otherwise the precision is raised from the radius actually obtained until the root's
+ball has radius ≤ ε/2.  The rational returned is the ball's dyadic midpoint, rounded to the grid
+``2^-t ≤ ε`` when it is much longer than ε needs; either way within ε.  No floats.
 
 Design notes (why):
 
@@ -168,8 +169,11 @@ class Real:
 
         ``eps`` is a positive ``int`` or ``Fraction``.  An exact value is returned as is;
         otherwise ``q`` is a dyadic rational with at most ``t + 64`` bits after the binary point
-        (``2^-t ≤ eps``), however precise the cached ball is.  Raises ``PrecisionError``/``DomainError`` when the expression cannot
-        be evaluated within the precision cap (see :data:`PRECISION_CAP_EXTRA_BITS`)."""
+        (``2^-t ≤ eps``), however precise the cached ball is.  A robot-sized ``eps`` (10⁻⁷ on
+        values of moderate size) is usually met by the enclosure made when the expression was
+        built, with no evaluation pass.  Raises ``PrecisionError``/``DomainError`` when the
+        expression cannot be evaluated within the precision cap (see
+        :data:`PRECISION_CAP_EXTRA_BITS`)."""
         t = _target_bits(eps)
         if self._q is not None:
             return self._q
