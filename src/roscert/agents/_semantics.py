@@ -109,7 +109,9 @@ def check_sw_semantics_legacy(agent: SoftwareAgent[Any], local_events: Sequence[
     ``possibleDeqSendOncePair`` (``src/CPSUtils.v``): a receive at ``nd`` and a send at ``ns > nd``
     pair when ``t_recv < t_send < t_recv + procTime`` and the send's message list equals the
     handler's output (state threaded through earlier receives). Every send needs a paired
-    receive; every receive with non-empty output needs a paired send. A send event carries one
+    receive; every receive with non-empty output needs a paired send; a receive pairs with one
+    send (receives may overlap: two alerts less than ``procTime`` apart are answered by two
+    sends, in either window order that fits). A send event carries one
     message, so a handler answering with more than one message cannot satisfy this semantics.
     ``until`` (seconds): receives later than ``until − procTime`` are not yet due.
 
@@ -141,9 +143,13 @@ def check_sw_semantics_legacy(agent: SoftwareAgent[Any], local_events: Sequence[
             elif outs:
                 open_.append((e, outs[0], False))
             continue
+        # Each receive is answered by one send: pair with the earliest still-unanswered receive
+        # whose window holds the send. All windows have the same length procTime, so within one
+        # message this earliest-deadline-first choice finds a pairing whenever one exists.
         match = None
-        for pos, (r, m, _answered) in enumerate(open_):
-            if r.index < e.index and r.time < e.time < r.time + P and m == e.message:
+        for pos, (r, m, answered) in enumerate(open_):
+            if not answered and r.index < e.index and r.time < e.time < r.time + P \
+                    and m == e.message:
                 match = pos
                 break
         if match is None:

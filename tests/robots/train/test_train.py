@@ -136,6 +136,6 @@ def test_cli(tmp_path, capsys):
     assert main(["certify", "train", "--json", "--campaign", "2"]) == 0
     assert json.loads(capsys.readouterr().out)["verdict"] == "proved"
     assert main(["simulate", "train", "--runs", "2", "--plant", "random", "--seed", "3",
-                 "--json"]) in (0, 1)
+                 "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert len(out["runs"]) == 2 and all(not r["collided"] for r in out["runs"])
