@@ -42,7 +42,6 @@ from flint import arb, ctx, fmpq
 
 import roscert.reals as rr
 from roscert.geometry import Cart2D
-from roscert.robots.icreate import DEFAULT_PARAMS, robot_pure_program
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _table import Row, Table  # noqa: E402
@@ -246,8 +245,7 @@ class _RawProgram:
     midpoint rounded half down in integers (Q2Zapprox); constants converted once.  The limit for
     this arithmetic on arb."""
 
-    def __init__(self) -> None:
-        p = DEFAULT_PARAMS
+    def __init__(self, p: Any) -> None:
         with ctx.workprec(53):
             self.k_rot = arb(p.del_res) / arb(fmpq(p.rotspeed.numerator, p.rotspeed.denominator))
             self.k_trans = arb(p.del_res) / arb(fmpq(p.linspeed.numerator,
@@ -280,16 +278,34 @@ class HotResult:
     mpmath: float | None
 
 
-def hot_path(calls: int) -> list[HotResult]:
-    """Median single-call times of the robot-sized requests (see the module docstring)."""
-    target = Cart2D(Fraction(1), Fraction(1))
-    raw_program = _RawProgram()
-
+def hot_path(calls: int) -> tuple[list[HotResult], list[str]]:
+    """Median single-call times of the robot-sized requests (see the module docstring), and
+    notes (why the iCreate row is missing, if it is)."""
     def ours_atan2() -> Fraction:
         return rr.approx(rr.atan2(1, 1) / _HALF, _E7)
 
     def ours_sqrt() -> Fraction:
         return rr.approx(rr.sqrt(2) / _TENTH, _E7)
+
+    # cross-checks: within 10^-7 of mpmath
+    checks: list[tuple[Callable[[], Fraction], Callable[[], Any]]] = [
+        (ours_atan2, lambda: mpmath.pi / 2), (ours_sqrt, lambda: 10 * mpmath.sqrt(2))]
+    for ours, ref in checks:
+        q = ours()
+        with mpmath.workprec(128):
+            assert abs(mpmath.mpf(q.numerator) / q.denominator - ref()) <= mpmath.mpf(10) ** -7
+
+    a = _time_median([ours_atan2, _raw_atan2, _mp_atan2], calls)
+    s = _time_median([ours_sqrt, _raw_sqrt, _mp_sqrt], calls)
+    out = [HotResult("approx(atan2(1,1)/(1/2), 10^-7)", a[0], a[1], a[2]),
+           HotResult("approx(sqrt(2)/(1/10), 10^-7)", s[0], s[1], s[2])]
+    try:  # the example is another package: its breakage must not hide the figures above
+        from roscert.robots.icreate import DEFAULT_PARAMS, robot_pure_program
+    except ImportError as exc:
+        return out, [f"iCreate program row missing: roscert.robots.icreate failed to import "
+                     f"({exc})"]
+    target = Cart2D(Fraction(1), Fraction(1))
+    raw_program = _RawProgram(DEFAULT_PARAMS)
 
     def ours_program() -> Any:
         return robot_pure_program(target, DEFAULT_PARAMS)
@@ -297,23 +313,12 @@ def hot_path(calls: int) -> list[HotResult]:
     def raw_prog() -> tuple[Fraction, Fraction]:
         return raw_program(target.x, target.y)
 
-    # cross-checks: within 10^-7 of mpmath; the program's delays equal the raw ones
-    checks: list[tuple[Callable[[], Fraction], Callable[[], Any]]] = [
-        (ours_atan2, lambda: mpmath.pi / 2), (ours_sqrt, lambda: 10 * mpmath.sqrt(2))]
-    for ours, ref in checks:
-        q = ours()
-        with mpmath.workprec(128):
-            assert abs(mpmath.mpf(q.numerator) / q.denominator - ref()) <= mpmath.mpf(10) ** -7
     cmds = ours_program()
     assert (cmds[1][0], cmds[3][0]) == raw_prog(), "raw arb disagrees with roscert"
-
-    a = _time_median([ours_atan2, _raw_atan2, _mp_atan2], calls)
-    s = _time_median([ours_sqrt, _raw_sqrt, _mp_sqrt], calls)
     g = _time_median([ours_program, raw_prog], calls)
-    return [HotResult("approx(atan2(1,1)/(1/2), 10^-7)", a[0], a[1], a[2]),
-            HotResult("approx(sqrt(2)/(1/10), 10^-7)", s[0], s[1], s[2]),
-            HotResult("iCreate robot_pure_program((1,1)): 2 × tapprox(·, 1000, 1/10000)",
-                      g[0], g[1], None)]
+    out.append(HotResult("iCreate robot_pure_program((1,1)): 2 × tapprox(·, 1000, 1/10000)",
+                         g[0], g[1], None))
+    return out, []
 
 
 # -- reporting --------------------------------------------------------------------------------
@@ -367,7 +372,7 @@ def run(digit_counts: list[int] | None = None, repeat: int = 5, calls: int = 200
     """All figures as a :class:`Table` (``benchmarks/run_all``): per problem and digit count a
     row against flint and one against mpmath (ms), then the hot-path rows (µs)."""
     res = many_digits(digit_counts or [1000, 10000], repeat)
-    hot = hot_path(calls) if calls > 0 else []
+    hot, hot_notes = hot_path(calls) if calls > 0 else ([], [])
     rows = []
     for r in res:
         fig = f"{r.name} {r.text}, {r.digits} digits"
@@ -381,7 +386,7 @@ def run(digit_counts: list[int] | None = None, repeat: int = 5, calls: int = 200
             rows.append(Row(h.what, "µs", h.roscert * 1e6, h.mpmath * 1e6,
                             "mpmath at 53 bits", note="median"))
     return Table("Real arithmetic: roscert.reals vs raw python-flint (arb) and mpmath", rows,
-                 _summary(res, hot))
+                 _summary(res, hot) + hot_notes)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -393,8 +398,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--markdown", metavar="FILE", help="also write the tables to FILE")
     args = ap.parse_args(argv)
     res = many_digits(args.digits, args.repeat)
-    hot = hot_path(args.calls) if args.calls > 0 else []
-    report = text_report(res, hot)
+    hot, hot_notes = hot_path(args.calls) if args.calls > 0 else ([], [])
+    report = "\n".join([text_report(res, hot), *hot_notes])
     print(report)
     if args.markdown:
         with open(args.markdown, "w", encoding="utf-8") as fh:
