@@ -1,4 +1,6 @@
-"""Example benchmarks (train part): time to prove the train property against the 30 s target,
+"""Example benchmarks. Pair part: time to prove the two-robot separation (kernel tubes of both
+robots, separation bound, checked witness) and to refute the non-waiting mutant, against the
+30 s target. Train part: time to prove the train property against the 30 s target,
 z3 vs cvc5 on the train invariant's obligations (same SMT-LIB text, same run), and simulation
 campaign throughput (adversarial runs, each CPS.check-ed). Plain script: prints a table."""
 
@@ -22,9 +24,23 @@ def _best(f, n: int = 3) -> float:
     return min(ts)
 
 
+def pair_rows() -> list[tuple[str, str, str, str]]:
+    """The two-robot example: proof (label must be proved) and refutation of the mutant."""
+    from roscert.robots.pair import mutant_system, pair_system
+
+    cert = pair_system().certify()
+    assert cert.label == "proved", cert.summary()
+    t_prove = _best(lambda: pair_system().certify())
+    t_refute = _best(lambda: mutant_system().certify(), n=1)
+    return [("pair: prove KeepApart (2 tubes + separation + witness)", f"{t_prove:.3f} s",
+             "target 30 s", f"{t_prove / 30:.4f}"),
+            ("pair mutant: refute (search + shrink + CPS.check)", f"{t_refute:.3f} s",
+             "target 30 s", f"{t_refute / 30:.4f}")]
+
+
 def main() -> None:
     p = TrainParams()
-    rows: list[tuple[str, str, str, str]] = []
+    rows: list[tuple[str, str, str, str]] = pair_rows()
     t_prove = _best(lambda: certify(p, campaign_runs=0, cross_check=False))
     rows.append(("train: prove (reach + z3 invariant + witness)", f"{t_prove:.3f} s",
                  "target 30 s", f"{t_prove / 30:.4f}"))
