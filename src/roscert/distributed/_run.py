@@ -69,9 +69,14 @@ def cluster(scheduler: str | None = None, workers: int | None = None) -> Iterato
         return
     # Dashboard off; the scheduler's small HTTP server (health, metrics) on a free loopback
     # port instead of 8787, so that two clusters do not collide.
-    local = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                         host="127.0.0.1", dashboard_address=None, silence_logs=40,
-                         scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
+    # Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in the workers, which makes glibc return
+    # numpy's large temporaries to the OS on every free: the vectorised campaign ran 2.6× slower.
+    # Unset (None) it for the workers of our own cluster.
+    with importlib.import_module("dask").config.set(
+            {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        local = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                             host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                             scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     try:
         client = Client(local)
         try:
