@@ -18,7 +18,8 @@ from roscert.errors import InputError, RoscertError
 
 # Command modules, in the order `roscert --help` lists them.
 _COMMAND_MODULES: tuple[str, ...] = ("roscert.cli._dds", "roscert.cli._eval", "roscert.cli._run",
-                                     "roscert.cli._certify", "roscert.cli._trace")
+                                     "roscert.cli._certify", "roscert.cli._trace",
+                                     "roscert.cli._demo", "roscert.cli._icreate")
 
 
 class _Parser(argparse.ArgumentParser):

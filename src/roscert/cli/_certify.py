@@ -17,10 +17,12 @@ from typing import Any
 CERTIFY_ROBOTS: dict[str, str] = {
     "train": "roscert.cli._train",
     "pair": "roscert.cli._user_cps",
+    "icreate": "roscert.cli._icreate",
 }
 SIMULATE_ROBOTS: dict[str, str] = {
     "train": "roscert.cli._train",
     "pair": "roscert.cli._user_cps",
+    "icreate": "roscert.cli._icreate",
 }
 
 

@@ -14,10 +14,27 @@ roscert's public API.
   at rest, witness, paper box, JSON); :func:`schedule_for` (the kernel's input for a target).
 * :func:`adversarial_spread` — a float adversarial search inside the same envelopes (a *tested*
   claim, used to measure tightness).
+* Campaigns: :func:`run_campaign` → :class:`ICreateCampaign` (exact simulator runs checked by
+  ``CPS.check`` or a vectorised float campaign, against a certificate's boxes: spread, escapes,
+  tightness), :func:`exact_runs`, :func:`write_certificate_report` (the HTML page with the plot).
+* The paper's experiment (spec §5): :func:`paper_experiment` → :class:`ExperimentRow`,
+  :func:`experiment_results`, :func:`experiment_markdown`, :func:`write_experiments_doc`,
+  :func:`generated_block` (``docs/experiments.md``).
+* Parameter files (TOML): :func:`load_params`, :func:`params_from_toml`, :func:`params_toml`.
 """
 
 from roscert.robots.icreate._adversary import AdversaryResult, adversarial_spread
 from roscert.robots.icreate._bounds import PaperBounds, PaperBox, paper_bounds
+from roscert.robots.icreate._campaign import (
+    ADVERSARIAL_CORNERS,
+    FLOAT_ULPS_PER_STEP,
+    ExactRun,
+    ICreateCampaign,
+    exact_runs,
+    float_tolerance,
+    run_campaign,
+    write_certificate_report,
+)
 from roscert.robots.icreate._certify import (
     EVENTS,
     ICreateCertificate,
@@ -28,6 +45,16 @@ from roscert.robots.icreate._certify import (
     program_sha256,
     sim_witness,
 )
+from roscert.robots.icreate._experiment import (
+    MEASURED,
+    PARAMETER_SETS,
+    ExperimentRow,
+    experiment_markdown,
+    experiment_results,
+    generated_block,
+    paper_experiment,
+    write_experiments_doc,
+)
 from roscert.robots.icreate._params import (
     DEFAULT_PARAMS,
     AffineMotorPrec,
@@ -36,6 +63,7 @@ from roscert.robots.icreate._params import (
     TableMotorPrec,
     default_motor_prec,
 )
+from roscert.robots.icreate._paramsfile import load_params, params_from_toml, params_toml
 from roscert.robots.icreate._program import (
     TARGETPOS,
     VELOCITY,
@@ -61,9 +89,13 @@ from roscert.robots.icreate._specs import (
 )
 
 __all__ = [
+    "ADVERSARIAL_CORNERS",
     "DEFAULT_PARAMS",
     "EVENTS",
     "EXTERNALCMD",
+    "FLOAT_ULPS_PER_STEP",
+    "MEASURED",
+    "PARAMETER_SETS",
     "MOVABLEBASE",
     "SWNODE",
     "TARGETPOS",
@@ -71,7 +103,10 @@ __all__ = [
     "AdversaryResult",
     "AffineMotorPrec",
     "DoublingDelayHandler",
+    "ExactRun",
+    "ExperimentRow",
     "GoToPoint",
+    "ICreateCampaign",
     "ICreateCertificate",
     "ICreateParams",
     "MotorPrec",
@@ -86,17 +121,29 @@ __all__ = [
     "default_motor_prec",
     "delivery_bounds",
     "doubling_controller",
+    "exact_runs",
+    "experiment_markdown",
+    "experiment_results",
     "external_agent",
+    "float_tolerance",
+    "generated_block",
     "hw_agent",
     "hw_device",
     "icreate_cps",
+    "load_params",
     "network_model",
     "paper_bounds",
+    "paper_experiment",
+    "params_from_toml",
     "params_json",
     "params_sha256",
+    "params_toml",
     "program_sha256",
     "robot_pure_program",
     "ros_example",
+    "run_campaign",
     "schedule_for",
     "sim_witness",
+    "write_certificate_report",
+    "write_experiments_doc",
 ]

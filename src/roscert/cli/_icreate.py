@@ -1,0 +1,265 @@
+"""``roscert certify icreate``, ``roscert simulate icreate`` (registered in ``cli._certify``) and
+``roscert params icreate`` (registered here, :func:`register`).
+
+Targets are ``X,Y`` in metres relative to the robot's start pose, each a decimal (``-1.5``,
+``1e-3``) or a rational (``1/3``), read exactly. A target must be finite, non-zero and inside the
+workspace ``|X|, |Y| ≤ 5 m`` (:data:`WORKSPACE_HALF_WIDTH`: the room the default parameters are
+justified for, docs/icreate-bounds.md; the paper's ``ThetaErrLe90`` would allow about 9 m). A
+negative first coordinate may be written ``--target -1,1``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from fractions import Fraction
+from typing import Any
+
+from roscert.errors import InputError
+
+WORKSPACE_HALF_WIDTH = Fraction(5)
+"""The CLI accepts targets with ``|X| ≤ 5`` and ``|Y| ≤ 5`` (metres)."""
+MAX_COORDINATE_CHARS = 40
+"""Longest accepted text of one target coordinate (a millimetre needs 4 decimals, not 40)."""
+
+_ALLOWED = (f"X,Y in metres, each a finite decimal or p/q in [-{WORKSPACE_HALF_WIDTH}, "
+            f"{WORKSPACE_HALF_WIDTH}], not both 0 (e.g. 1,1 or -1.5,2/3)")
+_COORDS = ("x", "y", "theta", "xp", "yp", "phi")
+_SYMBOL = {"x": "x (m)", "y": "y (m)", "theta": "θ (rad)", "xp": "X' (m)", "yp": "Y' (m)",
+           "phi": "φ (rad)"}
+
+
+def parse_target(text: str) -> tuple[Fraction, Fraction]:
+    """``"X,Y"`` → two exact rationals (metres), or an :class:`~roscert.errors.InputError` naming
+    the coordinate and the allowed range (module notes)."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise InputError(f"--target {text!r} must be two numbers separated by a comma",
+                         field="--target", allowed=_ALLOWED)
+    out = []
+    for name, raw in zip(("--target X", "--target Y"), parts, strict=True):
+        s = raw.strip()
+        if len(s) > MAX_COORDINATE_CHARS:
+            raise InputError(f"{name} has {len(s)} characters", field=name,
+                             allowed=f"at most {MAX_COORDINATE_CHARS} characters; {_ALLOWED}")
+        low = s.lower().lstrip("+-")
+        if low in ("nan", "inf", "infinity"):
+            raise InputError(f"{name} = {s!r} is not a finite number", field=name,
+                             allowed=_ALLOWED)
+        try:
+            q = Fraction(s)
+        except (ValueError, ZeroDivisionError):
+            raise InputError(f"{name} = {s!r} is not a number", field=name,
+                             allowed=_ALLOWED) from None
+        if abs(q) > WORKSPACE_HALF_WIDTH:
+            raise InputError(f"{name} = {s} m is outside the workspace", field=name,
+                             allowed=_ALLOWED)
+        out.append(q)
+    if out[0] == 0 and out[1] == 0:
+        raise InputError("--target 0,0 is the robot's start: the program has nowhere to go "
+                         "(nztp: 0 < |target|)", field="--target", allowed=_ALLOWED)
+    return out[0], out[1]
+
+
+def allow_negative_values(parser: argparse.ArgumentParser) -> None:
+    """Let option values such as ``-1,1`` start with a minus sign (argparse would take them for
+    an option: its own test only accepts ``-1`` or ``-1.5``). Safe because no option of the
+    parser looks like a number."""
+    parser._negative_number_matcher = re.compile(r"^-[\d.]")  # noqa: SLF001
+
+
+def params_from_args(args: argparse.Namespace) -> Any:
+    """``--params FILE.toml`` (every key required) or the defaults."""
+    from roscert.robots.icreate import DEFAULT_PARAMS, load_params
+
+    return load_params(args.params) if getattr(args, "params", None) else DEFAULT_PARAMS
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--params", metavar="FILE.toml",
+                   help="iCreate parameters (TOML, every key given; start from `roscert params "
+                        "icreate`); default: DEFAULT_PARAMS, justified in docs/icreate-bounds.md")
+    p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+
+
+def _dump(data: Any) -> None:
+    json.dump(data, sys.stdout, indent=2)
+    sys.stdout.write("\n")
+
+
+# -- roscert certify icreate -----------------------------------------------------------------------
+
+def add_certify_arguments(p: argparse.ArgumentParser) -> None:
+    allow_negative_values(p)
+    p.description = ("Prove where the go-to-point program brings the robot: the pose box at rest "
+                     "and at mt3 (receipt of the last stop) for every behaviour the specs allow, "
+                     "beside the paper's mt3 box. Exit 0 proved, 1 vacuous, 2 bad input.")
+    # what to certify: one target (a region of targets joins this group)
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--target", metavar="X,Y", help=f"the target: {_ALLOWED}")
+    _add_common(p)
+    p.add_argument("--report", metavar="DIR", help="also write the certificate's HTML page "
+                   "(DIR/index.html, DIR/certificate.json)")
+
+
+def _text_table(header: list[str], rows: list[list[str]]) -> str:
+    """Columns padded to their widest cell (first column left-aligned, the rest right)."""
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+    return "\n".join("  ".join(c.ljust(w) if i == 0 else c.rjust(w)
+                               for i, (c, w) in enumerate(zip(r, widths, strict=True))).rstrip()
+                     for r in [header, *rows])
+
+
+def _iv_text(iv: Any, digits: int = 4) -> str:
+    from roscert.verify import interval_json
+
+    lo, hi = interval_json(iv, digits)
+    return f"[{lo}, {hi}]"
+
+
+def box_table(cert: Any, tightness: dict[str, float | None] | None = None) -> str:
+    """The rest, mt3 and paper boxes per coordinate (decimals rounded outward) with their labels,
+    and the tightness (proved width at rest / observed spread) when given."""
+    rest, mt3, paper = (b.coordinates() for b in (cert.final_box, cert.mt3_box, cert.paper_box))
+    header = ["", f"rest box [{cert.label}]", f"mt3 box [{cert.label}]", "paper box at mt3 [paper]"]
+    if tightness is not None:
+        header.append("tightness")
+    rows = []
+    for c in _COORDS:
+        row = [_SYMBOL[c], _iv_text(rest[c]), _iv_text(mt3[c]), _iv_text(paper[c])]
+        if tightness is not None:
+            t = tightness.get(c)
+            row.append("—" if t is None else f"{t:.4f}")
+        rows.append(row)
+    return _text_table(header, rows)
+
+
+def commands_table(cert: Any) -> str:
+    """The program's exact commands (topic, delay, linear, angular)."""
+    from roscert.robots.icreate import VELOCITY
+
+    lines = [f"{'#':<2} {'topic':<9} {'delay (s)':>12} {'linear (m/s)':>13} "
+             f"{'angular (rad/s)':>16}"]
+    for i, (d, c) in enumerate(cert.commands):
+        lines.append(f"{i:<2} {VELOCITY.name:<9} {str(d):>12} {str(c.rad):>13} "
+                     f"{str(c.theta):>16}")
+    return "\n".join(lines)
+
+
+def run_certify(args: argparse.Namespace) -> int:
+    from roscert.robots.icreate import certify_target, write_certificate_report
+
+    params = params_from_args(args)
+    target = parse_target(args.target)
+    cert = certify_target(target, params)
+    page = write_certificate_report(args.report, cert) if args.report else None
+    if args.json:
+        _dump(cert.to_json())
+        if page is not None:
+            sys.stderr.write(f"roscert: wrote {page}\n")
+    else:
+        print(f"iCreate go to ({target[0]}, {target[1]}): {cert.label} "
+              f"in {cert.seconds:.2f} s (program sha256 {cert.program_sha256[:12]}…, "
+              f"params sha256 {cert.params_sha256[:12]}…)")
+        print(commands_table(cert))
+        print(box_table(cert))
+        if page is not None:
+            print(f"report: {page}")
+    return 0 if cert.label == "proved" else 1
+
+
+# -- roscert simulate icreate ----------------------------------------------------------------------
+
+def add_simulate_arguments(p: argparse.ArgumentParser) -> None:
+    from roscert.distributed import add_cluster_arguments
+
+    allow_negative_values(p)
+    p.description = ("Run a campaign of admissible runs for one target and report the final "
+                     "poses' min/max per coordinate beside the proved box. Exit 0 when no run "
+                     "left the proved box, 1 otherwise, 2 bad input.")
+    p.add_argument("--target", metavar="X,Y", required=True, help=f"the target: {_ALLOWED}")
+    p.add_argument("--runs", type=int, default=100, metavar="N", help="number of runs (default 100)")
+    p.add_argument("--plant", default="nominal", choices=("nominal", "random", "adversarial"),
+                   help="how the plant picks inside the specs (default nominal)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0)")
+    p.add_argument("--engine", default="exact", choices=("exact", "vectorised"),
+                   help="exact: the discrete-event simulator, every run checked by CPS.check "
+                        "(default); vectorised: numpy float campaign, >= 10^4 runs/s")
+    _add_common(p)
+    add_cluster_arguments(p)
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    from roscert._progress import progress
+    from roscert.distributed import cluster_target
+    from roscert.robots.icreate import certify_target, run_campaign
+
+    if args.runs < 1:
+        raise InputError(f"--runs must be >= 1, got {args.runs}", field="--runs",
+                         allowed="integer >= 1")
+    if args.seed < 0:
+        raise InputError(f"--seed must be >= 0, got {args.seed}", field="--seed",
+                         allowed="integer >= 0")
+    params = params_from_args(args)
+    target = parse_target(args.target)
+    cert = certify_target(target, params)
+    with progress(args.runs, f"simulate icreate ({args.plant}, {args.engine})",
+                  json_output=args.json, unit="runs") as bar:
+        camp = run_campaign(cert, args.plant, args.runs, seed=args.seed, engine=args.engine,
+                            on_done=bar.advance, **cluster_target(args))
+    if args.json:
+        data = camp.to_json(cert)
+        data["proved_final_box"] = cert.to_json()["final_box"]
+        data["certificate_label"] = cert.label
+        _dump(data)
+    else:
+        print(campaign_text(camp, cert))
+    return 0 if camp.ok else 1
+
+
+def campaign_text(camp: Any, cert: Any) -> str:
+    """Observed min/max per coordinate at rest beside the proved box and the tightness."""
+    rest = cert.final_box.coordinates()
+    tight = camp.tightness(cert)
+    rows = []
+    for c in _COORDS:
+        lo, hi = camp.extremes["rest"][c]
+        t = tight[c]
+        rows.append([_SYMBOL[c], f"{lo:.6f}", f"{hi:.6f}", _iv_text(rest[c]),
+                     "—" if t is None else f"{t:.4f}"])
+    table = _text_table(["", "observed min", "observed max", f"rest box [{cert.label}]",
+                         "tightness"], rows)
+    extra = f" + {camp.directed_runs} directed" if camp.directed_runs else ""
+    verdict = ("no run left the proved box" if camp.ok else
+               f"{camp.escapes} escaped, {camp.undecided} undecided, "
+               f"{camp.spec_failures} failed CPS.check")
+    return (f"{table}\n{camp.runs}{extra} {camp.plant} runs ({camp.engine} engine), {verdict} "
+            f"[{camp.label}]; {camp.runs_per_second:,.0f} runs/s")
+
+
+# -- roscert params icreate ------------------------------------------------------------------------
+
+def _run_params(args: argparse.Namespace) -> int:
+    from roscert.robots.icreate import DEFAULT_PARAMS, params_json, params_toml
+
+    if args.json:
+        _dump(params_json(DEFAULT_PARAMS))
+    else:
+        sys.stdout.write(params_toml(DEFAULT_PARAMS))
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """``roscert params ROBOT``: print a robot example's default parameters."""
+    p = subparsers.add_parser("params", help="print an example's default parameters (TOML) to "
+                                             "start a --params file from")
+    robots = p.add_subparsers(dest="robot", metavar="ROBOT", parser_class=type(p))
+    ic = robots.add_parser("icreate", help="the iCreate's parameters (every key documented)",
+                           description="Print DEFAULT_PARAMS as a commented TOML file that "
+                                       "--params reads back (every key required).")
+    ic.add_argument("--json", action="store_true",
+                    help="print them as the certificate's params JSON instead")
+    ic.set_defaults(func=_run_params)
+
