@@ -329,6 +329,9 @@ def test_transport_in_process_identity_seq_and_qos(domain: int) -> None:
             Polar2D(Fraction(k, 16), Fraction(-k, 4)) for k in range(20)]
         assert [i.seq for _, i in got] == list(range(20))
         assert {i.sender for _, i in got} == {a.identity}
+        # a burst is taken in batches, yet every delivery has its own, later arrival time
+        arrivals = [i.arrival_ns for _, i in got]
+        assert all(x < y for x, y in zip(arrivals, arrivals[1:], strict=False))
         # the writer speaks XCDR1 (plain CDR), ROS 2's encoding
         from cyclonedds.core import Policy
 
@@ -574,17 +577,23 @@ def test_icreate_controller_over_dds_reaches_target(domain: int) -> None:
     assert end.v == 0 and end.omega == 0
     v = loop.verdict()
     assert v.valid, v.breaches
+    from roscert.loe import check_event_axioms
+
+    assert check_event_axioms(loop.trace(), Fraction(1, 10**6)) == []
 
 
 def test_cli_run_icreate_dds_sim_robot(domain: int, tmp_path: Path) -> None:
     """``roscert run icreate --dds --sim-robot`` in its own process with the paper's program
-    constants (1/2 rad/s, 1/10 m/s, 1 s pause); this process sends the goal and watches /odom."""
-    from roscert.loe import read_jsonl
+    constants (1/2 rad/s, 1/10 m/s, 1 s pause); this process sends the goal and watches /odom.
+    The goal is straight ahead, so the program's first two commands (turn by 0, stop) are due at
+    the same instant and reach the driver in one DDS batch: the trace must still satisfy the
+    event axioms (distinct times at one location)."""
+    from roscert.loe import check_event_axioms, read_jsonl
     from roscert.robots.icreate import TARGETPOS
 
     trace_file = tmp_path / "run.jsonl"
     run = subprocess.Popen([sys.executable, "-m", "roscert", "run", "icreate", "--dds",
-                            "--sim-robot", "--duration", "7", "--trace", str(trace_file)],
+                            "--sim-robot", "--duration", "6", "--trace", str(trace_file)],
                            text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                            env=dict(os.environ))
     goal = bind(TARGETPOS, "/move_base_simple/goal", pose_stamped_cart2d())
@@ -596,16 +605,16 @@ def test_cli_run_icreate_dds_sim_robot(domain: int, tmp_path: Path) -> None:
             tr.subscribe(odom, lambda d, i: seen.append(odom.from_ros(d)))
             tr.advertise(goal)
             assert tr.wait_for_subscribers(goal, 1, 10.0)
-            tr.publish(goal, goal.to_ros(Cart2D(Fraction(1, 5), Fraction(1, 5))))
+            tr.publish(goal, goal.to_ros(Cart2D(Fraction(3, 10), Fraction(0))))
             out, err = run.communicate(timeout=30)
     finally:
         if run.poll() is None:
             run.kill()
             run.wait()
-    # turn π/4 at 1/2 rad/s (1.57 s), pause 1 s, drive 0.283 m at 1/10 m/s (2.83 s): at rest by 7 s
+    # no turn, pause 1 s, drive 0.3 m at 1/10 m/s (3 s): at rest well before 6 s
     end = seen[-1]
-    assert abs(end.x - Fraction(1, 5)) < Fraction(3, 100) and abs(end.y - Fraction(1, 5)) < \
-        Fraction(3, 100), (float(end.x), float(end.y))
+    assert abs(end.x - Fraction(3, 10)) < Fraction(3, 100) and abs(end.y) < Fraction(1, 100), \
+        (float(end.x), float(end.y))
     assert end.v == 0 and end.omega == 0
     # exit 0 = the monitor saw every assumption hold; on this shared machine a timing assumption
     # (10 ms delivery, 10 ms send accuracy) may break under load, and then it must say which
@@ -614,6 +623,8 @@ def test_cli_run_icreate_dds_sim_robot(domain: int, tmp_path: Path) -> None:
     trace = read_jsonl(trace_file)
     sw = list(trace.at("SWNODE"))
     assert [e.kind for e in sw] == [EventKind.RECEIVE] + [EventKind.SEND] * 4
-    assert sw[0].message.payload == Cart2D(Fraction(1, 5), Fraction(1, 5))
+    assert sw[0].message.payload == Cart2D(Fraction(3, 10), Fraction(0))
+    assert sw[1].time < sw[2].time and sw[2].message.header.delay == 0
     hw = list(trace.at("MOVABLEBASE"))
     assert [e.cause for e in hw] == [e.ref for e in sw[1:]]
+    assert check_event_axioms(trace, Fraction(1, 10**6)) == []

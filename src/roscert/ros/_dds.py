@@ -496,6 +496,7 @@ class DdsTransport:
         return sender
 
     def _receive_loop(self) -> None:
+        last = 0  # the previous delivery's arrival_ns
         while True:
             self._waitset.wait(200_000_000)  # 0.2 s: also a safety net for missed wakeups
             with self._lock:
@@ -513,7 +514,6 @@ class DdsTransport:
                         raise
                     if not samples:
                         break
-                    arrival = time.monotonic_ns()
                     for s in samples:
                         info = s.sample_info
                         if not info.valid_data:
@@ -521,7 +521,10 @@ class DdsTransport:
                         handle = info.publication_handle
                         seq = sub.counts.get(handle, 0)
                         sub.counts[handle] = seq + 1
-                        rinfo = ReceiveInfo(self._sender(sub, handle), seq, arrival)
+                        # read per sample and strictly increasing: samples taken in one batch are
+                        # still delivered one after the other (the event axioms' timeDistinct)
+                        last = max(time.monotonic_ns(), last + 1)
+                        rinfo = ReceiveInfo(self._sender(sub, handle), seq, last)
                         try:
                             sub.callback(from_idl(s), rinfo)
                         except Exception:  # noqa: BLE001 — one bad callback must not stop delivery
