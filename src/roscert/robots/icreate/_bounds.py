@@ -99,6 +99,13 @@ class PaperBounds:
     box: PaperBox                 # the box at mt3 they imply
 
 
+def _span(a: Fraction, b: Fraction) -> QInterval:
+    """``[a, b]``; when ``ThetaErrLe90`` fails the closed forms can cross (``sin Θ < 0`` for
+    ``Θ > π``), and the (then unbacked) box is the span of the two end points instead of an
+    error, so that the hypothesis itself is what gets reported."""
+    return QInterval(min(a, b), max(a, b))
+
+
 def paper_bounds(target: Cart2D[Fraction], params: ICreateParams) -> PaperBounds:
     """Evaluate the paper's bounds for ``target`` (metres, relative to the start pose).
     Needs ``0 < |target|`` (``nztp``); does not raise when ``ThetaErrLe90`` fails (see
@@ -137,8 +144,8 @@ def paper_bounds(target: Cart2D[Fraction], params: ICreateParams) -> PaperBounds
         le_90 = bool(big <= arb.pi() / 2)
         # the mt3 box, target frame, then its world-frame hull (x = u_x·X' − u_y·Y', …); end
         # points are taken from separate balls (a union's radius would be rounded to 30 bits)
-        xp = QInterval(_exact((dist - x_lb).lower()), _exact((dist + x_ub).upper()))
-        yp = QInterval(_exact((-err_y).lower()), _exact(err_y.upper()))
+        xp = _span(_exact((dist - x_lb).lower()), _exact((dist + x_ub).upper()))
+        yp = _span(_exact((-err_y).lower()), _exact(err_y.upper()))
         phi = QInterval(_exact((-big).lower()), _exact(big.upper()))
         ux, uy = theta.cos(), theta.sin()
         x = _sum_range((ux, xp), (-uy, yp))

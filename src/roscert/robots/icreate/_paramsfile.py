@@ -91,11 +91,11 @@ def _integer(value: Any, name: str) -> int:
 def _keys(table: Mapping[str, Any], expected: Mapping[str, str], where: str) -> None:
     for k in table:
         if k not in expected:
-            raise InputError(f"unknown key {where}{k!r}", field=f"{where}{k}",
-                             allowed="keys " + ", ".join(expected))
+            raise InputError(f"{where}{k}: unknown key", field=f"{where}{k}",
+                             allowed="keys " + ", ".join(f"{where}{e}" for e in expected))
     for k in expected:
         if k not in table:
-            raise InputError(f"missing key {where}{k!r} ({expected[k]})", field=f"{where}{k}",
+            raise InputError(f"{where}{k}: missing key", field=f"{where}{k}",
                              allowed=expected[k])
 
 
@@ -198,9 +198,8 @@ def params_toml(params: ICreateParams = DEFAULT_PARAMS) -> str:
         lines.append(f"# {doc}")
         lines.append(f"{k} = {value}")
     mp = params.motor_prec
-    lines += ["", f"# {KEYS['motor_prec']}; kind = " + " | ".join(f'"{k}"' for k in
-                                                                   MOTOR_PREC_KEYS),
-              "[motor_prec]"]
+    kinds = "# the model: " + " | ".join(f'"{k}"' for k in MOTOR_PREC_KEYS)
+    lines += ["", f"# motor_prec: {KEYS['motor_prec']}", "[motor_prec]", kinds]
     if isinstance(mp, AffineMotorPrec):
         wheels = _wheels(mp)
         kind = "wheels" if wheels is not None else "affine"
