@@ -229,7 +229,7 @@ class _Decoder:
         if isinstance(index, bool) or not isinstance(index, int) or index < 0:
             raise InputError(f"index must be an integer >= 0, got {index!r}", field="index",
                              allowed="integer >= 0")
-        kind = _KINDS.get(obj["kind"])
+        kind = _KINDS.get(obj["kind"]) if isinstance(obj["kind"], str) else None
         if kind is None:
             raise InputError(f"kind must be send or receive, got {obj['kind']!r}", field="kind",
                              allowed="send, receive")

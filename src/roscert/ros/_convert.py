@@ -25,6 +25,7 @@ row (:class:`~roscert.ros._runner.TopicBinding`). The mappings (documented in ``
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
@@ -43,6 +44,9 @@ def float_to_rational(x: float, *, resolution: int | None = None, field: str = "
         raise InputError(f"{field} must be a number, got {x!r}", field=field, allowed="finite float")
     if isinstance(x, float) and not math.isfinite(x):
         raise InputError(f"{field} must be finite, got {x!r}", field=field, allowed="finite float")
+    if isinstance(x, int) and abs(x) > _FLOAT64_MAX:  # no float64 field holds it
+        raise InputError(f"{field} = {x.bit_length()}-bit integer is beyond float64",
+                         field=field, allowed="|value| <= 1.8e308")
     q = Fraction(x)
     if resolution is None:
         return q
@@ -189,13 +193,17 @@ class OdomSample:
     stamp_ns: int
 
 
+_FLOAT64_MAX = int(sys.float_info.max)
+
+
 def yaw_to_quaternion(theta: float) -> dict[str, float]:
     return {"x": 0.0, "y": 0.0, "z": math.sin(theta / 2), "w": math.cos(theta / 2)}
 
 
 def quaternion_to_yaw(q: Mapping[str, float]) -> float:
     """Yaw (rotation about z, radians in (−π, π]) of a unit quaternion, in float64 (measured data)."""
-    x, y, z, w = q["x"], q["y"], q["z"], q["w"]
+    x, y, z, w = (rational_to_float(float_to_rational(q[k], field=f"orientation.{k}"),
+                                    field=f"orientation.{k}") for k in "xyzw")
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
@@ -208,11 +216,14 @@ def odometry_sample(resolution: int | None = None, *, frame_id: str = "odom",
         zeros = [0.0] * 36
         return {"header": {"stamp": ns_to_stamp(s.stamp_ns), "frame_id": frame_id},
                 "child_frame_id": child_frame_id,
-                "pose": {"pose": {"position": _vec(float(s.x), float(s.y)),
-                                  "orientation": yaw_to_quaternion(float(s.theta))},
+                "pose": {"pose": {"position": _vec(rational_to_float(s.x, field="x"),
+                                                   rational_to_float(s.y, field="y")),
+                                  "orientation": yaw_to_quaternion(
+                                      rational_to_float(s.theta, field="theta"))},
                          "covariance": zeros},
-                "twist": {"twist": {"linear": _vec(x=float(s.v)),
-                                    "angular": _vec(z=float(s.omega))},
+                "twist": {"twist": {"linear": _vec(x=rational_to_float(s.v, field="v")),
+                                    "angular": _vec(z=rational_to_float(s.omega,
+                                                                        field="omega"))},
                           "covariance": list(zeros)}}
 
     def from_ros(d: RosData) -> OdomSample:
