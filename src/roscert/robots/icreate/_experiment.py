@@ -44,6 +44,10 @@ PARAMETER_SETS: dict[str, ICreateParams] = {
 """The parameter sets of ``docs/experiments.md``: the justified defaults, and the same with exact
 actuation (``motor_prec = 0``) — findings item 5: the measurements need actuation error."""
 
+SHIM_DELAYS = (Q(2), Q(4))
+"""The stop-to-drive delays of the second and third target of the paper's stateful Java-shim
+process (``icreateConcrete.v``: 1, 2, 4, … s); the first is the parameters' ``delay``."""
+
 CAMPAIGN_RUNS = 2000
 """Vectorised adversarial runs per target in the document (plus the directed search)."""
 
@@ -92,7 +96,9 @@ class ExperimentRow:
       the nominal simulator run); ``campaign`` — the vectorised adversarial campaign;
     * ``in_rest_box`` / ``in_paper_box`` — coordinate (``x``, ``y``, ``xp``, ``yp``) → whether
       the measured point lies in the proved box at rest / the paper's ``mt3`` box (decided
-      exactly).
+      exactly);
+    * ``delay_invariant`` — whether the proved rest box's position (x, y, X', Y') is the same
+      with the stateful shim's later delays (:data:`SHIM_DELAYS`, spec §2.6).
     """
 
     params_name: str
@@ -103,6 +109,7 @@ class ExperimentRow:
     campaign: ICreateCampaign
     in_rest_box: Mapping[str, bool]
     in_paper_box: Mapping[str, bool]
+    delay_invariant: bool
 
     @property
     def inside_rest(self) -> bool:
@@ -136,10 +143,14 @@ def paper_experiment(params: ICreateParams = DEFAULT_PARAMS, *, name: str = "def
                  "xp": frame[0], "yp": frame[1]}
         rest = cert.final_box.coordinates()
         paper = cert.paper_box.coordinates()
+        same = all(
+            {k: certify_target(target, params.replace(delay=d), witness=None)
+             .final_box.coordinates()[k] for k in point} == {k: rest[k] for k in point}
+            for d in SHIM_DELAYS)
         rows.append(ExperimentRow(
             name, target, measured, frame, cert, camp,
             {k: _inside(v, rest[k], f"rest.{k}") for k, v in point.items()},
-            {k: _inside(v, paper[k], f"paper.{k}") for k, v in point.items()}))
+            {k: _inside(v, paper[k], f"paper.{k}") for k, v in point.items()}, same))
     return rows
 
 
@@ -210,22 +221,27 @@ def experiment_markdown(results: Mapping[str, Sequence[ExperimentRow]]) -> str:
         out.append("In the target frame (X' toward the target, Y' to its left, metres):")
         out.append("")
         out.append("| target | measured X', Y' | proved box at rest X'; Y' [proved] | "
-                   "paper's box at mt3 X'; Y' [paper] | tightness at rest X', Y' "
-                   "(proved width / adversarial spread) |")
-        out.append("|---|---|---|---|---|")
+                   "paper's box at mt3 X'; Y' [paper] | paper width / proved width X', Y' | "
+                   "tightness at rest X', Y' (proved width / adversarial spread) |")
+        out.append("|---|---|---|---|---|---|")
         for r in rows:
             c = r.certificate
             rest, paper = c.final_box.coordinates(), c.paper_box.coordinates()
             t = r.campaign.tightness(c)
             tight = ", ".join("—" if t[k] is None else f"{t[k]:.3f}" for k in ("xp", "yp"))
+            wider = ", ".join(f"{float(paper[k].width / rest[k].width):.2f}" for k in ("xp", "yp"))
             out.append(f"| {_target(r.target)} | {_frame(r.measured_frame[0])}, "
                        f"{_frame(r.measured_frame[1])} | {_iv(rest['xp'])}; {_iv(rest['yp'])} "
-                       f"| {_iv(paper['xp'])}; {_iv(paper['yp'])} | {tight} |")
+                       f"| {_iv(paper['xp'])}; {_iv(paper['yp'])} | {wider} | {tight} |")
         out.append("")
         inside = sum(r.inside_rest for r in rows)
         in_paper = sum(r.inside_paper for r in rows)
         out.append(f"**{inside} of {len(rows)}** measured end points lie in roscert's proved box "
                    f"at rest; **{in_paper} of {len(rows)}** in the paper's box at mt3.")
+        same = all(r.delay_invariant for r in rows)
+        out.append(f"With the stateful shim's later delays ({', '.join(f'{d} s' for d in SHIM_DELAYS)}"
+                   f" instead of {c0.params.delay} s) the proved rest boxes' x, y, X', Y' are "
+                   f"{'identical for every target' if same else 'NOT all identical'}.")
         out.append("")
     return "\n".join(out).rstrip("\n") + "\n"
 
