@@ -2,22 +2,28 @@
 worst result reported (ties: the first sub-box in grid order).
 
 The split is decided before any task runs (``splits`` per axis, exact rational cut points), so the
-same region gives the same sub-boxes on one process and on a cluster; each task may refine its
-sub-box further (branch-and-bound inside the task is the prover's business and must be
-deterministic). A sub-box the prover rejects (e.g. one touching an excluded zone) must come back
-as a result saying so — it is reported, never dropped.
+same region gives the same sub-boxes on one process and on a cluster. Refinement (splitting where a
+bound is loose or a branch undecided) is the one region driver's business,
+:func:`roscert.verify.branch_and_bound`; :func:`prove_region` is that driver with no refinement,
+and region certificates that refine (e.g. :func:`roscert.robots.icreate.certify_region`) call it
+with :func:`grid` cells and a :func:`~roscert.distributed.run_chunks` mapper. A sub-box the prover
+rejects (e.g. one touching an excluded zone) must come back as a result saying so — it is
+reported, never dropped.
 """
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, Generic, TypeVar
 
-from roscert.distributed._run import run_chunks, worst
+from roscert.distributed._run import cluster, run_chunks
 from roscert.errors import InputError
+from roscert.verify import Outcome, RegionBox, branch_and_bound
 
 R = TypeVar("R")
 Interval = tuple[Fraction, Fraction]
@@ -63,6 +69,19 @@ class RegionResult(Generic[R]):
         return self.results[self.worst_index]
 
 
+@dataclass(frozen=True)
+class _Keyed(Generic[R]):
+    """``prove`` as a branch-and-bound task: every sub-box is ``proved`` with value ``key``
+    (a picklable module-level wrapper, for Dask)."""
+
+    prove: Callable[[Box], R]
+    key: Callable[[R], Any]
+
+    def __call__(self, box: RegionBox) -> Outcome[R]:
+        result = self.prove(box.bounds)
+        return Outcome("proved", value=self.key(result), payload=result)
+
+
 def prove_region(prove: Callable[[Box], R], box: Sequence[tuple[Fraction | int, Fraction | int]],
                  splits: int | Sequence[int], *, key: Callable[[R], Any],
                  scheduler: str | None = None, workers: int | None = None, client: Any = None,
@@ -70,7 +89,25 @@ def prove_region(prove: Callable[[Box], R], box: Sequence[tuple[Fraction | int, 
     """``prove(sub_box)`` on every sub-box of :func:`grid` (in-process or on Dask) and the worst
     by ``key`` (the largest key; e.g. the width of the proved bound). ``on_done(1)`` per sub-box."""
     boxes = grid(box, splits)
-    hook = None if on_done is None else (lambda _i: on_done(1))
-    results = run_chunks(prove, boxes, scheduler, workers, client=client, on_done=hook)
-    i, _ = worst(results, key)
-    return RegionResult(boxes, results, i)
+    last = [0]
+
+    def progress(done: int, _total: int) -> None:
+        if on_done is not None:
+            for _ in range(done - last[0]):
+                on_done(1)
+        last[0] = done
+
+    if client is not None and (scheduler is not None or workers is not None):
+        raise InputError("give a client or scheduler/workers, not both", field="client",
+                         allowed="one of them")
+    target = cluster(scheduler, workers) if client is None else contextlib.nullcontext(client)
+    with target as cl:
+        search = branch_and_bound(_Keyed(prove, key), [RegionBox(b) for b in boxes],
+                                  budget=len(boxes), probe=False,
+                                  run=functools.partial(run_chunks, client=cl),
+                                  on_progress=progress)
+    results: list[R] = [o.payload for _, o in search.leaves]  # type: ignore[misc]
+    wi = search.worst_index
+    if wi is None:   # every sub-box is "proved" by _Keyed, so only an empty grid gets here
+        raise InputError("no sub-boxes", field="box", allowed="a non-empty region")
+    return RegionResult(boxes, results, wi)

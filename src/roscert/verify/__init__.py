@@ -6,6 +6,10 @@
 * Unicycle reachability (the iCreate's, reusable for any robot with unicycle kinematics):
   :class:`VelocityCommand`, :class:`UnicycleSchedule`, :func:`prove_reach` → :class:`UnicycleReach`
   with :class:`PoseBox` per instant (``"rest"``, or the receipt of a command such as ``"mt3"``).
+* Region certificates: :func:`prove_target_error` (a reach proof + a box of targets →
+  :class:`TargetError`: distance and target-frame errors for every target of the box),
+  :func:`branch_and_bound` over :class:`RegionBox` es with :class:`Outcome` s → :class:`Search`,
+  :class:`BoxField` (balls with half-open sides, for programs that branch on a box's face).
 * Building blocks: :func:`receive_intervals` (``SwSemantics`` + ``accDelDelay`` → when each output
   can arrive), :func:`changes_to_envelope` (the ``changesTo`` envelope of a command sequence).
 * Over all time: :func:`prove_sweep` (a reach proof → :class:`SweptTube`, boxes covering every
@@ -16,6 +20,7 @@
 * Certificate formatting: :func:`q_str` (``"p/q"``), :func:`interval_json` (outward decimals).
 """
 
+from roscert.verify._boxfield import BoxField
 from roscert.verify._cps_reach import Delivery, MessageFlow, cps_message_flow, cps_schedules
 from roscert.verify._format import interval_json, q_str
 from roscert.verify._kernel._proved import Claim, Proved, Witness
@@ -34,10 +39,20 @@ from roscert.verify._kernel._sweep import (
     prove_sweep,
     separation_bound,
 )
+from roscert.verify._kernel._target import TargetError, prove_target_error
 from roscert.verify._kernel._timing import receive_intervals
 from roscert.verify._kernel._tube import changes_to_envelope
+from roscert.verify._region import Mapper, Outcome, RegionBox, Search, branch_and_bound
 
 __all__ = [
+    "BoxField",
+    "Mapper",
+    "Outcome",
+    "RegionBox",
+    "Search",
+    "TargetError",
+    "branch_and_bound",
+    "prove_target_error",
     "Claim",
     "Delivery",
     "MessageFlow",

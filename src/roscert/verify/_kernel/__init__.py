@@ -3,5 +3,6 @@
 Only the modules of this package can create a :class:`~roscert.verify.Proved` result. Keep it
 small: ``_proved.py`` (the token, ``Proved``, ``Witness``), ``_balls.py`` (ball conversions, sin/cos
 ranges), ``_timing.py`` (receive-time intervals from ``SwSemantics`` and ``accDelDelay``),
-``_tube.py`` (``changesTo`` envelopes of a command sequence), ``_reach.py`` (unicycle reachability).
+``_tube.py`` (``changesTo`` envelopes of a command sequence), ``_reach.py`` (unicycle
+reachability), ``_target.py`` (the error relative to a box of targets).
 """

@@ -14,6 +14,10 @@ Review notes
 * Non-vacuity (``spec/findings.md``): a proof about specs no execution satisfies is worthless, so
   :attr:`Proved.label` is ``"proved"`` only when a witness execution is attached whose checks all
   passed, and ``"vacuous"`` otherwise.
+* Transport (``__reduce__``): a :class:`Proved` made by this kernel in a worker process of the
+  same run (``roscert.distributed``: Dask workers import this same package) is rebuilt here on
+  arrival by :func:`_restore` — the one construction site besides the rules themselves.
+  Deserialising is only ever done by Dask on results of roscert's own tasks.
 """
 
 from __future__ import annotations
@@ -116,5 +120,14 @@ class Proved(Generic[C]):
                   "is wrong", field="witness", allowed="an execution of the proved specs")
         return Proved(self._claim, self._method, _KERNEL_TOKEN, witness)
 
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        # immutable slots defeat the default protocol; see the transport note above
+        return (_restore, (self._claim, self._method, self._witness))
+
     def __repr__(self) -> str:
         return f"Proved({self._method}, label={self.label})"
+
+
+def _restore(claim: Any, method: str, witness: Witness | None) -> Proved[Any]:
+    """A kernel result arriving from a worker process of this run (see the review notes)."""
+    return Proved(claim, method, _KERNEL_TOKEN, witness)

@@ -17,6 +17,11 @@ Times are relative to ``T0``, the software agent's receive of the triggering mes
   is after receive ``k − 1`` — holds for every execution, and :func:`receive_intervals` makes the
   intervals monotone accordingly (``lo`` non-decreasing, ``hi`` non-decreasing), which only
   discards impossible times.
+* Interval delays (region certificates: one schedule for a box of targets, each delay known only
+  to lie in ``[lo, hi]``): every end point computed above is non-decreasing in every delay (sums,
+  ``max`` and ``min`` of non-decreasing terms), so over all delay vectors in the box receive ``k``
+  lies in ``[lo_k(all lower delays), hi_k(all upper delays)]`` — the hull of the per-vector
+  intervals.
 """
 
 from __future__ import annotations
@@ -30,10 +35,24 @@ from roscert.errors import SpecError
 __all__ = ["receive_intervals"]
 
 
-def receive_intervals(delays: Sequence[Fraction], proc_time: Fraction, timing_acc: Fraction,
-                      delivery_lo: Fraction, delivery_hi: Fraction) -> tuple[QInterval, ...]:
+def receive_intervals(delays: Sequence[Fraction | QInterval], proc_time: Fraction,
+                      timing_acc: Fraction, delivery_lo: Fraction, delivery_hi: Fraction
+                      ) -> tuple[QInterval, ...]:
     """The interval of possible receive times (seconds after ``T0``) of each output of one
-    handler invocation whose messages carry the header ``delays`` (``d_0, d_1, …``)."""
+    handler invocation whose messages carry the header ``delays`` (``d_0, d_1, …``; a
+    :class:`QInterval` delay stands for every rational delay in it)."""
+    if any(isinstance(d, QInterval) for d in delays):
+        lows = [d.lo if isinstance(d, QInterval) else d for d in delays]
+        highs = [d.hi if isinstance(d, QInterval) else d for d in delays]
+        lo = _receive(lows, proc_time, timing_acc, delivery_lo, delivery_hi)
+        hi = _receive(highs, proc_time, timing_acc, delivery_lo, delivery_hi)
+        return tuple(QInterval(a.lo, b.hi) for a, b in zip(lo, hi, strict=True))
+    return _receive([d for d in delays if not isinstance(d, QInterval)], proc_time, timing_acc,
+                    delivery_lo, delivery_hi)
+
+
+def _receive(delays: Sequence[Fraction], proc_time: Fraction, timing_acc: Fraction,
+             delivery_lo: Fraction, delivery_hi: Fraction) -> tuple[QInterval, ...]:
     for name, v in (("proc_time", proc_time), ("timing_acc", timing_acc)):
         if v < 0:
             raise SpecError(f"{name} must be >= 0, got {v}", field=name, allowed=">= 0 seconds")

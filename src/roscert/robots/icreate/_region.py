@@ -1,0 +1,376 @@
+"""Region certificates for the go-to-point program (design §3a last bullet): one proved bound on
+the final-position error for **every** target of a rectangle, by branch-and-bound over sub-boxes
+of targets (:func:`roscert.verify.branch_and_bound`).
+
+Each sub-box is one task (:func:`prove_box`): the real program runs on the box
+(``robot_pure_program`` on :class:`~roscert.verify.BoxField` balls; a sign branch it cannot
+decide splits the box at ``y = 0``), its delays become intervals of rationals, the kernel proves
+the rest box for the interval schedule (:func:`~roscert.verify.prove_reach`) and then bounds the
+error against the box of targets (:func:`~roscert.verify.prove_target_error`). Boxes that touch
+the disc ``|t| < min_radius`` (``nztp`` excludes the origin) are refined towards it and reported,
+never dropped. The region's bound is the maximum over the leaves' kernel results; tasks run in
+this process or on Dask (:func:`roscert.distributed.run_chunks`) with the same result.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+from math import isqrt  # integer square root (exact; no floats)
+from typing import Any
+
+from roscert.agents import QInterval
+from roscert.errors import BranchUndecided, InputError, RoscertError
+from roscert.geometry import Cart2D
+from roscert.robots.icreate._certify import (
+    WitnessProvider,
+    params_json,
+    params_sha256,
+    program_sha256,
+    sim_witness,
+)
+from roscert.robots.icreate._params import ICreateParams
+from roscert.robots.icreate._region_schedule import schedule_for_box
+from roscert.verify import (
+    Outcome,
+    Proved,
+    RegionBox,
+    Search,
+    TargetError,
+    branch_and_bound,
+    interval_json,
+    prove_reach,
+    prove_target_error,
+    q_str,
+)
+
+Q = Fraction
+
+SCHEMA = "roscert.icreate-region-certificate/1"
+
+MIN_RADIUS = Q(1, 10)
+"""Default radius (metres) of the excluded disc around the start (``nztp``)."""
+
+TOLERANCE = Q(1, 100)
+"""Default refinement tolerance (metres): worst sub-box bound vs the bound at its centre."""
+
+Progress = Callable[[int, int], None]
+"""``progress(done, total)``: sub-box evaluations finished and scheduled so far (the total grows
+as boxes are split)."""
+
+
+def _reach_tolerance(box: RegionBox) -> Fraction:
+    """The kernel's refinement target for one sub-box: a fraction of the box's width (the box's
+    own spread dominates below that), between 1/2000 m and 1/50 m."""
+    return min(Q(1, 50), max(Q(1, 2000), box.max_width / 16))
+
+
+def _touches_disc(box: RegionBox, radius: Fraction) -> tuple[bool, bool]:
+    """(closure meets the open disc ``|t| < radius``, closure lies inside it), exactly."""
+    near = Q(0)
+    far = Q(0)
+    for lo, hi in box.bounds:
+        near += Q(0) if lo <= 0 <= hi else min(lo * lo, hi * hi)
+        far += max(lo * lo, hi * hi)
+    r2 = radius * radius
+    return near < r2, far < r2
+
+
+@dataclass(frozen=True)
+class BoxResult:
+    """A proved sub-box: the program's delay intervals (seconds) and the kernel's
+    :class:`~roscert.verify.TargetError` proof (which holds the rest box)."""
+
+    delays: tuple[QInterval, ...]
+    proof: Proved[TargetError]
+
+
+def prove_box(box: RegionBox, params: ICreateParams, min_radius: Fraction,
+              min_excluded_width: Fraction, reach_budget: int = 4000) -> Outcome[BoxResult]:
+    """One branch-and-bound task (module-level so Dask workers can import it): the
+    :class:`~roscert.verify.Outcome` for the targets of ``box`` (axes x, y in metres)."""
+    meets, inside = _touches_disc(box, min_radius)
+    if meets:
+        return Outcome("excluded", reason=f"touches |t| < {min_radius} m (nztp)",
+                       refine=not inside and box.max_width > min_excluded_width)
+    (xlo, xhi), (ylo, yhi) = box.bounds
+    try:
+        cmds, schedule = schedule_for_box((xlo, xhi), (ylo, yhi), box.hi_open[1], params)
+    except BranchUndecided as exc:
+        at: tuple[int, Fraction] | None = None
+        if exc.field in ("sign", "atan2") and ylo < 0 <= yhi:
+            at = (1, Q(0))   # QSign(y, ·): y = 0 goes with y > 0
+        return Outcome("split", reason=f"program branch undecided: {exc}", split_at=at)
+    try:
+        reach = prove_reach(schedule, events={}, rest=True, tolerance=_reach_tolerance(box),
+                            budget=reach_budget)
+        err = prove_target_error(reach, QInterval(xlo, xhi), QInterval(ylo, yhi), "rest")
+    except (RoscertError, ArithmeticError) as exc:
+        return Outcome("failed", reason=f"{type(exc).__name__}: {exc}", refine=True)
+    c = err.claim
+    # refine for the worst of the three bounds, so the X'/Y' hulls end up as tight as the distance
+    value = max(c.distance, -c.xp_err.lo, c.xp_err.hi, -c.yp_err.lo, c.yp_err.hi)
+    return Outcome("proved", value=value, payload=BoxResult(tuple(d for d, _ in cmds), err))
+
+
+def _rational(value: Any, name: str) -> Fraction:
+    if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
+        raise InputError(f"{name} must be an exact rational, got {value!r}", field=name,
+                         allowed="int or Fraction (metres)")
+    return Fraction(value)
+
+
+def _box_json(box: RegionBox) -> dict[str, Any]:
+    (xlo, xhi), (ylo, yhi) = box.bounds
+    return {"x": [q_str(xlo), q_str(xhi)], "y": [q_str(ylo), q_str(yhi)],
+            "y_open_above": box.hi_open[1], "x_open_above": box.hi_open[0]}
+
+
+@dataclass(frozen=True)
+class ICreateRegionCertificate:
+    """The result of :func:`certify_region`.
+
+    * ``label`` — ``"proved"``: every sub-box outside the excluded zone has a kernel proof and a
+      passing witness execution is attached (to the worst sub-box); ``"vacuous"``: all proved
+      but no witness; ``"unknown"``: some sub-box is not proved (``failures`` says which, why);
+    * ``distance`` — proved upper bound (metres) of ``|rest position − target|`` over every
+      target of the region outside the ``excluded`` boxes and every behaviour the specs allow;
+    * ``xp_err``, ``yp_err`` — proved hull of ``X' − |t|`` and ``Y'`` at rest in each target's
+      own frame (spec §2.5), metres;
+    * ``worst`` — the sub-box with the largest bound and its proof; ``reference`` — the bound the
+      same kernel proves for the single target at the centre of the worst probed sub-box (what
+      refinement converges to: ``distance − reference`` is the price of the region);
+    * ``proofs`` — every proved sub-box; ``excluded`` — sub-boxes touching ``|t| < min_radius``
+      (reported, not certified); ``failures`` — sub-boxes left unproved, with the reason;
+    * ``status`` — why the refinement stopped (``converged``: worst within ``tolerance`` of the
+      reference; ``min_width``; ``budget``); ``evaluations``, ``rounds``, ``seconds``.
+    """
+
+    region: tuple[QInterval, QInterval]
+    min_radius: Fraction
+    params: ICreateParams
+    distance: Fraction | None
+    xp_err: QInterval | None
+    yp_err: QInterval | None
+    worst: tuple[RegionBox, Proved[TargetError]] | None
+    reference: tuple[RegionBox, Fraction] | None
+    proofs: tuple[tuple[RegionBox, BoxResult], ...]
+    excluded: tuple[tuple[RegionBox, str], ...]
+    failures: tuple[tuple[RegionBox, str], ...]
+    status: str
+    tolerance: Fraction
+    evaluations: int
+    rounds: int
+    program_sha256: str
+    params_sha256: str
+    seconds: float
+
+    @property
+    def label(self) -> str:
+        if self.failures or self.worst is None:
+            return "unknown"
+        return self.worst[1].label
+
+    @property
+    def witness(self) -> Any:
+        return None if self.worst is None else self.worst[1].witness
+
+    def excluded_radius(self) -> Fraction:
+        """A rational ``r`` such that every excluded box lies within ``|t| ≤ r`` (squared distances
+        are exact; ``r`` is the smallest multiple of 10⁻⁶ m above the farthest corner)."""
+        far = Q(0)
+        for box, _ in self.excluded:
+            far = max(far, sum((max(lo * lo, hi * hi) for lo, hi in box.bounds), Q(0)))
+        step = 10**6
+        return Fraction(_isqrt_ceil(far * step * step), step)
+
+    def to_json(self, digits: int = 9, *, leaves: bool = True) -> dict[str, Any]:
+        """JSON-ready dict in the style of :meth:`ICreateCertificate.to_json`: exact rationals as
+        ``"p/q"``, intervals as outward-rounded decimals with the exact end points beside them.
+        ``leaves`` lists every proved sub-box with its exact bound."""
+        def iv(v: QInterval | None) -> Any:
+            if v is None:
+                return None
+            return {"decimal": interval_json(v, digits), "exact": [q_str(v.lo), q_str(v.hi)]}
+
+        worst: Any = None
+        if self.worst is not None:
+            box, proof = self.worst
+            claim = proof.claim
+            rest = claim.reach.boxes["rest"]
+            worst = {**_box_json(box), "distance": q_str(claim.distance),
+                     "xp_err": iv(claim.xp_err), "yp_err": iv(claim.yp_err),
+                     "rest_box": {k: iv(v) for k, v in rest.coordinates().items()},
+                     "rest_time": [q_str(rest.time.lo), q_str(rest.time.hi)],
+                     "proof": {"method": proof.method, "reach_method": "unicycle-tube-integration",
+                               "pieces": claim.reach.pieces,
+                               "refinement_slack_m": q_str(claim.reach.slack)}}
+        w = self.witness
+        x, y = self.region
+        out: dict[str, Any] = {
+            "schema": SCHEMA,
+            "cps": "icreateMoveToLoc",
+            "region": {"x": [q_str(x.lo), q_str(x.hi)], "y": [q_str(y.lo), q_str(y.hi)]},
+            "min_radius": q_str(self.min_radius),
+            "label": self.label,
+            "program_sha256": self.program_sha256,
+            "params_sha256": self.params_sha256,
+            "params": params_json(self.params),
+            "assumptions": ["motorPrec0", "delayLargeEnough", "nztp (|t| >= min_radius)",
+                            "speedTransErrTrans", "HwAgent", "SwSemantics",
+                            "EOReliableDelivery with accDelDelay"],
+            "not_assumed": {"ThetaErrLe90": "needed only by the paper's closed forms; the "
+                                            "kernel's reachability proof covers every heading"},
+            "property": "distance from the rest pose to the target, and the target-frame "
+                        "errors X' - |t|, Y' at rest, for every target of the region outside "
+                        "the excluded boxes",
+            "distance_m": None if self.distance is None else {
+                "upper": interval_json(QInterval(self.distance, self.distance), digits)[1],
+                "exact": q_str(self.distance)},
+            "xp_err": iv(self.xp_err),
+            "yp_err": iv(self.yp_err),
+            "worst_box": worst,
+            "reference": None if self.reference is None else {
+                "target": [q_str(self.reference[0].bounds[0][0]),
+                           q_str(self.reference[0].bounds[1][0])],
+                "distance": q_str(self.reference[1]),
+                "meaning": "the bound proved for the single target at the centre of a worst "
+                           "sub-box"},
+            "boxes": {"proved": len(self.proofs), "excluded": len(self.excluded),
+                      "failed": len(self.failures), "evaluations": self.evaluations,
+                      "rounds": self.rounds},
+            "excluded": {"count": len(self.excluded),
+                         "within_radius": q_str(self.excluded_radius()),
+                         "boxes": [{**_box_json(b), "reason": r} for b, r in self.excluded]},
+            "failures": [{**_box_json(b), "reason": r} for b, r in self.failures],
+            "refinement": {"status": self.status, "tolerance_m": q_str(self.tolerance)},
+            "witness": None if w is None else {
+                "source": w.source, "ok": w.ok,
+                "target": None if self.worst is None else [
+                    q_str(c) for c in _centre(self.worst[0])],
+                "violations": {k: list(v) for k, v in w.checks.items() if v}},
+            "seconds": round(self.seconds, 6),
+        }
+        if leaves:
+            out["leaves"] = [{**_box_json(b), "distance": q_str(r.proof.claim.distance)}
+                             for b, r in self.proofs]
+        return out
+
+
+def _isqrt_ceil(n: Fraction) -> int:
+    """The least integer ``k`` with ``k² ≥ n`` (``n ≥ 0``)."""
+    k = isqrt(n.numerator // n.denominator)
+    while k * k < n:
+        k += 1
+    return k
+
+
+def _centre(box: RegionBox) -> tuple[Fraction, Fraction]:
+    return ((box.bounds[0][0] + box.bounds[0][1]) / 2, (box.bounds[1][0] + box.bounds[1][1]) / 2)
+
+
+def certify_region(xmin: Fraction | int, xmax: Fraction | int, ymin: Fraction | int,
+                   ymax: Fraction | int, params: ICreateParams | None = None, *,
+                   min_radius: Fraction | int = MIN_RADIUS, tolerance: Fraction = TOLERANCE,
+                   budget: int = 3000, splits: int = 8, batch: int = 32,
+                   witness: WitnessProvider | None = sim_witness,
+                   workers: int | None = None, scheduler: str | None = None, client: Any = None,
+                   progress: Progress | None = None) -> ICreateRegionCertificate:
+    """Certify the go-to-point program for every target ``t`` of ``[xmin, xmax] × [ymin, ymax]``
+    (metres, relative to the start pose) with ``|t| ≥ min_radius``: a proved bound on the
+    distance between the rest position and ``t`` and on the target-frame errors, for all
+    behaviours the specs allow (see :class:`ICreateRegionCertificate`).
+
+    ``splits`` — initial sub-boxes per axis; ``tolerance`` — refine until the worst sub-box's
+    bound is within this (metres) of the bound for the single target at its centre;
+    ``budget`` — most sub-box evaluations; ``batch`` — most splits per round (fixed, so the
+    result does not depend on the workers); ``witness`` — a provider for one target (the worst
+    sub-box's centre; ``None`` → ``vacuous``); ``workers``/``scheduler``/``client`` — run the
+    tasks on a Dask cluster (:func:`roscert.distributed.cluster`); ``progress(done, total)``.
+    """
+    start = time.perf_counter()
+    if params is None:
+        from roscert.robots.icreate._params import DEFAULT_PARAMS
+
+        params = DEFAULT_PARAMS
+    x0, x1 = _rational(xmin, "xmin"), _rational(xmax, "xmax")
+    y0, y1 = _rational(ymin, "ymin"), _rational(ymax, "ymax")
+    for name, lo, hi in (("x", x0, x1), ("y", y0, y1)):
+        if lo > hi:
+            raise InputError(f"region {name}: min {lo} > max {hi}", field=f"region.{name}",
+                             allowed="min <= max (metres)")
+    r = _rational(min_radius, "min_radius")
+    if r <= 0:
+        raise InputError(f"min_radius must be > 0, got {r}", field="min_radius",
+                         allowed="> 0 metres (nztp: the target is not the start)")
+    tol = _rational(tolerance, "tolerance")
+    if tol <= 0:
+        raise InputError(f"tolerance must be > 0, got {tol}", field="tolerance",
+                         allowed="> 0 metres")
+    if isinstance(splits, bool) or not isinstance(splits, int) or splits < 1:
+        raise InputError(f"splits must be an integer >= 1, got {splits!r}", field="splits",
+                         allowed="integer >= 1")
+    from roscert.distributed import cluster, grid, run_chunks
+
+    cells = grid(((x0, x1), (y0, y1)), (splits if x0 < x1 else 1, splits if y0 < y1 else 1))
+    initial = [_half_open(c, (x1, y1)) for c in cells]
+    task = functools.partial(prove_box, params=params, min_radius=r,
+                             min_excluded_width=r / 2)
+    # the smallest box worth splitting: far below any useful tolerance, far above arb's noise
+    min_width = Q(1, 2**20)
+    target = cluster(scheduler, workers) if client is None else contextlib.nullcontext(client)
+    with target as cl:
+        mapper = functools.partial(run_chunks, client=cl)
+        search: Search[BoxResult] = branch_and_bound(
+            task, initial, tolerance=tol, budget=budget, batch=batch, min_width=min_width,
+            run=mapper, on_progress=progress)
+    return _certificate(search, params, (QInterval(x0, x1), QInterval(y0, y1)), r, tol,
+                        witness, start)
+
+
+def _half_open(cell: tuple[tuple[Fraction, Fraction], ...], top: tuple[Fraction, Fraction]
+               ) -> RegionBox:
+    """A grid cell open at every upper face the neighbouring cell covers (so the cells
+    partition the region and the face ``y = 0`` belongs to the cell above, as ``QSign``)."""
+    return RegionBox(cell, tuple(hi < t for (_, hi), t in zip(cell, top, strict=True)))
+
+
+def _certificate(search: Search[BoxResult], params: ICreateParams,
+                 region: tuple[QInterval, QInterval], radius: Fraction, tol: Fraction,
+                 witness: WitnessProvider | None, start: float) -> ICreateRegionCertificate:
+    proofs = [(b, o.payload) for b, o in search.of_kind("proved") if o.payload is not None]
+    excluded = [(b, o.reason) for b, o in search.of_kind("excluded")]
+    failures = [(b, o.reason) for b, o in search.leaves if o.kind in ("failed", "split")]
+    distance = xp_err = yp_err = None
+    worst: tuple[RegionBox, Proved[TargetError]] | None = None
+    if proofs:
+        # the region's bound: the maximum of the kernel's per-box results
+        distance = max(res.proof.claim.distance for _, res in proofs)
+        xp_err = QInterval(min(res.proof.claim.xp_err.lo for _, res in proofs),
+                           max(res.proof.claim.xp_err.hi for _, res in proofs))
+        yp_err = QInterval(min(res.proof.claim.yp_err.lo for _, res in proofs),
+                           max(res.proof.claim.yp_err.hi for _, res in proofs))
+        wb, wo = search.worst or (None, None)
+        if wb is not None and wo is not None and wo.payload is not None:
+            proof = wo.payload.proof
+            if witness is not None:
+                cx, cy = _centre(wb)
+                w = witness(Cart2D(cx, cy), params)
+                if w is not None:
+                    proof = proof.with_witness(w)
+            worst = (wb, proof)
+    ref = None
+    if search.reference is not None:
+        ref = (search.reference[0], search.reference[1].value)
+    return ICreateRegionCertificate(
+        region, radius, params, distance, xp_err, yp_err, worst, ref, tuple(proofs),
+        tuple(excluded), tuple(failures), search.status, tol, search.evaluations, search.rounds,
+        program_sha256(), params_sha256(params), time.perf_counter() - start)
+
+
+__all__ = ["MIN_RADIUS", "SCHEMA", "TOLERANCE", "BoxResult", "ICreateRegionCertificate", "Progress", "certify_region",
+           "prove_box"]
