@@ -37,7 +37,7 @@ def run_certify(args: argparse.Namespace) -> int:
     cert = certify(_params(args), campaign_runs=args.campaign)
     files: list[str] = []
     if cert.counterexample is not None and args.out:
-        files = [str(f) for f in write_counterexample_pictures(cert.counterexample,
+        files = [str(f) for f in write_counterexample_pictures(cert.counterexample.run,
                                                                 Path(args.out))]
     if args.json:
         data = cert.to_json()

@@ -14,7 +14,11 @@ Semantics realised (spec §1.4–§1.7), with every time an exact rational:
   (``eventSpacing``); the simulator postpones a receive to keep this, and raises
   :class:`InfeasibleRun` when the spec's bounds leave no room;
 * actuator devices: every command starts a ``changesTo`` phase per actuated signal (from the
-  device's envelope); the plant picks the signal within it; physics is assembled from the signals;
+  spec's ``phases_for(tm, end, cmd, before)`` with its ``signals`` when it has them — constant
+  time per command — else from the device's envelope), unless the spec's optional
+  ``starts_phase(local_events)`` says the last receive starts none (e.g. a motor that ignores a
+  repeat of the command in force); the plant picks the signal within it; physics is assembled
+  from the signals;
 * sensor devices (a :class:`~roscert.cps.DeviceAgent` that publishes): their
   :class:`~roscert.cps.SensorEmission` gives the window of the next send from the physics as
   planned so far; the plant picks a time in it; the plan is redone after each of the device's
@@ -408,6 +412,9 @@ class Simulator:
             return
         spec = agent.spec
         st = self._locs[loc]
+        starts = getattr(spec, "starts_phase", None)
+        if starts is not None and not starts(st.events):
+            return  # the spec ignores this command (e.g. a repeat of the one in force)
         names = list(agent.drives)
         before = [self._signals[agent.drives[s]](e.time) for s in names]
         phases_for = getattr(spec, "phases_for", None)

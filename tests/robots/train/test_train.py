@@ -9,10 +9,12 @@ from roscert.cli import main
 from roscert.errors import AssumptionError, InputError
 from roscert.robots.train import (
     TrainParams,
+    adversarial_search,
     certify,
     find_counterexample,
     load_params,
     params_from_mapping,
+    run_horizon,
     simulate_run,
     write_counterexample_pictures,
 )
@@ -61,8 +63,8 @@ def test_certificate_proved_with_witness_and_campaign():
     assert c.verdict == "proved"
     assert c.witness_ok and c.witness is not None
     assert set(c.witness.sides_reached) == {"left", "right"}
-    assert c.campaign_violations == 0
-    assert c.campaign_max_pos is not None and Q(86) < c.campaign_max_pos < Q(173, 2)
+    assert c.campaign is not None and c.campaign.runs == 5 and c.campaign.violations == 0
+    assert Q(86) < c.campaign.best.max_abs_pos < Q(173, 2)
     j = c.to_json()
     assert j["reachability"]["min_clearance_to_wall"] == "23/2"
     assert j["invariant"]["z3_all_unsat"] and j["invariant"]["cvc5_all_unsat"]
@@ -74,11 +76,33 @@ def test_vacuous_when_the_train_never_moves():
     assert c.verdict == "vacuous" and c.witness is not None and c.witness.events == 0
 
 
-@pytest.mark.parametrize("policy", ["spacing", "ignore_repeats"])
-def test_adversarial_runs_pass_cps_check_and_approach_the_bound(policy):
-    r = simulate_run(P.with_(motor_policy=policy), "adversarial")
-    assert r.check().ok
-    assert Q(86) < r.max_pos < Q(173, 2) and r.min_pos > -Q(173, 2)
+def test_spacing_is_proved_but_roscert_sim_finds_no_witness():
+    # reactionTime < gap between motor receives: sensors alert < maxDelay apart, so the
+    # simulator's runs break it (docs/train.md, decision 2); the bound is the same
+    p = P.with_(motor_policy="spacing")
+    assert worst_case_excursion(p.safety_model()).sup_pos == Q(173, 2)
+    c = certify(p, campaign_runs=0, cross_check=False)
+    assert c.verdict == "vacuous" and not c.witness_ok and c.witness is not None
+    gaps = c.witness.check().violations["agent:BASEMOTOR"]
+    assert gaps and all(v.axiom == "reactionTimeGap" for v in gaps)
+
+
+@pytest.mark.parametrize("plant", ["nominal", "random", "adversarial"])
+def test_sim_runs_pass_cps_check_and_stay_inside_the_proved_bound(plant):
+    for seed in range(2):
+        r = simulate_run(P, plant, seed=seed)
+        assert r.check().ok and r.sides_reached == ("right", "left")
+        assert r.max_abs_pos < Q(173, 2) and r.horizon == run_horizon(P, 2)
+
+
+def test_adversarial_search_approaches_the_bound():
+    s = adversarial_search(P, 8, seed=1)
+    # choices that leave a later event no admissible time are skipped by the search
+    assert s.runs + s.infeasible == 8 and s.runs >= 1 and s.violations == 0
+    assert s.best.check().ok
+    assert Q(864, 10) < s.best.max_abs_pos < Q(173, 2)
+    with pytest.raises(InputError, match="visits"):
+        run_horizon(P, 40)   # visits would overlap
 
 
 def test_a_tampered_run_fails_cps_check():
@@ -99,12 +123,16 @@ def test_mutant_refuted_with_a_shrunk_counterexample(tmp_path):
     mutant = P.with_(alert_dist=Q(4))
     e = worst_case_excursion(mutant.safety_model())
     assert e.clearance == Q(-1, 2) and e.collision_possible
-    found = find_counterexample(mutant, budget=60)
+    found = find_counterexample(mutant, shrink_budget=40)
     assert found is not None
-    run, steps = found
+    run = found.run
     assert run.collided and run.check().ok
-    start = simulate_run(mutant, "adversarial", visits=1)
-    assert run.events <= start.events and steps >= 1
+    assert found.steps >= 1 and found.shrink.final_key < found.shrink.initial_key
+    # the shrunk schedule replays the same collision
+    ex, _ = found.schedule.replay()
+    assert ex.trace.by_time() == run.execution.trace.by_time()
+    # the unmodified nominal plant does not collide: the kept choices are what matters
+    assert not simulate_run(mutant, "nominal", visits=1).collided
     files = write_counterexample_pictures(run, tmp_path)
     assert files[0].read_text().startswith("<") and files[1].read_bytes()[:4] == b"\x89PNG"
 
@@ -135,6 +163,14 @@ def test_cli(tmp_path, capsys):
     assert "alert_dist" in err and "allowed" in err and err.count("\n") == 1
     assert main(["certify", "train", "--json", "--campaign", "2"]) == 0
     assert json.loads(capsys.readouterr().out)["verdict"] == "proved"
+    mutant = tmp_path / "mutant.toml"
+    mutant.write_text("alert_dist = 4\n")
+    out = tmp_path / "cx"
+    assert main(["certify", "train", "--params", str(mutant), "--json", "--out", str(out)]) == 1
+    cx = json.loads(capsys.readouterr().out)
+    assert cx["verdict"] == "refuted" and cx["counterexample"]["choices"]
+    assert sorted(p.name for p in out.iterdir()) == ["train-counterexample.png",
+                                                     "train-counterexample.svg"]
     assert main(["simulate", "train", "--runs", "2", "--plant", "random", "--seed", "3",
                  "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -4,8 +4,6 @@ device specs ``ProximitySensor`` and ``SlowMotorQ``, the controller ``controller
 from roscert.robots.train._certify import (
     TrainCertificate,
     certify,
-    find_counterexample,
-    shrink_counterexample,
     write_counterexample_pictures,
 )
 from roscert.robots.train._params import (
@@ -15,7 +13,18 @@ from roscert.robots.train._params import (
     load_params,
     params_from_mapping,
 )
-from roscert.robots.train._runs import STRATEGIES, RunError, TrainRun, campaign, simulate_run
+from roscert.robots.train._runs import (
+    LATE,
+    STRATEGIES,
+    Counterexample,
+    SearchCampaign,
+    TrainRun,
+    adversarial_search,
+    campaign,
+    find_counterexample,
+    run_horizon,
+    simulate_run,
+)
 from roscert.robots.train._specs import (
     BASEMOTOR,
     LEFT,
@@ -41,13 +50,16 @@ __all__ = [
     "PSENSOR",
     "RIGHT",
     "STRATEGIES",
-    "RunError",
+    "Counterexample",
+    "LATE",
+    "SearchCampaign",
     "TrainCertificate",
     "TrainRun",
     "campaign",
     "certify",
     "find_counterexample",
-    "shrink_counterexample",
+    "adversarial_search",
+    "run_horizon",
     "simulate_run",
     "write_counterexample_pictures",
     "SWCONTROLLER",

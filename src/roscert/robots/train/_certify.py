@@ -15,14 +15,21 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, Literal
 
 from roscert.robots.train._params import TrainParams
-from roscert.robots.train._runs import STRATEGIES, RunError, TrainRun, campaign, simulate_run
+from roscert.robots.train._runs import (
+    Counterexample,
+    SearchCampaign,
+    TrainRun,
+    adversarial_search,
+    find_counterexample,
+    simulate_run,
+)
+from roscert.sim import InfeasibleRun
 from roscert.verify._smt import SmtAnswer, decide
 from roscert.verify._train_invariant import TrainAutomaton
 from roscert.verify._train_reach import Excursion, worst_case_excursion
@@ -41,11 +48,8 @@ class TrainCertificate:
     smt: list[SmtAnswer] = field(default_factory=list)
     witness: TrainRun | None = None
     witness_ok: bool = False
-    campaign_runs: int = 0
-    campaign_violations: int = 0
-    campaign_max_pos: Fraction | None = None
-    counterexample: TrainRun | None = None
-    shrink_steps: int = 0
+    campaign: SearchCampaign | None = None
+    counterexample: Counterexample | None = None
     seconds: dict[str, int] = field(default_factory=dict)   # phase → nanoseconds
 
     def solver_tags(self) -> list[str]:
@@ -93,14 +97,19 @@ class TrainCertificate:
         if self.witness is not None:
             out["witness"] = {"label": "checked" if self.witness_ok else "failed",
                               **_run_json(self.witness)}
-        if self.campaign_runs:
-            out["campaign"] = {"label": "tested", "strategy": "adversarial",
-                               "runs": self.campaign_runs,
-                               "violations": self.campaign_violations,
-                               "max_abs_pos": str(self.campaign_max_pos)}
-        if self.counterexample is not None:
-            out["counterexample"] = {"label": "checked", "shrink_steps": self.shrink_steps,
-                                     **_run_json(self.counterexample, events=True)}
+        c = self.campaign
+        if c is not None:
+            out["campaign"] = {"label": "tested", "strategy": c.strategy, "runs": c.runs,
+                               "infeasible_skipped": c.infeasible, "violations": c.violations,
+                               "max_abs_pos": str(c.best.max_abs_pos)}
+        cx = self.counterexample
+        if cx is not None:
+            out["counterexample"] = {
+                "label": "checked", "shrink_steps": cx.steps, "shrink_replays": cx.shrink.calls,
+                "search_evaluations": cx.evaluations,
+                "choices": [{"kind": kind, "key": [str(k) for k in key], "time": str(t)}
+                            for (kind, key), t in cx.schedule.entries],
+                **_run_json(cx.run, events=True)}
         return out
 
     def summary(self) -> str:
@@ -132,14 +141,16 @@ class TrainCertificate:
             lines.append(f"  {'checked' if self.witness_ok else 'FAILED'}  witness: "
                          f"{w.events} events, zones {', '.join(w.sides_reached) or 'none'}, "
                          f"|posX| <= {float(max(w.max_pos, -w.min_pos)):.4f}")
-        if self.campaign_runs:
-            lines.append(f"  tested   adversarial campaign: {self.campaign_runs} runs, "
-                         f"{self.campaign_violations} violations, max |posX| "
-                         f"{float(self.campaign_max_pos or 0):.4f}")
+        if self.campaign is not None:
+            cp = self.campaign
+            lines.append(f"  tested   adversarial search: {cp.runs} runs, {cp.violations} "
+                         f"violations, max |posX| {float(cp.best.max_abs_pos):.4f}")
         if self.counterexample is not None:
-            c_ = self.counterexample
-            lines.append(f"  refuted  counterexample: {c_.events} events (shrunk in "
-                         f"{self.shrink_steps} steps), train end {float(-c_.clearance):.4f} m beyond "
+            c_ = self.counterexample.run
+            lines.append(f"  refuted  counterexample: {c_.events} events, "
+                         f"{len(self.counterexample.schedule.entries)} non-nominal choices (shrunk "
+                         f"in {self.counterexample.steps} steps), train end "
+                         f"{float(-c_.clearance):.4f} m beyond "
                          f"the wall")
         return "\n".join(lines)
 
@@ -148,7 +159,7 @@ def _run_json(r: TrainRun, events: bool = False) -> dict[str, Any]:
     d: dict[str, Any] = {"events": r.events, "horizon": str(r.horizon),
                          "max_pos": str(r.max_pos), "min_pos": str(r.min_pos),
                          "clearance": str(r.clearance), "sides_reached": list(r.sides_reached),
-                         "choices": [str(c) for c in r.choices]}
+                         "plant": r.plant}
     if events:
         d["schedule"] = [{"loc": e.loc, "index": e.index, "time": str(e.time),
                           "kind": e.kind.value, "topic": e.message.topic.name,
@@ -157,62 +168,8 @@ def _run_json(r: TrainRun, events: bool = False) -> dict[str, Any]:
     return d
 
 
-def _counterexample_ok(r: TrainRun) -> bool:
-    return r.collided and r.check().ok
-
-
-def shrink_counterexample(run: TrainRun, *, budget: int = 120,
-                          keep: Callable[[TrainRun], bool] = _counterexample_ok
-                          ) -> tuple[TrainRun, int]:
-    """Hypothesis-style shrinking of a counterexample's choice sequence: try simpler values for
-    each choice (0, 1, 1/2, then halving the denominator) and keep a candidate when the replayed
-    run still passes ``CPS.check`` and collides with no more events; ``budget`` replays at most.
-    Returns the smallest run found and the number of accepted steps."""
-    best = run
-    steps = 0
-    tried = 0
-
-    def key(r: TrainRun) -> tuple[int, int]:
-        return r.events, sum(c.denominator for c in r.choices)
-
-    improved = True
-    while improved and tried < budget:
-        improved = False
-        for i in range(len(best.choices)):
-            if improved:
-                break   # the sequence changed; start the pass again
-            c = best.choices[i]
-            cands = [Q(1), Q(0), Q(1, 2), Q(round(c * 8), 8), Q(round(c * 64), 64)]
-            for v in cands:
-                if v == c or not 0 <= v <= 1 or tried >= budget:
-                    continue
-                ch = list(best.choices)
-                ch[i] = v
-                tried += 1
-                try:
-                    r = simulate_run(best.params, choices=ch, visits=1)
-                except RunError:
-                    continue
-                if key(r) < key(best) and keep(r):
-                    best, steps, improved = r, steps + 1, True
-                    break
-    return best, steps
-
-
-def find_counterexample(params: TrainParams, *, budget: int = 120) -> tuple[TrainRun, int] | None:
-    """An adversarial run that passes ``CPS.check`` and collides, shrunk; ``None`` if the
-    adversary does not find one."""
-    try:
-        r = simulate_run(params, "adversarial", visits=1)
-    except RunError:
-        return None
-    if not _counterexample_ok(r):
-        return None
-    return shrink_counterexample(r, budget=budget)
-
-
 def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
-            cross_check: bool = True, shrink_budget: int = 120) -> TrainCertificate:
+            cross_check: bool = True, shrink_budget: int = 80) -> TrainCertificate:
     """Certify the train's safety for ``params`` (see the module doc for every part)."""
     ns: dict[str, int] = {}
     t0 = time.perf_counter_ns()
@@ -226,15 +183,14 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
         w = simulate_run(params, "nominal", visits=2)
         cert.witness = w
         cert.witness_ok = w.check().ok and len(set(w.sides_reached)) == 2 and w.max_pos != w.min_pos
-    except RunError:
+    except InfeasibleRun:
         cert.witness_ok = False
     ns["witness"] = time.perf_counter_ns() - t0
     if exc.collision_possible:
         t0 = time.perf_counter_ns()
-        found = find_counterexample(params, budget=shrink_budget)
+        cert.counterexample = find_counterexample(params, shrink_budget=shrink_budget, seed=seed)
         ns["counterexample"] = time.perf_counter_ns() - t0
-        if found is not None:
-            cert.counterexample, cert.shrink_steps = found
+        if cert.counterexample is not None:
             cert.verdict = "refuted"
         return cert
     assert exc.sup_pos is not None
@@ -248,12 +204,7 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
         ns["smt_cvc5"] = time.perf_counter_ns() - t0
     if campaign_runs:
         t0 = time.perf_counter_ns()
-        runs = campaign(params, "adversarial" if "adversarial" in STRATEGIES else "random",
-                        campaign_runs, seed=seed)
-        cert.campaign_runs = len(runs)
-        cert.campaign_violations = sum(1 for r in runs if r.collided or not r.train_safe
-                                       or not r.check().ok)
-        cert.campaign_max_pos = max(max(r.max_pos, -r.min_pos) for r in runs)
+        cert.campaign = adversarial_search(params, campaign_runs, seed=seed)
         ns["campaign"] = time.perf_counter_ns() - t0
     z3_ok = cert.smt_proves("z3")
     if not cert.witness_ok:

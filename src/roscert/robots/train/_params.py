@@ -6,6 +6,7 @@ strings such as ``"1/2"`` or ``"0.25"`` (read exactly), never floats.
 
 from __future__ import annotations
 
+import re
 import tomllib
 from dataclasses import asdict, dataclass, fields, replace
 from fractions import Fraction
@@ -37,9 +38,10 @@ class TrainParams:
     timing (findings item 4): ``"legacy"`` ``t_r < t_s < t_r + procTime`` (the 2015 semantics the
     train was proved against; default), ``"window"`` ``t_r < t_s < t_r + 1``
     (``onlyNeededForOldProofs``), ``"swsemantics"`` ``|t_r + procTime − t_s| ≤ timingAcc``;
-    ``motor_policy`` — ``"spacing"`` (``reactionTime < minGap`` for the motor's receives; default),
-    ``"ignore_repeats"`` (a repeated identical command does not restart the reaction window) or
-    ``"restart"`` (the motor spec literally, no spacing: unsafe, findings item 3);
+    ``motor_policy`` — ``"ignore_repeats"`` (a repeated identical command does not restart the
+    reaction window; default), ``"spacing"`` (``reactionTime < minGap`` for the motor's receives:
+    proved too, but it constrains the sensors and the network, so ``roscert.sim`` finds no
+    witness) or ``"restart"`` (the motor spec literally: unsafe, findings item 3);
     ``min_gap`` (``minGap`` of every location, seconds).
     """
 
@@ -57,7 +59,7 @@ class TrainParams:
     min_gap: Fraction = _Q(1, 100)
     safe_pos: Fraction = _Q(95)
     controller_timing: ControllerTiming = "legacy"
-    motor_policy: MotorPolicy = "spacing"
+    motor_policy: MotorPolicy = "ignore_repeats"
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -140,6 +142,9 @@ class TrainParams:
         return {k: str(v) for k, v in asdict(self).items()}
 
 
+_EXPONENT = re.compile(r"[eE][+-]?([0-9_]+)\s*$")
+
+
 def _parse_field(name: str, raw: Any) -> Any:
     if name in ("controller_timing", "motor_policy"):
         if not isinstance(raw, str):
@@ -153,6 +158,11 @@ def _parse_field(name: str, raw: Any) -> Any:
     if isinstance(raw, int):
         return Fraction(raw)
     if isinstance(raw, str):
+        exp = _EXPONENT.search(raw.strip())
+        digits = exp.group(1).replace("_", "").lstrip("0") if exp is not None else ""
+        if len(digits) > 4 or (digits and int(digits) > 1000):  # Fraction("1e99999999") hangs
+            raise InputError(f"{name} = {raw!r}: decimal exponent beyond ±1000", field=name,
+                             allowed="integer or 'p/q' string with |exponent| <= 1000")
         try:
             return Fraction(raw.strip())
         except (ValueError, ZeroDivisionError) as exc:

@@ -1,116 +1,125 @@
-"""Simulated train executions: an exact discrete-event generator, campaigns, counterexamples.
+"""Train executions from :mod:`roscert.sim` (the one simulator): runs, campaigns, the adversarial
+search and shrunk counterexamples.
 
-Every run is generated from a **choice sequence** (Hypothesis-style): each free quantity the specs
-leave open — a sensor's firing time inside its window, a delivery delay, the controller's send
-time, the motor's settle time and ramp — is ``lo + u·(hi − lo)`` for the next ``u ∈ [0, 1]`` (exact
-rationals; open ends are kept off by 1/128 of the width). A *strategy* supplies the ``u``\\ s:
+* :func:`simulate_run` — one execution of :func:`~roscert.robots.train.train_cps` with a
+  ``roscert.sim`` plant (``nominal``, ``random``, ``adversarial``), observed for ``visits`` alert-
+  zone visits (:func:`run_horizon`); the sensors send through their ``ZoneAlert`` emission;
+* :func:`campaign` — one run per seed (:func:`roscert.sim.simulate_many`);
+* :func:`adversarial_search` — :func:`roscert.sim.search_extreme` pushing ``max |posX|`` up,
+  every run ``CPS.check``-ed (the **tested** label);
+* :func:`find_counterexample` — the search pushing the clearance to the wall down; a colliding
+  run is recorded as a :class:`roscert.sim.Schedule` and minimised with :func:`roscert.sim.shrink`
+  (every candidate replayed and ``CPS.check``-ed).
 
-* ``nominal`` — ``u = 1/2`` everywhere;
-* ``random`` — ``u = k/64`` with ``k`` uniform in ``1..63`` (seeded);
-* ``adversarial`` — towards the wall: the alert chain that reverses the train at the far end of
-  every window (``u = 1``), later alerts as late as allowed, the motor settling as late as allowed
-  with the shortest ramp; with a seed, each choice jitters among the corners next to the extreme
-  (``u = 1 − k/64``, ``k < 4``); once a collision happened it turns nominal so the run can end.
-
-Replaying a stored choice sequence reproduces a run exactly; shrinking simplifies the sequence.
-Runs are generated *complete*: every message delivered and answered, the velocity settled and the
-train outside the alert zones for ``maxDelay`` at the end (``horizon``), and then checked with
-``CPS.check`` — the generator is not trusted, the check is.
+Nothing here is trusted: every run is checked against the CPS by ``CPS.check``.
 """
 
 from __future__ import annotations
 
-import heapq
-import math
-import random
-from collections.abc import Callable, Sequence
+import functools
+from collections.abc import Hashable
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import cast
+from typing import Any
 
+from roscert.agents import EnvelopePhase
 from roscert.cps import CheckReport, Execution
-from roscert.errors import InputError, SpecError
-from roscert.loe import Event, EventKind, EventRef, Trace, mk_imm_mesg
-from roscert.physics import PiecewisePolynomial, Train
+from roscert.errors import InputError
+from roscert.physics import PiecewisePolynomial
 from roscert.robots.train._params import TrainParams
-from roscert.robots.train._specs import (
-    BASEMOTOR,
-    MOTOR,
-    PSENSOR,
-    SWCONTROLLER,
-    proxsensor,
-    train_cps,
+from roscert.robots.train._specs import LEFT, PSENSOR, RIGHT, proxsensor, train_cps
+from roscert.sim import (
+    AdversarialPlant,
+    NominalPlant,
+    Objective,
+    Schedule,
+    ShrinkResult,
+    make_plant,
+    search_extreme,
+    shrink,
+    simulate,
+    simulate_many,
 )
 
 Q = Fraction
 STRATEGIES = ("nominal", "random", "adversarial")
-_EDGE = Q(1, 128)
-_MAX_EVENTS = 5000
+"""The :mod:`roscert.sim` plants a train run can use."""
+
+LATE = Objective(timing=1)
+"""The adversary's starting corner for the train: every delay, jitter and sensor send as late as
+its window allows (the velocity's bang-bang signs are left to the search)."""
 
 
-class RunError(SpecError):
-    """The generator could not continue admissibly (the choices painted it into a corner)."""
+def run_horizon(params: TrainParams, visits: int) -> Fraction:
+    """The observation horizon (seconds) of a run with ``visits`` alert-zone visits: half-way
+    between the latest end of visit ``visits`` and the earliest start of the next one, so the
+    train is cruising between the zones then, whatever the plant chose.
 
-
-@dataclass
-class _Chooser:
-    strategy: str
-    rng: random.Random
-    script: Sequence[Fraction] | None
-    used: list[Fraction] = field(default_factory=list)
-    collided: bool = False
-    seeded: bool = False
-
-    def u(self, role: str) -> Fraction:
-        if self.script is not None:
-            i = len(self.used)
-            val = self.script[i] if i < len(self.script) else Q(1, 2)
-        elif self.strategy == "nominal" or (self.strategy == "adversarial" and self.collided):
-            val = Q(1, 2)
-        elif self.strategy == "random":
-            val = Q(self.rng.randrange(1, 64), 64)
-        else:
-            # Late alerts and a late, abrupt reversal push the train towards the wall; a seeded
-            # run jitters among the corners next to the extreme one.
-            extreme = {"ramp": Q(0), "react": Q(1), "sensor": Q(1)}.get(
-                role, Q(1) if role.startswith("first") else Q(1, 2))
-            if self.seeded:
-                k = self.rng.randrange(0, 4)
-                extreme = extreme - Q(k, 64) if extreme == 1 else (
-                    extreme + Q(k, 64) if extreme == 0 else Q(self.rng.randrange(1, 4), 4))
-            val = extreme
-        self.used.append(val)
-        return val
-
-    def pick(self, lo: Fraction, hi: Fraction, lo_open: bool, hi_open: bool, role: str) -> Fraction:
-        if hi < lo or (hi == lo and (lo_open or hi_open)):
-            raise RunError(f"no admissible time for {role}: ({lo}, {hi})", field=role,
-                           allowed="a non-empty window")
-        u = self.u(role)
-        a = _EDGE if lo_open else Q(0)
-        b = 1 - _EDGE if hi_open else Q(1)
-        return lo + (a + u * (b - a)) * (hi - lo)
+    A visit lasts at most ``2·latency + reactionTime`` from zone entry (in at ``speed`` until the
+    reversal arrives, a reaction window, out again); crossing from one zone to the other takes at
+    least ``2X/speed``. Raises :class:`InputError` when ``visits`` is negative or so large that
+    the bounds overlap.
+    """
+    if visits < 0:
+        raise InputError(f"visits must be >= 0, got {visits}", field="visits", allowed=">= 0")
+    p = params
+    lat = p.safety_model().command_latency().hi
+    turn = 2 * lat + p.reaction_time
+    cross = 2 * p.threshold / p.speed
+    if p.initial_vel == 0 or visits == 0:
+        return cross   # nothing is bound to happen; observe one crossing time
+    first = (p.threshold - p.initial_pos * (1 if p.initial_vel > 0 else -1)) / p.speed
+    last_exit = first + (visits - 1) * (cross + turn) + turn
+    next_entry = first + visits * cross
+    if last_exit >= next_entry:
+        raise InputError(f"{visits} visits: visit {visits} may last until {last_exit} s, after "
+                         f"visit {visits + 1} may start ({next_entry} s)", field="visits",
+                         allowed=f"visits with visits·{turn} < {cross}")
+    return (last_exit + next_entry) / 2
 
 
 @dataclass(frozen=True)
 class TrainRun:
-    """One generated execution: ``params``, the ``execution`` (``Train`` physics + ``Trace``), the
-    observation ``horizon`` (seconds), the ``choices`` that reproduce it, and exact facts read off
-    the physics: ``max_pos``/``min_pos`` (metres, over ``[0, horizon]``), ``clearance`` (the
-    smallest distance from an end of the train to its wall; negative = collision), ``alerts``
-    (sensor sends per side) and ``sides_reached`` (the alert zones entered)."""
+    """One simulated execution and exact facts read off it: ``params``, the ``plant`` name and
+    ``seed``, the ``execution`` (``Train`` physics + ``Trace``), the sensors' ``horizon``
+    (seconds), ``end`` (the last event plus ``reactionTime``: the velocity is settled after it),
+    ``max_pos``/``min_pos`` (metres, ``posX`` over ``[0, end]``), ``clearance`` (the smallest
+    distance from an end of the train to its wall; ``<= 0`` = collision), ``alerts`` (sensor sends
+    per side) and ``sides_reached`` (alert zones whose sensor sent, in order)."""
 
     params: TrainParams
-    strategy: str
+    plant: str
     seed: int | None
     execution: Execution
     horizon: Fraction
-    choices: tuple[Fraction, ...]
+    end: Fraction
     max_pos: Fraction
     min_pos: Fraction
     clearance: Fraction
     alerts: dict[str, int]
     sides_reached: tuple[str, ...]
+
+    @staticmethod
+    def of(params: TrainParams, execution: Execution, horizon: Fraction, plant: str,
+           seed: int | None = None) -> TrainRun:
+        """Measure ``execution`` (a run of ``train_cps(params, horizon=horizon)``)."""
+        p = params
+        trace = execution.trace
+        last = max((e.time for e in trace), default=Q(0))
+        end = max(horizon, last + p.reaction_time)
+        pos: PiecewisePolynomial = execution.physics.pos_x
+        lo, hi = pos.value_range(0, end)
+        clearance = min(p.boundary - (hi + p.half_width), (lo - p.half_width) + p.boundary)
+        alerts: dict[str, int] = {}
+        first: list[tuple[Fraction, str]] = []
+        for side, name in ((LEFT, "left"), (RIGHT, "right")):
+            sends = [e for e in trace.at(proxsensor(side))
+                     if e.is_send and e.message.topic == PSENSOR]
+            alerts[name] = len(sends)
+            if sends:
+                first.append((sends[0].time, name))
+        return TrainRun(p, plant, seed, execution, horizon, end, hi, lo, clearance, alerts,
+                        tuple(n for _, n in sorted(first)))
 
     @property
     def collided(self) -> bool:
@@ -122,6 +131,11 @@ class TrainRun:
         """ROSCoq ``TrainSafe`` on this run: ``|posX| ≤ safe_pos`` throughout."""
         return max(self.max_pos, -self.min_pos) <= self.params.safe_pos
 
+    @property
+    def max_abs_pos(self) -> Fraction:
+        """``max |posX|`` over the run (metres)."""
+        return max(self.max_pos, -self.min_pos)
+
     def check(self) -> CheckReport:
         """``CPS.check`` of this run against the train CPS (a **checked** claim when ok)."""
         return train_cps(self.params, horizon=self.horizon).check(self.execution)
@@ -131,242 +145,143 @@ class TrainRun:
         return len(self.execution.trace)
 
 
-def _first_at_least(x: PiecewisePolynomial, a: Fraction, level: Fraction, sigma: int
-                    ) -> tuple[Fraction, Fraction] | None:
-    """A tight rational bracket ``[lo, hi]`` of the first ``t ≥ a`` with ``σ·x(t) ≥ level``."""
-    f = x if sigma == 1 else -x
-    if f(a) >= level:
-        return a, a
-    i = f.piece_index(a)
-    s = a
-    while i < len(f.knots):
-        end = f.piece_end(i)
-        e = end if end is not None else max(s, f.knots[-1]) + 10_000
-        lo_v, hi_v = f.value_range(s, e)
-        if hi_v >= level:
-            cs = f.coeffs[i]
-            k = f.knots[i]
-            # rising part: up to the vertex of a concave piece, else the whole piece
-            top = e
-            if len(cs) == 3 and cs[2] < 0:
-                v = k - cs[1] / (2 * cs[2])
-                if s < v < e:
-                    top = v
-            if f(top) < level:
-                top = e
-            if len(cs) <= 2:
-                slope = cs[1] if len(cs) == 2 else Q(0)
-                t = s + (level - f(s)) / slope if slope != 0 else top
-                return t, t
-            lo, hi = s, top
-            for _ in range(24):
-                mid = (lo + hi) / 2
-                if f(mid) >= level:
-                    hi = mid
-                else:
-                    lo = mid
-            # widen to a coarse dyadic grid so later event times keep small denominators
-            g = 2**20
-            lo = max(s, Q(math.floor(lo * g), g))
-            hi = Q(math.ceil(hi * g), g)
-            return lo, hi
-        if end is None:
-            return None
-        s, i = end, i + 1
-    return None
+def simulate_run(params: TrainParams, plant: str = "nominal", *, seed: int | None = None,
+                 visits: int = 2) -> TrainRun:
+    """One execution of the train CPS by :func:`roscert.sim.simulate` with the registered
+    ``plant``, observed for ``visits`` zone visits (:func:`run_horizon`). May raise
+    :class:`roscert.sim.InfeasibleRun` when the specs leave the plant's choice no room."""
+    if plant not in STRATEGIES:
+        raise InputError(f"unknown plant {plant!r}", field="plant", allowed=", ".join(STRATEGIES))
+    h = run_horizon(params, visits)
+    ex = simulate(train_cps(params, horizon=h), make_plant(plant, seed=seed), horizon=h)
+    return TrainRun.of(params, ex, h, plant, seed)
 
 
-def simulate_run(params: TrainParams, strategy: str = "nominal", *, seed: int | None = None,
-                 visits: int = 2, choices: Sequence[Fraction] | None = None) -> TrainRun:
-    """Generate one complete execution of the train CPS with ``visits`` alert-zone visits.
-
-    ``strategy`` is ``nominal``, ``random`` or ``adversarial``; ``choices`` replays a stored
-    choice sequence instead (missing entries default to 1/2). Raises :class:`RunError` if the
-    choices make the run inadmissible.
-    """
-    if strategy not in STRATEGIES:
-        raise InputError(f"unknown strategy {strategy!r}", field="plant",
-                         allowed=", ".join(STRATEGIES))
-    if visits < 0:
-        raise InputError(f"visits must be >= 0, got {visits}", field="visits", allowed=">= 0")
-    p = params
-    ch = _Chooser(strategy, random.Random(seed), choices, seeded=seed is not None)
-    X, s, D, Dn, R = p.threshold, p.speed, p.max_delay, p.net_delay, p.reaction_time
-    gap = p.min_gap
-    ctl = p.controller_delay()
-    vpts: list[tuple[Fraction, Fraction]] = [(Q(0), p.initial_vel)]
-    target = p.initial_vel          # the velocity the plan settles at
-    settle_at = Q(0)               # when the current transition completes
-    # per location: (time, kind, topic, payload, cause)
-    evs: dict[str, list[tuple[Fraction, EventKind, object, object, EventRef | None]]] = {}
-    heap: list[tuple[Fraction, int, str, object]] = []
-    counter = [0]
-    last_send: dict[bool, Fraction | None] = {False: None, True: None}
-    pending: dict[bool, tuple[int, Fraction] | None] = {False: None, True: None}
-    ctl_last, mot_last = Q(0), Q(0)
-    rlast: dict[bool, Fraction] = {False: Q(0), True: Q(0)}
-    ctl_open: list[tuple[EventRef, Fraction]] = []   # controller receives awaiting their send
-    visit_side: list[bool | None] = [None]
-    visit_no = [0]
-    alerts = {"left": 0, "right": 0}
-    reached: list[str] = []
-    last_zone = Q(0)
-
-    def pos() -> PiecewisePolynomial:
-        return PiecewisePolynomial.piecewise_linear(vpts).integral(p.initial_pos)
-
-    def push(t: Fraction, kind: str, data: object) -> int:
-        counter[0] += 1
-        heapq.heappush(heap, (t, counter[0], kind, data))
-        return counter[0]
-
-    def add(loc: str, t: Fraction, kind: EventKind, topic: object, payload: object,
-            cause: EventRef | None) -> EventRef:
-        lst = evs.setdefault(loc, [])
-        lst.append((t, kind, topic, payload, cause))
-        return EventRef(loc, len(lst) - 1)
-
-    def motor_floor() -> Fraction:
-        """The next motor receive must be later than this."""
-        return mot_last + (R if p.motor_policy == "spacing" else gap)
-
-    def schedule(side: bool, now: Fraction) -> None:
-        """Plan the sensor's next send: inside (t*, t* + maxDelay) for the first zone time t*
-        not yet covered (ProximitySensor (i)), early enough for the motor's spacing."""
-        pending[side] = None
-        sigma = 1 if side else -1
-        start = max(now, last_send[side] or Q(0))
-        br = _first_at_least(pos(), start, X, sigma)
-        if br is None:
-            return
-        first = visit_side[0] is not side
-        if first and visit_no[0] >= visits:
-            return
-        lo, hi = br
-        # feasibility: the controller answers one alert at a time, the motor's receives are spaced
-        lb = max(hi, (last_send[side] or Q(0)) + gap, gap, ctl_last + gap - Dn,
-                 motor_floor() - 2 * Dn - ctl.hi)
-        u = ch.pick(lb, lo + D, True, True, "first-sensor" if first else "sensor")
-        tok = push(u, "sensor", (side, lo, hi, first))
-        pending[side] = (tok, lo)
-
-    for side in (False, True):
-        schedule(side, Q(0))
-    while heap:
-        if sum(len(v) for v in evs.values()) > _MAX_EVENTS:
-            raise RunError("run exceeds the event budget", field="events",
-                           allowed=f"<= {_MAX_EVENTS}")
-        t, tok, kind, data = heapq.heappop(heap)
-        if kind == "sensor":
-            sdata = cast(tuple[bool, Fraction, Fraction, bool], data)
-            side, zhi, first = sdata[0], sdata[2], sdata[3]
-            pend = pending[side]
-            if pend is None or pend[0] != tok:
-                continue   # superseded by a re-plan
-            if first:
-                visit_side[0] = side
-                visit_no[0] += 1
-                reached.append("right" if side else "left")
-            last_send[side] = t
-            last_zone = max(last_zone, zhi)
-            alerts["right" if side else "left"] += 1
-            sref = add(proxsensor(side), t, EventKind.SEND, PSENSOR, side, None)
-            role = "first" if first else "later"
-            need = motor_floor()
-            r = ch.pick(max(t, ctl_last + gap, rlast[side], need - Dn - ctl.hi), t + Dn,
-                        True, True, f"{role}-net1")
-            rlast[side] = r
-            c = ch.pick(max(r + ctl.lo, r + gap, need - Dn), r + ctl.hi, True, ctl.hi_open,
-                        f"{role}-ctrl")
-            ctl_last = c
-            m = ch.pick(max(c, need), c + Dn, True, True, f"{role}-net2")
-            mot_last = m
-            push(r, "ctl_recv", (sref, side, c))
-            push(m, "motor", (-s if side else s, c))
-            schedule(side, t)
-            continue
-        if kind == "ctl_recv":
-            sref, side, c = data  # type: ignore[misc]
-            rref = add(SWCONTROLLER, t, EventKind.RECEIVE, PSENSOR, side, sref)
-            ctl_open.append((rref, c))
-            continue
-        # a motor receive: the controller's answer was sent at c
-        v_cmd, c_sent = cast(tuple[Fraction, Fraction], data)
-        rref, c0 = ctl_open.pop(0)
-        if c0 != c_sent:
-            raise RunError("controller answers out of order", field="controller",
-                           allowed="FIFO answers")
-        cref = add(SWCONTROLLER, c_sent, EventKind.SEND, MOTOR, v_cmd, rref)
-        add(BASEMOTOR, t, EventKind.RECEIVE, MOTOR, v_cmd, cref)
-        vel = PiecewisePolynomial.piecewise_linear(vpts)
-        cur = vel(t)
-        reacting = t < settle_at
-        if p.motor_policy == "restart":
-            noop = v_cmd == target and not reacting
-        else:
-            noop = v_cmd == target   # settled already, or anchored at the first of the run
-        if not noop:
-            vpts[:] = [pt for pt in vpts if pt[0] < t] + [(t, cur)]
-            qt = ch.pick(t, t + R, True, False, "react")
-            ramp = ch.pick(Q(0), qt - t, True, False, "ramp")
-            if qt - ramp > t:
-                vpts.append((qt - ramp, cur))
-            vpts.append((qt, v_cmd))
-            target, settle_at = v_cmd, qt
-            if not ch.collided:
-                lo_x, hi_x = pos().value_range(0, qt)
-                ch.collided = hi_x + p.half_width >= p.boundary or \
-                    lo_x - p.half_width <= -p.boundary
-        for side in (False, True):
-            pb = pending[side]
-            if pb is None or pb[1] >= t:
-                schedule(side, t)
-    if ctl_open:
-        raise RunError("a controller receive was never answered", field="controller",
-                       allowed="every alert answered")
-    train = Train.from_velocity(PiecewisePolynomial.piecewise_linear(vpts), p.initial_pos)
-    trace_events = []
-    last_t = Q(0)
-    for loc, lst in evs.items():
-        for i, (et, ek, topic, payload, cause) in enumerate(lst):
-            trace_events.append(Event(loc, i, et, ek, mk_imm_mesg(topic, payload),  # type: ignore[arg-type]
-                                      0 if ek is EventKind.SEND else None, cause))
-            last_t = max(last_t, et)
-    horizon = max(last_t, last_zone + D, settle_at, vpts[-1][0]) + gap
-    lo_x, hi_x = train.pos_x.value_range(0, horizon)
-    clearance = min(p.boundary - (hi_x + p.half_width), (lo_x - p.half_width) + p.boundary)
-    return TrainRun(p, strategy if choices is None else "replay", seed,
-                    Execution(train, _reindex(trace_events)), horizon, tuple(ch.used), hi_x,
-                    lo_x, clearance, alerts, tuple(reached))
-
-
-def _reindex(events: list[Event]) -> Trace:
-    """Per location, order events by time and number them 0, 1, 2, … (fixing cause links)."""
-    by_loc: dict[object, list[Event]] = {}
-    for e in events:
-        by_loc.setdefault(e.loc, []).append(e)
-    remap: dict[EventRef, EventRef] = {}
-    for loc, lst in by_loc.items():
-        lst.sort(key=lambda e: e.time)
-        for i, e in enumerate(lst):
-            remap[e.ref] = EventRef(loc, i)
-    out = []
-    for loc, lst in by_loc.items():
-        for i, e in enumerate(lst):
-            cause = None if e.cause is None else remap[e.cause]
-            out.append(Event(loc, i, e.time, e.kind, e.message, e.start_index, cause))
-    return Trace(out)
-
-
-def campaign(params: TrainParams, strategy: str, runs: int, *, seed: int = 0, visits: int = 2,
-             on_run: Callable[[TrainRun], None] | None = None) -> list[TrainRun]:
-    """``runs`` runs with ``strategy`` (seeds ``seed, seed+1, …``)."""
+def campaign(params: TrainParams, plant: str, runs: int, *, seed: int = 0, visits: int = 2
+             ) -> list[TrainRun]:
+    """``runs`` runs with ``plant`` and seeds ``seed, seed+1, …`` (:func:`roscert.sim.simulate_many`:
+    each run depends on its seed only)."""
     if runs < 1:
         raise InputError(f"runs must be >= 1, got {runs}", field="--runs", allowed="integer >= 1")
-    out = []
-    for i in range(runs):
-        r = simulate_run(params, strategy, seed=seed + i, visits=visits)
-        if on_run is not None:
-            on_run(r)
-        out.append(r)
-    return out
+    if plant not in STRATEGIES:
+        raise InputError(f"unknown plant {plant!r}", field="plant", allowed=", ".join(STRATEGIES))
+    h = run_horizon(params, visits)
+    seeds = range(seed, seed + runs)
+    exs = simulate_many(train_cps(params, horizon=h), plant, seeds, horizon=h)
+    return [TrainRun.of(params, ex, h, plant, s) for ex, s in zip(exs, seeds, strict=True)]
+
+
+@dataclass
+class SearchCampaign:
+    """An adversarial campaign (:func:`adversarial_search`): ``runs`` simulations, each checked;
+    ``violations`` of them failed ``CPS.check``, collided or broke ``TrainSafe``;
+    ``infeasible`` were skipped by the search; ``best`` is the run with the largest ``|posX|``;
+    ``strategy`` says how the runs were chosen (a **tested** claim)."""
+
+    runs: int
+    violations: int
+    infeasible: int
+    best: TrainRun
+    strategy: str
+
+
+def adversarial_search(params: TrainParams, budget: int, *, seed: int = 0, visits: int = 2
+                       ) -> SearchCampaign:
+    """:func:`roscert.sim.search_extreme` maximising ``max |posX|`` over ``budget`` simulations
+    from the late corner (:data:`LATE`), every simulated run ``CPS.check``-ed and counted."""
+    h = run_horizon(params, visits)
+    cps = train_cps(params, horizon=h)
+    bad = [0]
+
+    def value(ex: Execution) -> Fraction:
+        r = TrainRun.of(params, ex, h, "adversarial")
+        if r.collided or not r.train_safe or not cps.check(ex).ok:
+            bad[0] += 1
+        return r.max_abs_pos
+
+    res = search_extreme(cps, value, budget, seed, objective=LATE, horizon=h, check=False)
+    best = TrainRun.of(params, res.execution, h, "adversarial", res.plant_seed)
+    return SearchCampaign(res.evaluations - res.infeasible, bad[0], res.infeasible, best,
+                          f"roscert.sim.search_extreme: adversarial corners from late timing, "
+                          f"coordinate ascent on max |posX|, seed {seed}")
+
+
+@dataclass
+class _ScheduleBase:
+    """The base plant of the train's counterexample schedules: a time the schedule does not fix
+    is the nominal plant's (midpoints), so a shrunk schedule keeps only the choices that matter;
+    velocity signals are the adversary's, with the signs the search found (``changesTo``'s
+    extreme: hold the old velocity for the whole reaction time, then switch)."""
+
+    signals: AdversarialPlant
+    times: NominalPlant = field(default_factory=NominalPlant)
+    name: str = "nominal times, adversarial signals"
+
+    @property
+    def time_grid(self) -> int:
+        # the recorded adversarial times are on the adversary's grid
+        return self.signals.resolution
+
+    def choose_time(self, kind: str, key: tuple[Hashable, ...], lo: Fraction, hi: Fraction,
+                    lo_open: bool = False, hi_open: bool = False) -> Fraction:
+        return self.times.choose_time(kind, key, lo, hi, lo_open, hi_open)
+
+    def actuate(self, key: tuple[Hashable, ...], signal: str, phase: EnvelopePhase,
+                before: Fraction) -> PiecewisePolynomial:
+        return self.signals.actuate(key, signal, phase, before)
+
+
+def _schedule_base(overrides: dict[Any, int], seed: int) -> _ScheduleBase:
+    return _ScheduleBase(AdversarialPlant(Objective(overrides=overrides), seed=seed))
+
+
+@dataclass
+class Counterexample:
+    """A run that passes ``CPS.check`` and collides, shrunk: the ``run``, the minimised
+    ``schedule`` (the time choices that differ from the nominal plant's; replay it with
+    ``schedule.replay()``), the ``shrink`` statistics, and the search's ``evaluations``."""
+
+    run: TrainRun
+    schedule: Schedule
+    shrink: ShrinkResult[Any]
+    evaluations: int
+
+    @property
+    def steps(self) -> int:
+        return self.shrink.steps
+
+
+def find_counterexample(params: TrainParams, *, search_budget: int = 16,
+                        shrink_budget: int = 80, seed: int = 0) -> Counterexample | None:
+    """A checked, colliding run of the train CPS, shrunk; ``None`` if the search finds none.
+
+    :func:`roscert.sim.search_extreme` (``search_budget`` simulations from :data:`LATE`) pushes
+    the clearance down over one zone visit; a colliding best run is re-recorded as a
+    :class:`roscert.sim.Schedule` over :class:`_ScheduleBase` and minimised with
+    :func:`roscert.sim.shrink` (``shrink_budget`` replays, each one ``CPS.check``-ed).
+    """
+    h = run_horizon(params, 1)
+    cps = train_cps(params, horizon=h)
+
+    def clearance(ex: Execution) -> Fraction:
+        return TrainRun.of(params, ex, h, "adversarial").clearance
+
+    res = search_extreme(cps, clearance, search_budget, seed, objective=LATE, maximize=False,
+                         horizon=h, check=False)
+    if res.value > 0 or not cps.check(res.execution).ok:
+        return None
+    best = AdversarialPlant(Objective(LATE.signals, LATE.timing, res.overrides),
+                            seed=res.plant_seed)
+    base = functools.partial(_schedule_base, dict(res.overrides), res.plant_seed)
+    sched, _ = Schedule.of(cps, best, horizon=h, base=base)
+
+    def still_fails(ex: Execution) -> bool:
+        return clearance(ex) <= 0 and cps.check(ex).ok
+
+    try:
+        sh = shrink(sched, still_fails, budget=shrink_budget)
+    except InputError:
+        return None   # the recorded schedule does not replay the collision
+    assert sh.execution is not None
+    run = TrainRun.of(params, sh.execution, h, "schedule (shrunk)", res.plant_seed)
+    return Counterexample(run, sh.value, sh, res.evaluations)

@@ -11,9 +11,17 @@ from fractions import Fraction
 from typing import Any, cast
 
 from roscert.agents import DeviceEnvelope, PureHandler, SoftwareAgent
-from roscert.cps import CPS, CPSBuilder, DelayBounds, DeviceAgent, NetworkModel, PhysicalModel
+from roscert.cps import (
+    CPS,
+    CPSBuilder,
+    DelayBounds,
+    DeviceAgent,
+    NetworkModel,
+    PhysicalModel,
+    ZoneAlert,
+)
 from roscert.errors import SpecError
-from roscert.loe import Event, Topic, Violation
+from roscert.loe import Event, Topic, Violation, mk_imm_mesg
 from roscert.physics import PiecewisePolynomial, Train, TrainModel, VelocityActuator
 from roscert.physics import check_train_physics as _check_train_physics
 from roscert.robots.train._params import TrainParams
@@ -149,18 +157,52 @@ class SlowMotorQ:
     ``velX(tm)`` and ``v`` on ``[tm, qt]`` — ``changesTo(velX, tm, t, v, reactionTime, 0)``, decided
     by :class:`roscert.physics.VelocityActuator`.
 
-    ``policy`` (``docs/train.md``): ``"spacing"`` adds ``reactionTime < minGap`` for the motor's
-    receives (consecutive receives more than ``reactionTime`` apart); ``"ignore_repeats"`` anchors a
-    run of identical commands at its first receive; ``"restart"`` is the spec literally.
+    ``policy`` (``docs/train.md``): ``"ignore_repeats"`` anchors a run of identical commands at
+    its first receive (a repeat of the command in force does not restart the reaction window);
+    ``"spacing"`` adds ``reactionTime < minGap`` for the motor's receives (consecutive receives
+    more than ``reactionTime`` apart); ``"restart"`` is the spec literally.
+
+    For :mod:`roscert.sim`: :attr:`signals`, :meth:`phases_for` (the phase a command starts, in
+    constant time) and :meth:`starts_phase` (whether the last receive starts one).
     """
 
     reaction_time: Fraction
     initial_vel: Fraction
     policy: str
 
-    def _actuator(self) -> VelocityActuator:
+    @functools.cached_property
+    def _act(self) -> VelocityActuator:
         return VelocityActuator(MOTOR, ("velX",), lambda v: (v,), self.reaction_time,
                                 lambda v: (Fraction(0),), self.initial_vel, (self.initial_vel,))
+
+    def _actuator(self) -> VelocityActuator:
+        return self._act
+
+    @property
+    def signals(self) -> tuple[str, ...]:
+        """The actuated signal: ``("velX",)`` (m/s)."""
+        return ("velX",)
+
+    def phases_for(self, tm: Fraction, end: Fraction | None, cmd: Any,
+                   before: Sequence[Any]) -> dict[str, Any]:
+        """The ``changesTo(velX, tm, ·, cmd, reactionTime, 0)`` phase a command received at
+        ``tm`` (seconds) starts, with ``velX(tm)`` in ``before``."""
+        return self._act.phases_for(tm, end, cmd, before)
+
+    def starts_phase(self, local_events: Sequence[Event]) -> bool:
+        """Whether the last local event (a receive) (re)starts the reaction window: always,
+        except under ``ignore_repeats`` for a repeat of the previous command (``initialVel``
+        before the first). Looks at the last two receives only."""
+        if self.policy != "ignore_repeats" or not local_events:
+            return True
+        last = local_events[-1]
+        prev = self.initial_vel
+        for i in range(len(local_events) - 2, -1, -1):   # no copy of the trace
+            e = local_events[i]
+            if e.is_receive and e.message.topic == MOTOR:
+                prev = e.message.payload
+                break
+        return bool(last.message.payload != prev)
 
     def effective(self, local_events: Sequence[Event]) -> list[Event]:
         """The receives that (re)start a reaction window under the policy."""
@@ -220,8 +262,12 @@ def train_cps(p: TrainParams, *, horizon: Fraction | None = None) -> CPS:
     b = CPSBuilder().add_topic(MOTOR, PSENSOR)
     for side in (LEFT, RIGHT):
         sensor = ProximitySensor(p.alert_dist, p.max_delay, side, horizon)
+        # the generative side of ProximitySensor for roscert.sim: a send within maxDelay of
+        # every time the view is <= alertDist (greedy windows; the spec itself is the check)
+        emission = ZoneAlert(p.alert_dist, p.max_delay, mk_imm_mesg(PSENSOR, side))
         b.add_agent(proxsensor(side), DeviceAgent(
-            sensor, publishes=(PSENSOR,), view=functools.partial(sensor_view, p, side)))
+            sensor, publishes=(PSENSOR,), view=functools.partial(sensor_view, p, side),
+            emission=emission))
     b.add_agent(SWCONTROLLER, ctl, legacy=p.controller_timing != "swsemantics")
     b.add_agent(BASEMOTOR, DeviceAgent(
         SlowMotorQ(p.reaction_time, p.initial_vel, p.motor_policy), subscribes=(MOTOR,),
