@@ -9,6 +9,12 @@
    (x, y, θ, X', Y', φ) at ``mt3`` and at rest, beside the paper's box / spread at ``mt3``. The
    adversary is ``roscert.robots.icreate.adversarial_spread`` (objective-directed bang-bang) joined
    with ``roscert.sim.unicycle_campaign`` (random corners); its spread is a *tested* figure.
+3. **Campaign speed**: adversarial runs per second of ``run_campaign`` (vectorised engine, the
+   float check against the proved box included) against a naive per-run baseline — the same kind
+   of adversarial run (corner receive times, bang-bang levels, ``reacTime/1000`` ramps)
+   integrated with ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-10) piece by piece between the
+   signals' kinks — measured in this run; the speed-up, the two engines' agreement on the nominal
+   run, and the exact engine (discrete-event simulator + ``CPS.check``) for scale.
 
 Run: ``python benchmarks/icreate.py [--quick] [--n N]``.
 """
@@ -16,6 +22,7 @@ Run: ``python benchmarks/icreate.py [--quick] [--n N]``.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import statistics
 import sys
@@ -208,6 +215,120 @@ def _time(f: Callable[[], Any]) -> float:
     return time.perf_counter() - t
 
 
+class _Ramp:
+    """One velocity signal after a command received at ``T``: hold ``a`` for ``h``, ramp linearly
+    for ``tau`` to ``L``, hold (the shape ``unicycle_campaign`` realises)."""
+
+    def __init__(self, T: float, a: float, L: float, h: float, tau: float) -> None:
+        self.T, self.a, self.L, self.h, self.tau = T, a, L, h, tau
+
+    def __call__(self, t: float) -> float:
+        u = min(1.0, max(0.0, (t - self.T - self.h) / self.tau))
+        return self.a + (self.L - self.a) * u
+
+
+def _naive_run(inputs: dict[str, Any], times: list[float],
+               shape: Callable[[int, int, float], tuple[float, float, float]],
+               rtol: float = 1e-10) -> tuple[float, float, float]:
+    """One run integrated with ``solve_ivp``, piece by piece between the signals' kinks (the
+    integrator never steps over a kink). ``shape(k, j, value_before)`` gives command ``k``'s
+    signal ``j`` (0 linear, 1 angular) as ``(L, h, tau)``."""
+    from scipy.integrate import solve_ivp
+
+    t_end = inputs["t_end"]
+    cur = [0.0, 0.0]
+    ramps: list[list[_Ramp]] = [[], []]
+    for k, T in enumerate(times):
+        nxt = times[k + 1] if k + 1 < len(times) else t_end
+        for j in range(2):
+            ramps[j].append(_Ramp(T, cur[j], *shape(k, j, cur[j])))
+            cur[j] = ramps[j][-1](nxt)
+    kinks = sorted({0.0, t_end, *(r.T + d for rs in ramps for r in rs
+                                  for d in (0.0, r.h, r.h + r.tau))})
+
+    def signal(j: int, t: float) -> float:
+        active = [r for r in ramps[j] if r.T <= t]
+        return active[-1](t) if active else 0.0
+
+    def rhs(t: float, s: Any) -> list[float]:
+        v = signal(0, t)
+        return [v * math.cos(s[2]), v * math.sin(s[2]), signal(1, t)]
+
+    state = [0.0, 0.0, 0.0]
+    for a, b in zip(kinks, kinks[1:], strict=False):
+        if a < b <= t_end:
+            sol = solve_ivp(rhs, (a, b), state, rtol=rtol, atol=rtol * 1e-2)
+            state = [float(v) for v in sol.y[:, -1]]
+    return state[0], state[1], state[2]
+
+
+def _bang_bang(inputs: dict[str, Any], dirs: list[tuple[int, int]], k: int, j: int,
+               before: float) -> tuple[float, float, float]:
+    """The adversarial shape: the edge ``v ± ε`` after a ``reacTime/1000`` ramp, or held at the
+    old value for the reaction time when it is already beyond that edge."""
+    R = inputs["reac_time"]
+    L = inputs["commands"][k][j] + dirs[k][j] * inputs["eps"][k][j]
+    beyond = before > L if dirs[k][j] > 0 else before < L
+    return L, (R - R / 1000) if beyond else 0.0, R / 1000
+
+
+def campaign_table(quick: bool) -> None:
+    """Vectorised adversarial campaign vs a naive per-run solve_ivp baseline (same run)."""
+    import numpy as np
+
+    from roscert.robots.icreate import run_campaign
+    from roscert.robots.icreate._campaign import _float_inputs
+
+    target = (Q(1), Q(1))
+    cert = certify_target(target)
+    inputs = _float_inputs(cert)
+    n_fast = 20000 if quick else 100000
+    n_naive = 10 if quick else 40
+    run_campaign(cert, "adversarial", 2000, seed=1, directed=False)          # warm-up
+    fast = min((run_campaign(cert, "adversarial", n_fast, seed=s, directed=False)
+                for s in range(1 if quick else 3)), key=lambda c: c.seconds)
+    rng = np.random.default_rng(1)
+    rest = cert.final_box.coordinates()
+    up = [(1, 1)] * len(inputs["commands"])
+    _naive_run(inputs, [lo for lo, _ in inputs["times"]],
+               functools.partial(_bang_bang, inputs, up))                        # warm-up
+    t0 = time.perf_counter()
+    naive = []
+    for _ in range(n_naive):
+        times = [lo if rng.random() < 0.5 else hi for lo, hi in inputs["times"]]
+        dirs = [(1 if rng.random() < 0.5 else -1, 1 if rng.random() < 0.5 else -1)
+                for _ in inputs["commands"]]
+        naive.append(_naive_run(inputs, times, functools.partial(_bang_bang, inputs, dirs)))
+    naive_s = time.perf_counter() - t0
+    inside = all(float(rest[k].lo) - 1e-7 <= v <= float(rest[k].hi) + 1e-7
+                 for x, y, th in naive for k, v in (("x", x), ("y", y), ("theta", th)))
+    # agreement on one identical curved run: midpoint receive times, every signal at its upper
+    # edge (the drive turns at ε_ω), both engines
+    mid = [(lo + hi) / 2 for lo, hi in inputs["times"]]
+    one = unicycle_campaign(inputs["commands"], [(m, m) for m in mid], inputs["reac_time"],
+                            inputs["eps"], 1, inputs["t_end"], strategy="adversarial",
+                            directions=(1, 1))
+    ivp = _naive_run(inputs, mid, functools.partial(_bang_bang, inputs, up), 1e-12)
+    diff = max(abs(float(a[0]) - b) for a, b in zip((one.x, one.y, one.theta), ivp, strict=True))
+    exact = run_campaign(cert, "adversarial", 12 if quick else 48, engine="exact")
+    fast_rate, naive_rate = fast.runs / fast.seconds, n_naive / naive_s
+    print("Campaign speed: adversarial runs for target (1, 1), defaults (final pose at rest, "
+          "compared with the proved box)")
+    print(f"{'contender':<44} {'runs':>7} {'seconds':>9} {'runs/s':>11} {'roscert/this':>13}")
+    for name, runs, secs in (("roscert run_campaign (vectorised, numpy)", fast.runs, fast.seconds),
+                             ("naive solve_ivp per run (RK45, rtol 1e-10)", n_naive, naive_s),
+                             ("roscert exact engine (simulator + CPS.check)", exact.runs,
+                              exact.seconds)):
+        print(f"{name:<44} {runs:>7} {secs:>9.3f} {runs / secs:>11,.0f} "
+              f"{fast_rate / (runs / secs):>13.1f}")
+    print(f"speed-up over the naive baseline: {fast_rate / naive_rate:,.0f}x; target >= 10,000 "
+          f"runs/s -> {'met' if fast_rate >= 10000 else 'NOT met'} ({fast_rate:,.0f} runs/s)")
+    print(f"agreement on one curved run: max |vectorised − solve_ivp| = {diff:.1e} (x, y, θ); "
+          f"every baseline run inside the proved box (±1e-7): {'yes' if inside else 'NO'}; "
+          f"escapes: vectorised {fast.escapes}, exact {exact.escapes}")
+    print()
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     ap.add_argument("--quick", action="store_true", help="fewer calls and runs")
@@ -215,6 +336,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     handler_table(args.n or (500 if args.quick else 5000))
     certify_table(args.quick)
+    print()
+    campaign_table(args.quick)
     return 0
 
 
