@@ -100,7 +100,7 @@ def test_budget_stops_the_search_and_says_so() -> None:
                          tolerance=F(1, 10**6), budget=12, batch=4)
     assert s.status == "budget" and s.evaluations <= 12
     with pytest.raises(InputError) as exc:
-        branch_and_bound(_peak, [RegionBox(((0, 1),))] * 3, budget=2)
+        branch_and_bound(_peak, [RegionBox(((F(0), F(1)),))] * 3, budget=2)
     assert exc.value.field == "budget"
 
 
@@ -131,7 +131,7 @@ def test_boxfield_decides_one_sided_inputs() -> None:
 
 def test_receive_intervals_of_interval_delays_are_the_hull() -> None:
     args = (F(1, 1000), F(1, 100), F(0), F(1, 100))
-    delays = [F(0), QInterval(F(1), F(3, 2)), F(1), QInterval(F(10), F(11))]
+    delays: list[F | QInterval] = [F(0), QInterval(F(1), F(3, 2)), F(1), QInterval(F(10), F(11))]
     hull = receive_intervals(delays, *args)
     rng = random.Random(4)
     for _ in range(20):
