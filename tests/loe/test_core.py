@@ -23,6 +23,22 @@ def test_header_rejects_negative_and_float_delays() -> None:
         mk_delayed_mesg(TARGET, Cart2D(0, 1), 0.5)  # type: ignore[arg-type]
 
 
+def test_delayed_message_fast_path_equals_the_validated_constructor() -> None:
+    from roscert.loe import Header, Message
+
+    for d in (Fraction(0), Fraction(1571, 1000), 3):
+        m = mk_delayed_mesg(TARGET, Cart2D(0, 1), d)
+        assert m == Message(TARGET, Cart2D(0, 1), Header(Fraction(d)))
+        assert type(m.delay) is Fraction and type(m.header) is Header
+        assert hash(m) == hash(Message(TARGET, Cart2D(0, 1), Header(Fraction(d))))
+    with pytest.raises(InputError, match="header.delay must be >= 0"):
+        mk_delayed_mesg(TARGET, Cart2D(0, 1), Fraction(-1, 3))
+    with pytest.raises(InputError, match="exact rational"):
+        mk_delayed_mesg(TARGET, Cart2D(0, 1), True)
+    # payload_on compares by value when the topic is another, equal object
+    assert mk_imm_mesg(TARGET, 5).payload_on(Topic("targetpos", Cart2D)) == 5
+
+
 def test_trace_groups_and_sorts_per_location() -> None:
     m = mk_imm_mesg(TARGET, Cart2D(1, 2))
     e1 = Event("sw", 1, Fraction(3), EventKind.SEND, m, start_index=0, cause=EventRef("sw", 0))

@@ -35,7 +35,8 @@ class PureHandler:
         payload = msg.payload_on(self.inp)
         if payload is None:
             return state, []
-        return state, [mk_delayed_mesg(self.out, p, d) for d, p in self.program(payload)]
+        out = self.out
+        return state, [mk_delayed_mesg(out, p, d) for d, p in self.program(payload)]
 
 
 @dataclass(frozen=True)

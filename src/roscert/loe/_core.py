@@ -13,6 +13,8 @@ from roscert.errors import InputError
 Loc = Hashable
 """A location (agent) name; any hashable value, usually a ``str``."""
 
+_ZERO = Fraction(0)
+
 
 @dataclass(frozen=True, slots=True)
 class Topic:
@@ -55,16 +57,42 @@ class Message:
 
     def payload_on(self, topic: Topic) -> Any | None:
         """ROSCoq ``getPayload tp m``: the payload if this message is on ``topic``, else ``None``."""
-        return self.payload if self.topic == topic else None
+        t = self.topic
+        # identity first: a handler's topic is usually the very object the message was made with
+        return self.payload if t is topic or t == topic else None
+
+
+# Fast construction for values already validated (a handler's hot path builds four messages per
+# target; the dataclass __init__ and __post_init__ cost ~1 µs each). Frozen slots dataclasses
+# are written through their member descriptors, as dataclasses' own __init__ does.
+_new = object.__new__
+_set_delay = Header.__dict__["delay"].__set__
+_set_topic = Message.__dict__["topic"].__set__
+_set_payload = Message.__dict__["payload"].__set__
+_set_header = Message.__dict__["header"].__set__
+
+
+def _checked_message(topic: Topic, payload: Any, delay: Fraction) -> Message:
+    """``Message(topic, payload, Header(delay))`` for a ``Fraction`` ``delay >= 0``, already
+    checked by the caller (every public constructor still validates)."""
+    h = _new(Header)
+    _set_delay(h, delay)
+    m = _new(Message)
+    _set_topic(m, topic)
+    _set_payload(m, payload)
+    _set_header(m, h)
+    return m
 
 
 def mk_imm_mesg(topic: Topic, payload: Any) -> Message:
     """ROSCoq ``mkImmMesg``: a message with delay 0."""
-    return Message(topic, payload, Header())
+    return _checked_message(topic, payload, _ZERO)
 
 
 def mk_delayed_mesg(topic: Topic, payload: Any, delay: Fraction | int) -> Message:
     """ROSCoq ``mkDelayedMesg``: a message to be sent ``delay`` seconds late."""
+    if type(delay) is Fraction and delay.numerator >= 0:  # the common case: already exact, >= 0
+        return _checked_message(topic, payload, delay)
     return Message(topic, payload, Header(_as_fraction(delay, "delay")))
 
 

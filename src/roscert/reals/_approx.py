@@ -9,7 +9,16 @@ from typing import Any, overload
 from flint import arb, fmpq
 
 from roscert.errors import BranchUndecided, InputError
-from roscert.reals._real import Arb, Operand, Real, _target_bits, coerce, grid_approx
+from roscert.reals._real import (
+    Arb,
+    Operand,
+    Real,
+    _grid_point,
+    _limit,
+    _target_bits,
+    coerce,
+    grid_approx,
+)
 
 __all__ = [
     "approx",
@@ -149,6 +158,16 @@ def tapprox(r: Any, den: int, eps: int | Fraction) -> Any:
 
     On an arb ball (region certificates) it returns, at the current ``ctx.prec``, a ball that
     contains every possible result (:func:`tapprox_ball`)."""
+    if type(r) is Real and r._q is None and type(den) is int and den > 0:
+        # the hot path (a program's duration): _target_bits checks eps itself; the enclosure
+        # made when r was built usually suffices (grid_approx's first test, without the calls)
+        t = _target_bits(eps) + den.bit_length()
+        b = r._ball
+        if b.is_finite() and b.rad() <= _limit(t + 1):
+            num, k = _grid_point(b, t)
+        else:
+            num, k = grid_approx(r, t)
+        return Fraction(_q2z_dyadic(num * den, k), den)
     den = _check_den(den)
     e = _check_eps(eps)
     if isinstance(r, arb):

@@ -109,35 +109,17 @@ class RealField:
     def const(self, q: int | Fraction) -> Real:
         return R.coerce(q, "q")
 
-    def add(self, a: Real, b: Real) -> Real:
-        return R.add(a, b)
-
-    def sub(self, a: Real, b: Real) -> Real:
-        return R.sub(a, b)
-
-    def mul(self, a: Real, b: Real) -> Real:
-        return R.mul(a, b)
-
-    def div(self, a: Real, b: Real) -> Real:
-        return R.div(a, b)
-
-    def neg(self, a: Real) -> Real:
-        return R.neg(a)
-
-    def abs(self, a: Real) -> Real:
-        return R.rabs(a)
-
-    def sqrt(self, a: Real) -> Real:
-        return R.sqrt(a)
-
-    def sin(self, a: Real) -> Real:
-        return R.sin(a)
-
-    def cos(self, a: Real) -> Real:
-        return R.cos(a)
-
-    def atan2(self, y: Real, x: Real) -> Real:
-        return R.atan2(y, x)
+    # the operations are the module functions themselves (one call fewer on a program's hot path)
+    add = staticmethod(R.add)
+    sub = staticmethod(R.sub)
+    mul = staticmethod(R.mul)
+    div = staticmethod(R.div)
+    neg = staticmethod(R.neg)
+    abs = staticmethod(R.rabs)
+    sqrt = staticmethod(R.sqrt)
+    sin = staticmethod(R.sin)
+    cos = staticmethod(R.cos)
+    atan2 = staticmethod(R.atan2)
 
     def pi(self) -> Real:
         return R.pi

@@ -302,8 +302,10 @@ class Real:
 
 # -- node construction ------------------------------------------------------------------------
 
-def _init_exact(r: Real, q: Fraction) -> None:
-    # no ball yet: most exact values are folded into other exact values and never enclosed
+def _exact(q: Fraction) -> Real:
+    # every slot set here, in one call: the exact folds of a program on rational inputs build
+    # many leaves (most are folded into other exact values and never enclosed, so no ball yet)
+    r: Real = _new_real(Real)
     r._kind = _EXACT
     r._op = "q"
     r._fn = None
@@ -316,12 +318,10 @@ def _init_exact(r: Real, q: Fraction) -> None:
     r._order = None
     r._mark = 0
     r._depth = 0
-
-
-def _exact(q: Fraction) -> Real:
-    r: Real = object.__new__(Real)
-    _init_exact(r, q)
     return r
+
+
+_new_real: Final = object.__new__
 
 
 def _leaf_ball(n: Real) -> Arb:
@@ -447,29 +447,30 @@ _INT_LEAF_RANGE: Final = 1 << 12  # at most 8193 shared leaves
 
 def coerce(value: object, field: str = "value") -> Real:
     """``value`` as a :class:`Real` (int/Fraction/fmpq exactly); floats and others rejected."""
-    tv = type(value)  # exact type tests first: the hot path, a few ns each
+    tv = type(value)  # exact type tests first: the hot path, a few ns each (no cast() calls)
     if tv is Real:
-        return cast(Real, value)
+        return value  # type: ignore[return-value]
     if tv is Fraction:
-        fv = cast(Fraction, value)
-        if fv.denominator == 1:  # an integer: the shared leaf (its ball is made once)
-            r = _INT_LEAVES.get(fv.numerator)
-            if r is not None:
-                return r
-        return _exact(fv)
+        if value.denominator == 1:  # type: ignore[attr-defined]  # an integer: the shared leaf
+            return _int_leaf(value.numerator)  # type: ignore[attr-defined]
+        return _exact(value)  # type: ignore[arg-type]
     if tv is int:
-        v = cast(int, value)
-        r = _INT_LEAVES.get(v)
-        if r is None:
-            r = _exact(Fraction(v))
-            if -_INT_LEAF_RANGE <= v <= _INT_LEAF_RANGE:
-                _INT_LEAVES[v] = r
-        return r
+        return _int_leaf(value)  # type: ignore[arg-type]
     if isinstance(value, Real):
         return value
     q = _to_fraction(value, field)
     assert q is not None
     return _exact(q)
+
+
+def _int_leaf(n: int) -> Real:
+    """The exact integer ``n``: the shared leaf when ``|n| ≤ 2^12`` (its ball is made once)."""
+    r = _INT_LEAVES.get(n)
+    if r is None:
+        r = _exact(_coprime(n, 1))
+        if -_INT_LEAF_RANGE <= n <= _INT_LEAF_RANGE:
+            _INT_LEAVES[n] = r
+    return r
 
 
 # -- evaluation engine ------------------------------------------------------------------------
@@ -875,14 +876,29 @@ def _qdiv(qa: Fraction, qb: Fraction) -> Fraction:
 
 def add(a: Operand, b: Operand) -> Real:
     """``a + b``."""
-    qa, qb = _q_of(a, "a"), _q_of(b, "b")
+    # _q_of and _int_pair inlined (the hot path of exact folds: x·x + y·y on a rational target)
+    qa: Fraction | None
+    qb: Fraction | None
+    if type(a) is Real:
+        qa = a._q
+    elif type(a) is Fraction:
+        qa = a
+    else:
+        qa = _q_of(a, "a")
+    if type(b) is Real:
+        qb = b._q
+    elif type(b) is Fraction:
+        qb = b
+    else:
+        qb = _q_of(b, "b")
     if qa is not None:
         if qb is not None:
-            ij = _int_pair(qa, qb)
-            return _exact(qa + qb if ij is None else _coprime(ij[0] + ij[1], 1))
-        if qa == 0:
+            if qa.denominator == 1 and qb.denominator == 1:
+                return _int_leaf(qa.numerator + qb.numerator)
+            return _exact(qa + qb)
+        if qa.numerator == 0:
             return coerce(b, "b")
-    elif qb == 0:
+    elif qb is not None and qb.numerator == 0:
         return coerce(a, "a")
     return _binary("+", _add, coerce(a, "a"), coerce(b, "b"))
 
@@ -900,14 +916,29 @@ def sub(a: Operand, b: Operand) -> Real:
 
 def mul(a: Operand, b: Operand) -> Real:
     """``a · b``."""
-    qa, qb = _q_of(a, "a"), _q_of(b, "b")
+    # as in add
+    qa: Fraction | None
+    qb: Fraction | None
+    if type(a) is Real:
+        qa = a._q
+    elif type(a) is Fraction:
+        qa = a
+    else:
+        qa = _q_of(a, "a")
+    if type(b) is Real:
+        qb = b._q
+    elif type(b) is Fraction:
+        qb = b
+    else:
+        qb = _q_of(b, "b")
     if qa is not None:
         if qb is not None:
-            ij = _int_pair(qa, qb)
-            return _exact(qa * qb if ij is None else _coprime(ij[0] * ij[1], 1))
-        if qa == 1:
+            if qa.denominator == 1 and qb.denominator == 1:
+                return _int_leaf(qa.numerator * qb.numerator)
+            return _exact(qa * qb)
+        if qa.numerator == 1 and qa.denominator == 1:
             return coerce(b, "b")
-    elif qb == 1:
+    elif qb is not None and qb.numerator == 1 and qb.denominator == 1:
         return coerce(a, "a")
     return _binary("*", _mul, coerce(a, "a"), coerce(b, "b"))
 
@@ -1083,7 +1114,8 @@ def log(a: Operand) -> Real:
 def _odd(op: str, fn: Callable[[Arb], Arb], a: Operand) -> Real:
     """An odd function ``f`` with ``f(0) = 0`` exactly."""
     x = coerce(a, op)
-    if x._q == 0:
+    q = x._q
+    if q is not None and q.numerator == 0:  # not q == 0: Fraction.__eq__ dispatches slowly
         return x
     return _unary(op, fn, x)
 

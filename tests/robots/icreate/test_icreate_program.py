@@ -10,7 +10,7 @@ from flint import arb, ctx, fmpq
 from roscert.errors import BranchUndecided, InputError
 from roscert.geometry import Cart2D, Polar2D
 from roscert.loe import mk_imm_mesg
-from roscert.reals import BallField
+from roscert.reals import BallField, Real, atan2, rabs, sqrt, tapprox
 from roscert.robots.icreate import (
     DEFAULT_PARAMS,
     TARGETPOS,
@@ -95,3 +95,27 @@ def test_program_on_balls_splits_at_the_sign_branch() -> None:
     field = BallField(64)
     with pytest.raises(BranchUndecided):
         robot_pure_program(Cart2D(arb("1 +/- 0.1"), arb("0 +/- 0.1")), SHIM, field)
+
+
+@pytest.mark.parametrize("params", [
+    SHIM,
+    ICreateParams(rotspeed=Q(1, 3), linspeed=Q(2, 7), del_res=1000, del_eps=Q(1, 10000)),
+    ICreateParams(rotspeed=Q(3, 4), linspeed=Q(1, 8), del_res=997, del_eps=Q(1, 2**20)),
+])
+def test_program_is_the_literal_definition_for_every_params(params: ICreateParams) -> None:
+    """The constants cached per parameter set give ``tapprox(|polarTheta t|/rotspeed)`` and
+    ``tapprox(|t|/linspeed)`` (spec §2.4), also for an equal but distinct parameter object."""
+    twin = params.replace()
+    assert twin == params and twin is not params
+    for tx, ty in [(Q(1), Q(1)), (Q(-3, 7), Q(2, 9)), (Q(5), Q(-1, 3)), (Q(0), Q(-2)),
+                   (Q(-2), Q(0))]:
+        t = Cart2D(tx, ty)
+        d1 = tapprox(rabs(atan2(Real(ty), Real(tx))) / params.rotspeed, params.del_res,
+                     params.del_eps)
+        d3 = tapprox(sqrt(Real(tx * tx + ty * ty)) / params.linspeed, params.del_res,
+                     params.del_eps)
+        w = -params.rotspeed if ty < 0 else params.rotspeed
+        expected = [(Q(0), Polar2D(Q(0), w)), (d1, Polar2D(Q(0), Q(0))),
+                    (params.delay, Polar2D(params.linspeed, Q(0))), (d3, Polar2D(Q(0), Q(0)))]
+        assert robot_pure_program(t, params) == expected
+        assert robot_pure_program(t, twin) == expected

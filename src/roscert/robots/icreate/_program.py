@@ -18,7 +18,7 @@ from roscert.agents import PureHandler, SoftwareAgent
 from roscert.errors import InputError
 from roscert.geometry import Cart2D, Polar2D, polar_theta, polar_theta_sign
 from roscert.loe import Message, Topic, mk_delayed_mesg
-from roscert.reals import REALS, Field, Real
+from roscert.reals import REALS, Field, tapprox
 from roscert.robots.icreate._params import ICreateParams
 
 Q = Fraction
@@ -52,47 +52,67 @@ def robot_pure_program(target: Cart2D[Any], params: ICreateParams, field: Field[
     variant of §2.6 passes ``|q|``). The target ``(0, 0)`` is allowed here (the program turns by
     π/2 and drives 0, as in Coq); certificates need ``nztp``.
     """
-    p = params
-    d = p.delay if delay is None else delay
-    f = field
-    sign = polar_theta_sign(target, f)
-    theta = polar_theta(target, f)
-    rot = f.mul(theta, f.const(Fraction(sign) / p.rotspeed))
-    n2 = f.add(f.mul(target.x, target.x), f.mul(target.y, target.y))
-    trans = f.sqrt(f.mul(n2, f.const(1 / (p.linspeed * p.linspeed))))
-    d1 = f.tapprox(rot, p.del_res, p.del_eps)
-    d3 = f.tapprox(trans, p.del_res, p.del_eps)
+    return _program(target, _constants(params), field, params.delay if delay is None else delay)
+
+
+def _program(target: Cart2D[Any], k: _Constants, f: Field[Any], d: Any) -> list[Command]:
+    """:func:`robot_pure_program` with the parameters' constants ``k`` (the rationals
+    ``polarθSign/rotspeed`` and ``1/linspeed²``, the commands) computed once."""
+    if polar_theta_sign(target, f) < 0:
+        rot_factor, turn = k.rot_factor_neg, k.turn_neg
+    else:
+        rot_factor, turn = k.rot_factor_pos, k.turn_pos
+    x, y = target.x, target.y
+    rot = f.mul(polar_theta(target, f), f.const(rot_factor))
+    trans = f.sqrt(f.mul(f.add(f.mul(x, x), f.mul(y, y)), f.const(k.inv_linspeed_sq)))
     if f is REALS:
-        d1, d3 = _exact(d1), _exact(d3)
-    turn, stop, drive = _commands(p, sign)
-    return [(_ZERO, turn), (d1, stop), (d, drive), (d3, stop)]
+        # the rational simpleApproximate returns (ROSCoq's ℚ delays), without a Real around it
+        d1 = tapprox(rot, k.del_res, k.del_eps)
+        d3 = tapprox(trans, k.del_res, k.del_eps)
+    else:
+        d1 = f.tapprox(rot, k.del_res, k.del_eps)
+        d3 = f.tapprox(trans, k.del_res, k.del_eps)
+    stop = k.stop
+    return [(_ZERO, turn), (d1, stop), (d, k.drive), (d3, stop)]
 
 
 _ZERO = Fraction(0)
 
 
-def _commands(p: ICreateParams, sign: int) -> tuple[Polar2D[Fraction], Polar2D[Fraction],
-                                                     Polar2D[Fraction]]:
-    """The three distinct velocity commands (turn, stop, drive); immutable, so shared."""
-    key = (p.rotspeed, p.linspeed, sign)
-    cmds = _COMMANDS.get(key)
-    if cmds is None:
-        cmds = (Polar2D(_ZERO, p.rotspeed * sign), Polar2D(_ZERO, _ZERO),
-                Polar2D(p.linspeed, _ZERO))
-        if len(_COMMANDS) < 64:
-            _COMMANDS[key] = cmds
-    return cmds
+class _Constants:
+    """What :func:`robot_pure_program` needs of one :class:`ICreateParams`, computed once
+    (:func:`_constants`): the exact factors ``±1/rotspeed`` and ``1/linspeed²``, and the
+    immutable (hence shared) velocity commands turn (±), stop and drive."""
+
+    __slots__ = ("del_res", "del_eps", "rot_factor_pos", "rot_factor_neg", "inv_linspeed_sq",
+                 "turn_pos", "turn_neg", "stop", "drive")
+
+    def __init__(self, p: ICreateParams) -> None:
+        self.del_res = p.del_res
+        self.del_eps = p.del_eps  # one object, passed on every call: its precision is cached
+        self.rot_factor_pos = 1 / p.rotspeed
+        self.rot_factor_neg = -1 / p.rotspeed
+        self.inv_linspeed_sq = 1 / (p.linspeed * p.linspeed)
+        self.turn_pos = Polar2D(_ZERO, p.rotspeed)
+        self.turn_neg = Polar2D(_ZERO, -p.rotspeed)
+        self.stop = Polar2D(_ZERO, _ZERO)
+        self.drive = Polar2D(p.linspeed, _ZERO)
 
 
-_COMMANDS: dict[tuple[Fraction, Fraction, int], tuple[Polar2D[Fraction], Polar2D[Fraction],
-                                                      Polar2D[Fraction]]] = {}
+def _constants(p: ICreateParams) -> _Constants:
+    """The constants of ``p``, cached by identity (hashing a parameter set's Fractions would cost
+    more than the lookup saves; the entry keeps ``p`` alive, so its id is not reused)."""
+    entry = _CONSTANTS.get(id(p))
+    if entry is not None and entry[0] is p:
+        return entry[1]
+    k = _Constants(p)
+    if len(_CONSTANTS) >= 64:
+        _CONSTANTS.clear()
+    _CONSTANTS[id(p)] = (p, k)
+    return k
 
 
-def _exact(x: Real) -> Fraction:
-    v = Real(x).exact_value
-    if v is None:   # tapprox always yields a rational; keep the failure loud if it did not
-        raise InputError("tapprox did not return an exact rational", field="tapprox")
-    return v
+_CONSTANTS: dict[int, tuple[ICreateParams, _Constants]] = {}
 
 
 def _target_payload(payload: Any) -> Cart2D[Fraction]:
