@@ -197,7 +197,9 @@ def experiment_markdown(results: Mapping[str, Sequence[ExperimentRow]]) -> str:
         c0 = rows[0].certificate
         out.append(f"### Parameter set: {name}")
         out.append("")
-        out.append(f"`params_sha256` {c0.params_sha256}; program sha256 {c0.program_sha256}.")
+        # the parameters' hash, not the program's: the program's source changes with every
+        # edit of roscert/robots/icreate/_program.py, the claims below only with its behaviour
+        out.append(f"`params_sha256` {c0.params_sha256}.")
         out.append("")
         out.append("| target | measured (x, y) | nominal run at rest (x, y) [checked] | "
                    "adversarial spread at rest x; y [tested] | proved box at rest x; y "
