@@ -37,8 +37,15 @@ def register(sub: Any) -> None:
                    help="also run a simulated robot (/cmd_vel in, /odom out)")
     p.add_argument("--plant", default="nominal", help="simulated robot's plant (nominal, random)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random plant")
-    p.add_argument("--record", metavar="FILE", help="bag: *.bag, *.mcap, or a rosbag2 directory")
-    p.add_argument("--trace", metavar="FILE", help="write the roscert trace as JSON Lines")
+    p.add_argument("--params", metavar="FILE.toml",
+                   help="the example's parameters (TOML, as `roscert params icreate` prints "
+                        "them); run with the certificate's parameters to check-trace the run")
+    p.add_argument("--record", metavar="FILE",
+                   help="bag: *.bag, *.mcap, or a rosbag2 directory (with the trace on "
+                        "/roscert/trace, so `roscert check-trace FILE` can read it)")
+    p.add_argument("--trace", metavar="FILE",
+                   help="write the roscert trace as JSON Lines, and the odometry beside it "
+                        "(FILE.odom.jsonl)")
     p.add_argument("--duration", type=float, default=0.0,
                    help="stop after this many seconds (0: run until Ctrl-C)")
     p.add_argument("--rate", default="10", help="driver keep-alive rate, Hz (rational)")
@@ -56,7 +63,7 @@ def _q(text: str, name: str) -> Fraction:
                          allowed="e.g. 10, 21/20, 1.05") from exc
 
 
-def _icreate() -> Any:
+def _icreate(params_file: str | None) -> Any:
     """The iCreate example's live pieces from :mod:`roscert.robots.icreate`'s public API."""
     import roscert.robots.icreate as ic
 
@@ -64,7 +71,7 @@ def _icreate() -> Any:
     if factory is None:
         raise InputError("roscert.robots.icreate does not provide ros_example() yet",
                          field="example", allowed="an example exposing ros_example() -> RosExample")
-    return factory()
+    return factory(ic.load_params(params_file) if params_file else None)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -73,7 +80,7 @@ def _run(args: argparse.Namespace) -> int:
     from roscert.ros._bag import RecordingTransport
     from roscert.sim import make_plant
 
-    ex = _icreate()
+    ex = _icreate(args.params)
     box = None
     if args.odom_box:
         parts = args.odom_box.split(",")
@@ -113,10 +120,16 @@ def _run(args: argparse.Namespace) -> int:
     trace = loop.trace()
     if args.trace:
         from roscert.loe import write_jsonl
+        from roscert.ros import odometry_path, write_odometry_jsonl
 
         write_jsonl(trace, args.trace)
+        if loop.odometry:
+            write_odometry_jsonl(loop.odometry, odometry_path(args.trace))
     if args.record:
-        n = transport.write(args.record)
+        from roscert.ros import trace_bag_messages, wall_epoch_ns, write_bag
+
+        n = write_bag(args.record, [*transport.messages,
+                                    *trace_bag_messages(trace, wall_epoch_ns(loop.clock))])
         print(f"roscert: {n} messages recorded to {args.record}")
     v = loop.verdict()
     print(f"roscert: {len(trace)} events; monitor: "

@@ -1,40 +1,135 @@
-"""``roscert trace check FILE``: check a recorded JSON Lines trace against the corrected event
-axioms (spec §1.4), streaming, and print one line per violation."""
+"""``roscert check-trace FILE [--cert CERT.json]``: check a recorded run.
+
+``FILE`` is a roscert JSON Lines trace (``roscert run --trace FILE``, its odometry beside it in
+``FILE.odom.jsonl`` or given with ``--odometry``), a trace written from a simulation, or a bag
+recorded with ``roscert run --record`` (``.bag``, ``.mcap`` or a rosbag2 directory; converted to
+the same trace, odometry from ``/odom``).
+
+* With ``--cert``: check the run against the certificate — its assumptions (program hash,
+  handler outputs, send timing, delivery delays, the robot spec on odometry), the event axioms and
+  its property (the pose at rest inside the proved ``final_box``). Prints one line per check and
+  **checked**, or names what failed (which assumption, which events, by how much).
+* Without ``--cert``: the event axioms only, with ``--min-gap Q``, streaming for a JSON Lines
+  file (``--horizon`` bounds memory).
+
+Exit 0 checked (or all axioms hold), 1 failed, 2 bad input. ``roscert trace check`` is the same
+command under its older name.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 from typing import Any
 
 
-def register(subparsers: Any) -> None:
-    p = subparsers.add_parser("trace", help="work with recorded traces (JSON Lines)")
-    sub = p.add_subparsers(dest="trace_command", metavar="ACTION", parser_class=type(p))
-    c = sub.add_parser("check", help="check the event axioms of a trace file (streaming)")
-    c.add_argument("file", help="trace file written by roscert (JSON Lines)")
-    c.add_argument("--min-gap", required=True, metavar="Q",
-                   help="minGap in seconds, an exact rational such as 1/100")
+def _add_arguments(c: argparse.ArgumentParser) -> None:
+    c.add_argument("file", help="trace (.jsonl) or bag (.bag, .mcap, rosbag2 directory)")
+    c.add_argument("--cert", metavar="CERT.json",
+                   help="certificate to check the run against (roscert certify … --json)")
+    c.add_argument("--min-gap", metavar="Q", default=None,
+                   help="without --cert: minGap in seconds, an exact rational such as 1/100 "
+                        "(with --cert the certificate's minGap is used)")
     c.add_argument("--horizon", metavar="Q", default=None,
-                   help="longest cause link in seconds; bounds memory (default: keep all)")
+                   help="without --cert: longest cause link in seconds; bounds memory "
+                        "(default: keep all)")
+    c.add_argument("--odometry", metavar="FILE",
+                   help="odometry of a .jsonl trace (default: FILE.odom.jsonl beside it)")
+    c.add_argument("--odom-tolerance", metavar="Q", default="0",
+                   help="absolute odometry tolerance in each quantity's unit (m, rad, m/s, "
+                        "rad/s), an exact rational (default 0)")
+    c.add_argument("--time-tolerance", metavar="Q", default="1/100",
+                   help="how far an odometry sample's time may be from the instant it "
+                        "describes, seconds (default 1/100)")
+    c.add_argument("--json", action="store_true", help="print the result as JSON")
     c.add_argument("--max-report", type=int, default=50, metavar="N",
-                   help="print at most N violations (default 50)")
+                   help="print at most N findings per check (default 50)")
     c.set_defaults(func=_check)
+
+
+def register(subparsers: Any) -> None:
+    c = subparsers.add_parser("check-trace", help="check a recorded run (trace or bag) against "
+                                                  "a certificate, or its event axioms",
+                              description=__doc__,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    _add_arguments(c)
+    p = subparsers.add_parser("trace", help="work with recorded traces (alias: trace check = "
+                                            "check-trace)")
+    sub = p.add_subparsers(dest="trace_command", metavar="ACTION", parser_class=type(p))
+    _add_arguments(sub.add_parser("check", help="the same as `roscert check-trace`",
+                                  description=__doc__,
+                                  formatter_class=argparse.RawDescriptionHelpFormatter))
     p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
 def _check(args: argparse.Namespace) -> int:
     from roscert.errors import InputError
-    from roscert.loe import check_event_axioms_stream, decode_rational, iter_jsonl
 
-    min_gap = decode_rational(args.min_gap, "--min-gap")
-    horizon = None if args.horizon is None else decode_rational(args.horizon, "--horizon")
     if args.max_report < 0:
         raise InputError("--max-report must be >= 0", field="--max-report", allowed="N >= 0")
-    try:
-        vs = check_event_axioms_stream(iter_jsonl(args.file), min_gap, horizon=horizon)
-    except FileNotFoundError:
+    if args.cert is None:
+        return _axioms_only(args)
+    for opt in ("min_gap", "horizon"):
+        if getattr(args, opt) is not None:
+            name = "--" + opt.replace("_", "-")
+            raise InputError(f"{name} is taken from the certificate", field=name,
+                             allowed="only without --cert")
+    from roscert.loe import decode_rational
+    from roscert.robots.icreate import check_icreate_run, load_certificate
+    from roscert.ros import read_run
+
+    cert = load_certificate(args.cert)
+    run = read_run(args.file, odometry=args.odometry)
+    if not run.odometry:
+        raise InputError(f"{args.file}: the run has no odometry, so its property cannot be "
+                         "checked", field="--odometry",
+                         allowed="a trace with FILE.odom.jsonl beside it (roscert run --trace), "
+                                 "--odometry FILE, or a bag with /odom")
+    res = check_icreate_run(cert, run.trace, run.odometry,
+                            odom_tolerance=decode_rational(args.odom_tolerance, "--odom-tolerance"),
+                            time_tolerance=decode_rational(args.time_tolerance, "--time-tolerance"),
+                            source=run.source)
+    if args.json:
+        json.dump(res.to_json(), sys.stdout, indent=2, ensure_ascii=False)
+        sys.stdout.write("\n")
+    else:
+        print(res.text(args.max_report))
+    return 0 if res.label == "checked" else 1
+
+
+def _axioms_only(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from roscert.errors import InputError
+    from roscert.loe import (
+        check_event_axioms_stream,
+        decode_rational,
+        iter_jsonl,
+        iter_trace_by_time,
+    )
+
+    if args.min_gap is None:
+        raise InputError("give --cert CERT.json, or --min-gap Q for the event axioms alone",
+                         field="--min-gap", allowed="an exact rational such as 1/100 (seconds)")
+    min_gap = decode_rational(args.min_gap, "--min-gap")
+    horizon = None if args.horizon is None else decode_rational(args.horizon, "--horizon")
+    p = Path(args.file)
+    if not p.exists():
         raise InputError(f"no such file: {args.file}", field="file",
-                         allowed="an existing trace file") from None
+                         allowed="an existing trace file or bag")
+    if p.is_dir() or p.name.endswith((".bag", ".mcap")):
+        from roscert.ros import read_run
+
+        events: Any = iter_trace_by_time(read_run(p).trace)
+    else:
+        events = iter_jsonl(p)
+    vs = check_event_axioms_stream(events, min_gap, horizon=horizon)
+    if args.json:
+        json.dump({"axioms_hold": not vs, "min_gap": args.min_gap,
+                   "violations": [str(v) for v in vs]}, sys.stdout, indent=2, ensure_ascii=False)
+        sys.stdout.write("\n")
+        return 1 if vs else 0
     for v in vs[: args.max_report]:
         print(v)
     if len(vs) > args.max_report:

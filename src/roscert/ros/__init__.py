@@ -1,8 +1,20 @@
 """Run roscert software agents on ROS: the ROS 1 back end (rospy, real ``roscore``), the ROS 2 wire
 (Cyclone DDS), message conversions, delay scheduling, the Twist keep-alive driver adapter, a live
-simulated robot, bag recording and the runtime monitor. See ``docs/ros-mapping.md``."""
+simulated robot, bag recording, recorded runs as traces (:func:`read_run`: a JSON Lines trace
+and its odometry, or a bag) and the runtime monitor. See ``docs/ros-mapping.md``."""
 
 from roscert.ros._bag import BagMessage, RecordingTransport, bag_format, read_bag, write_bag
+from roscert.ros._bag_trace import (
+    TRACE_TOPIC,
+    RecordedRun,
+    bag_run,
+    odometry_path,
+    read_odometry_jsonl,
+    read_run,
+    trace_bag_messages,
+    wall_epoch_ns,
+    write_odometry_jsonl,
+)
 from roscert.ros._convert import (
     Codec,
     OdomSample,
@@ -33,6 +45,15 @@ from roscert.ros._runner import (
 from roscert.ros._simrobot import SimRobot
 
 __all__ = [
+    "TRACE_TOPIC",
+    "RecordedRun",
+    "bag_run",
+    "odometry_path",
+    "read_odometry_jsonl",
+    "read_run",
+    "trace_bag_messages",
+    "wall_epoch_ns",
+    "write_odometry_jsonl",
     "BagMessage",
     "Breach",
     "Clock",

@@ -17,10 +17,27 @@
   lower bound on the distance between two robots, :class:`Separation`).
 * CPS → kernel inputs: :func:`cps_schedules` (exact handler outputs and receive-time intervals
   through a whole CPS, one :class:`UnicycleSchedule` per actuator).
+* Checking one concrete run (the **checked** label, not a proof): :func:`check_cps_run` →
+  :class:`CheckResult` per assumption (``handlerOutput``, ``timingAcc``, ``SwSemantics``,
+  ``accDelDelay``, ``EOReliableDelivery``, ``eventAxioms``) with :class:`Finding` s naming the
+  events and the excess, gathered in a :class:`RunCheck`; :func:`q_decimal` prints rationals.
 * Certificate formatting: :func:`q_str` (``"p/q"``), :func:`interval_json` (outward decimals).
 """
 
 from roscert.verify._boxfield import BoxField
+from roscert.verify._check_run import (
+    CheckResult,
+    Finding,
+    RunCheck,
+    check_cps_run,
+    check_delivery_delays,
+    check_delivery_structure,
+    check_handler_outputs,
+    check_run_axioms,
+    check_send_timing,
+    check_sw_structure,
+    q_decimal,
+)
 from roscert.verify._cps_reach import Delivery, MessageFlow, cps_message_flow, cps_schedules
 from roscert.verify._format import interval_json, q_str
 from roscert.verify._kernel._proved import Claim, Proved, Witness
@@ -45,6 +62,17 @@ from roscert.verify._kernel._tube import changes_to_envelope
 from roscert.verify._region import Mapper, Outcome, RegionBox, Search, branch_and_bound
 
 __all__ = [
+    "CheckResult",
+    "Finding",
+    "RunCheck",
+    "check_cps_run",
+    "check_delivery_delays",
+    "check_delivery_structure",
+    "check_handler_outputs",
+    "check_run_axioms",
+    "check_send_timing",
+    "check_sw_structure",
+    "q_decimal",
     "BoxField",
     "Mapper",
     "Outcome",

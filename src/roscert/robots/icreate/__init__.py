@@ -20,6 +20,9 @@ roscert's public API.
 * The paper's experiment (spec §5): :func:`paper_experiment` → :class:`ExperimentRow`,
   :func:`experiment_results`, :func:`experiment_markdown`, :func:`write_experiments_doc`,
   :func:`generated_block` (``docs/experiments.md``).
+* Checking a recorded run against a certificate (``roscert check-trace``, label **checked**):
+  :func:`check_icreate_run`, :func:`load_certificate`, :func:`params_from_json`,
+  :func:`sim_odometry` (odometry samples of a simulated run).
 * Parameter files (TOML): :func:`load_params`, :func:`params_from_toml`, :func:`params_toml`.
 """
 
@@ -44,6 +47,12 @@ from roscert.robots.icreate._certify import (
     params_sha256,
     program_sha256,
     sim_witness,
+)
+from roscert.robots.icreate._check_run import (
+    check_icreate_run,
+    load_certificate,
+    params_from_json,
+    sim_odometry,
 )
 from roscert.robots.icreate._experiment import (
     MEASURED,
@@ -116,6 +125,7 @@ __all__ = [
     "WitnessProvider",
     "adversarial_spread",
     "certify_target",
+    "check_icreate_run",
     "controller",
     "controller_handler",
     "default_motor_prec",
@@ -130,10 +140,12 @@ __all__ = [
     "hw_agent",
     "hw_device",
     "icreate_cps",
+    "load_certificate",
     "load_params",
     "network_model",
     "paper_bounds",
     "paper_experiment",
+    "params_from_json",
     "params_from_toml",
     "params_json",
     "params_sha256",
@@ -143,6 +155,7 @@ __all__ = [
     "ros_example",
     "run_campaign",
     "schedule_for",
+    "sim_odometry",
     "sim_witness",
     "write_certificate_report",
     "write_experiments_doc",
