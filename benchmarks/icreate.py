@@ -329,6 +329,47 @@ def campaign_table(quick: bool) -> None:
     print()
 
 
+def region_table(quick: bool) -> None:
+    """Region certificate for ``[-5, 5]²`` minus ``|t| < 0.1`` in-process and on 2 Dask workers,
+    against the peer "certify a grid of single targets" (certify_target without witness: not a
+    proof for the region, only for its grid points), measured in the same run."""
+    from roscert.robots.icreate._region import certify_region
+
+    lo, hi = (Q(-1), Q(1)) if quick else (Q(-5), Q(5))
+    print(f"Region certificate [{lo}, {hi}]², min radius 0.1 (proved bound on |rest - target|)")
+    runs = {}
+    for name, kw in (("in-process", {}), ("2 Dask workers", {"workers": 2})):
+        t = time.perf_counter()
+        c = certify_region(lo, hi, lo, hi, DEFAULT_PARAMS, min_radius=Q(1, 10), **kw)
+        runs[name] = (time.perf_counter() - t, c)
+    n = 5 if quick else 11
+    pts = [(lo + (hi - lo) * Q(i, n - 1), lo + (hi - lo) * Q(j, n - 1))
+           for i in range(n) for j in range(n)]
+    pts = [p for p in pts if p[0] ** 2 + p[1] ** 2 >= Q(1, 100)]
+    t = time.perf_counter()
+    point_max = 0.0
+    for p in pts:
+        fb = certify_target(p, witness=None).final_box
+        dx = max(abs(float(fb.x.lo - p[0])), abs(float(fb.x.hi - p[0])))
+        dy = max(abs(float(fb.y.lo - p[1])), abs(float(fb.y.hi - p[1])))
+        point_max = max(point_max, math.hypot(dx, dy))
+    grid_s = time.perf_counter() - t
+    print(f"{'run':<16} {'label':<8} {'seconds':>8} {'bound m':>9} {'ref m':>9} {'boxes':>6} "
+          f"{'excluded':>8} {'evals':>6}")
+    for name, (sec, c) in runs.items():
+        ref = c.reference[1] if c.reference else Q(0)
+        print(f"{name:<16} {c.label:<8} {sec:>8.2f} {float(c.distance or 0):>9.4f} "
+              f"{float(ref):>9.4f} {len(c.proofs):>6} {len(c.excluded):>8} {c.evaluations:>6}")
+    (s1, c1), (s2, c2) = runs["in-process"], runs["2 Dask workers"]
+    print(f"peer: {len(pts)} single-target certificates (grid points only, world-box corner "
+          f"distance {point_max:.4f} m) in {grid_s:.2f} s; region/peer time ratio "
+          f"{s2 / grid_s:.2f} (2 workers), {s1 / grid_s:.2f} (in-process)")
+    print(f"same worst bound with and without Dask: {c1.distance == c2.distance}; "
+          f"<= 60 s on 2 workers: {'met' if s2 <= 60 else 'NOT met'} ({s2:.1f} s); "
+          f"region bound - reference = {float((c1.distance or 0) - ref):.4f} m "
+          f"(tolerance {float(c1.tolerance)} m)")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     ap.add_argument("--quick", action="store_true", help="fewer calls and runs")
@@ -338,6 +379,8 @@ def main(argv: list[str] | None = None) -> int:
     certify_table(args.quick)
     print()
     campaign_table(args.quick)
+    print()
+    region_table(args.quick)
     return 0
 
 

@@ -99,6 +99,15 @@ def add_certify_arguments(p: argparse.ArgumentParser) -> None:
     # what to certify: one target (a region of targets joins this group)
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--target", metavar="X,Y", help=f"the target: {_ALLOWED}")
+    what.add_argument("--region", metavar="XMIN,XMAX,YMIN,YMAX",
+                      help="every target of this rectangle (metres, each in [-5, 5]): one proved "
+                           "bound on |rest - target| by branch-and-bound over sub-boxes")
+    p.add_argument("--min-radius", metavar="R", default="1/10",
+                   help="with --region: exclude targets closer than R m to the start (nztp; "
+                        "default 1/10); boxes touching that disc are reported")
+    from roscert.distributed import add_cluster_arguments
+
+    add_cluster_arguments(p)
     _add_common(p)
     p.add_argument("--report", metavar="DIR", help="also write the certificate's HTML page "
                    "(DIR/index.html, DIR/certificate.json)")
@@ -148,10 +157,54 @@ def commands_table(cert: Any) -> str:
     return "\n".join(lines)
 
 
+def _parse_region(text: str, min_radius: str) -> tuple[list[Fraction], Fraction]:
+    """``XMIN,XMAX,YMIN,YMAX`` → four exact rationals (each checked like a --target coordinate)
+    and the exact ``--min-radius``."""
+    parts = text.split(",")
+    if len(parts) != 4:
+        raise InputError(f"--region {text!r} must be four numbers XMIN,XMAX,YMIN,YMAX",
+                         field="--region", allowed="four numbers in [-5, 5] (metres)")
+    # each pair is a valid --target unless both are 0, which a region may have: check with 1
+    bounds = []
+    for v in parts:
+        bounds.append(parse_target(f"{v},1")[0])
+    try:
+        r = Fraction(min_radius.strip())
+    except (ValueError, ZeroDivisionError):
+        raise InputError(f"--min-radius {min_radius!r} is not a number", field="--min-radius",
+                         allowed="a rational > 0 (metres)") from None
+    return bounds, r
+
+
+def _run_region(args: argparse.Namespace, params: Any) -> int:
+    from roscert.distributed import cluster_target
+    from roscert.robots.icreate._region import certify_region
+
+    bounds, radius = _parse_region(args.region, args.min_radius)
+    xmin, xmax, ymin, ymax = bounds
+    cert = certify_region(xmin, xmax, ymin, ymax, params, min_radius=radius,
+                          **cluster_target(args))
+    if args.json:
+        _dump(cert.to_json())
+    else:
+        d = cert.distance
+        print(f"iCreate go to every target of [{bounds[0]}, {bounds[1]}] x [{bounds[2]}, "
+              f"{bounds[3]}] with |t| >= {radius}: {cert.label} in {cert.seconds:.2f} s")
+        if d is not None:
+            print(f"|rest - target| <= {float(d):.6f} m (exact {d}); refinement {cert.status}, "
+                  f"{len(cert.proofs)} proved boxes, {len(cert.excluded)} excluded (within "
+                  f"{float(cert.excluded_radius()):.6f} m), {cert.evaluations} evaluations")
+        for box, reason in cert.failures[:10]:
+            print(f"not proved: {box.bounds}: {reason}")
+    return 0 if cert.label == "proved" else 1
+
+
 def run_certify(args: argparse.Namespace) -> int:
     from roscert.robots.icreate import certify_target, write_certificate_report
 
     params = params_from_args(args)
+    if args.region is not None:
+        return _run_region(args, params)
     target = parse_target(args.target)
     cert = certify_target(target, params)
     page = write_certificate_report(args.report, cert) if args.report else None
