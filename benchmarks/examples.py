@@ -10,9 +10,7 @@ import statistics
 import time
 
 from roscert.robots.train import TrainParams, campaign, certify
-from roscert.verify._smt import decide
-from roscert.verify._train_invariant import TrainAutomaton
-from roscert.verify._train_reach import worst_case_excursion
+from roscert.verify import TrainAutomaton, decide, worst_case_excursion
 
 
 def _best(f, n: int = 3) -> float:

@@ -3,7 +3,7 @@
 import pytest
 
 from roscert.errors import InputError, VerificationError
-from roscert.verify._smt import ALLOWED_SOLVERS, SmtAnswer, SmtQuery, decide, decide_all
+from roscert.verify import ALLOWED_SOLVERS, SmtAnswer, SmtQuery, decide, decide_all
 
 TRUE_CLAIM = SmtQuery("x2<=x", "QF_NRA", "(declare-const x Real)(assert (>= x 0.0))"
                       "(assert (<= x 1.0))(assert (> (* x x) x))")

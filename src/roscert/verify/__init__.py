@@ -17,6 +17,13 @@
   lower bound on the distance between two robots, :class:`Separation`).
 * CPS → kernel inputs: :func:`cps_schedules` (exact handler outputs and receive-time intervals
   through a whole CPS, one :class:`UnicycleSchedule` per actuator).
+* SMT (kernel): :class:`SmtQuery` (SMT-LIB 2.6 text whose ``unsat`` is the claim), :func:`decide`
+  / :func:`decide_all` (allow-listed :data:`ALLOWED_SOLVERS`, answers :class:`SmtAnswer` tagged
+  with solver and version), :func:`prove_invariant` (the SMT rule: every obligation ``unsat`` →
+  ``Proved[InvariantBound]``, :class:`SmtOutcome`).
+* The train (spec §3): :class:`TrainSafetyModel` (with :class:`Delay` per stage,
+  :data:`MotorPolicy`), :func:`worst_case_excursion` → :class:`Excursion` (exact supremum of
+  ``|posX|``), :class:`TrainAutomaton` (the inductive invariant's obligations).
 * Checking one concrete run (the **checked** label, not a proof): :func:`check_cps_run` →
   :class:`CheckResult` per assumption (``handlerOutput``, ``timingAcc``, ``SwSemantics``,
   ``accDelDelay``, ``EOReliableDelivery``, ``eventAxioms``) with :class:`Finding` s naming the
@@ -48,6 +55,16 @@ from roscert.verify._kernel._reach import (
     VelocityCommand,
     prove_reach,
 )
+from roscert.verify._kernel._smt import (
+    ALLOWED_SOLVERS,
+    SmtAnswer,
+    SmtQuery,
+    SolverName,
+    decide,
+    decide_all,
+    solver_version,
+)
+from roscert.verify._kernel._smt_rule import InvariantBound, SmtOutcome, prove_invariant
 from roscert.verify._kernel._sweep import (
     Placement,
     Separation,
@@ -60,8 +77,34 @@ from roscert.verify._kernel._target import TargetError, prove_target_error
 from roscert.verify._kernel._timing import receive_intervals
 from roscert.verify._kernel._tube import changes_to_envelope
 from roscert.verify._region import Mapper, Outcome, RegionBox, Search, branch_and_bound
+from roscert.verify._train_invariant import TrainAutomaton
+from roscert.verify._train_reach import (
+    MOTOR_POLICIES,
+    Delay,
+    Excursion,
+    MotorPolicy,
+    TrainSafetyModel,
+    worst_case_excursion,
+)
 
 __all__ = [
+    "ALLOWED_SOLVERS",
+    "MOTOR_POLICIES",
+    "Delay",
+    "Excursion",
+    "InvariantBound",
+    "MotorPolicy",
+    "SmtAnswer",
+    "SmtOutcome",
+    "SmtQuery",
+    "SolverName",
+    "TrainAutomaton",
+    "TrainSafetyModel",
+    "decide",
+    "decide_all",
+    "prove_invariant",
+    "solver_version",
+    "worst_case_excursion",
     "CheckResult",
     "Finding",
     "RunCheck",

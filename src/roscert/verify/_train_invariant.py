@@ -29,7 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fractions import Fraction
 
-from roscert.verify._smt import SmtQuery
+from roscert.verify._kernel._smt import SmtQuery
 from roscert.verify._train_reach import Delay, TrainSafetyModel
 
 STAGES = ("SENSE", "NET1", "CTRL", "NET2")

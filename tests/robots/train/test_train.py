@@ -18,9 +18,7 @@ from roscert.robots.train import (
     simulate_run,
     write_counterexample_pictures,
 )
-from roscert.verify._smt import decide
-from roscert.verify._train_invariant import TrainAutomaton
-from roscert.verify._train_reach import worst_case_excursion
+from roscert.verify import TrainAutomaton, decide, worst_case_excursion
 
 P = TrainParams()
 
@@ -65,7 +63,13 @@ def test_certificate_proved_with_witness_and_campaign():
     assert set(c.witness.sides_reached) == {"left", "right"}
     assert c.campaign is not None and c.campaign.runs == 5 and c.campaign.violations == 0
     assert Q(86) < c.campaign.best.max_abs_pos < Q(173, 2)
+    # the label comes from the kernel: a Proved bound with the witness attached
+    assert c.proof is not None and c.proof.label == "proved" and c.proof.witness is not None
+    assert c.proof.claim.bound == Q(173, 2) and not c.proof.claim.attained
+    assert dict(c.proof.claim.properties) == {"TrainSafe": Q(95)}
+    assert len(c.proof.claim.solver_tags()) == 2   # z3 and cvc5 both refuted every obligation
     j = c.to_json()
+    assert j["reachability"]["label"] == j["invariant"]["label"] == "proved"
     assert j["reachability"]["min_clearance_to_wall"] == "23/2"
     assert j["invariant"]["z3_all_unsat"] and j["invariant"]["cvc5_all_unsat"]
     json.dumps(j)
@@ -74,6 +78,8 @@ def test_certificate_proved_with_witness_and_campaign():
 def test_vacuous_when_the_train_never_moves():
     c = certify(P.with_(initial_vel=Q(0)), campaign_runs=0)
     assert c.verdict == "vacuous" and c.witness is not None and c.witness.events == 0
+    assert c.proof is not None and c.proof.label == "vacuous" and c.proof.witness is None
+    assert c.to_json()["witness"]["violations"]["exercises"]
 
 
 def test_spacing_is_proved_but_roscert_sim_finds_no_witness():

@@ -8,7 +8,6 @@ from roscert.robots.train._certify import (
 )
 from roscert.robots.train._params import (
     CONTROLLER_TIMINGS,
-    MOTOR_POLICIES,
     TrainParams,
     load_params,
     params_from_mapping,
@@ -40,13 +39,14 @@ from roscert.robots.train._specs import (
     sensor_view,
     train_cps,
 )
+from roscert.verify import MOTOR_POLICIES
 
 __all__ = [
     "BASEMOTOR",
     "CONTROLLER_TIMINGS",
     "LEFT",
-    "MOTOR",
     "MOTOR_POLICIES",
+    "MOTOR",
     "PSENSOR",
     "RIGHT",
     "STRATEGIES",

@@ -1,15 +1,18 @@
-"""The train certificate: **proved** (reachability + SMT invariant), **checked** (a witness run),
-**tested** (an adversarial campaign), or **refuted** (a shrunk counterexample), or **vacuous**.
+"""The train certificate (design §3): **proved** (a kernel proof with a witness), **checked** (the
+witness run), **tested** (an adversarial search), **refuted** (a shrunk counterexample), or
+**vacuous** (a proof but no witness).
 
-* proved (a): :func:`roscert.verify._train_reach.worst_case_excursion` — exact rational supremum
-  of ``|posX|`` over all behaviours the specs allow; the clearance to the walls follows.
-* proved (b): the inductive invariant of :class:`roscert.verify._train_invariant.TrainAutomaton`,
-  every obligation ``unsat`` by z3 (and cross-checked by cvc5 where it answers).
-* checked: a nominal run that passes ``CPS.check``, in which the train moves and reaches both
-  alert zones (without it the certificate says ``vacuous``, findings "lesson").
-* tested: ``campaign_runs`` adversarial runs, each ``CPS.check``-ed; the largest excursion seen.
-* refuted: when the reachable set touches a wall, a concrete run (exact rational event times)
-  that passes ``CPS.check`` and collides, shrunk to the fewest events and simplest choices.
+* proved: the kernel's SMT rule (:func:`roscert.verify.prove_invariant`) over the obligations of
+  :class:`roscert.verify.TrainAutomaton` for the exact bound of
+  :func:`roscert.verify.worst_case_excursion` (the supremum of ``|posX|`` over all behaviours the
+  specs allow) — every obligation ``unsat`` by z3, cross-checked by cvc5; the result is a
+  :class:`roscert.verify.Proved` ``InvariantBound`` (``|posX| < sup``, and ``TrainSafe``).
+* checked: a nominal :mod:`roscert.sim` run that passes ``CPS.check`` and in which the train
+  moves and reaches both alert zones, attached to the proof as its :class:`~roscert.verify.Witness`
+  (without one the proof's label is ``vacuous``, findings "lesson").
+* tested: ``campaign_runs`` simulations of :func:`roscert.sim.search_extreme`, each checked.
+* refuted: when the exact reachable set touches a wall, a run that passes ``CPS.check`` and
+  collides, shrunk by :func:`roscert.sim.shrink`.
 """
 
 from __future__ import annotations
@@ -30,9 +33,16 @@ from roscert.robots.train._runs import (
     simulate_run,
 )
 from roscert.sim import InfeasibleRun
-from roscert.verify._smt import SmtAnswer, decide
-from roscert.verify._train_invariant import TrainAutomaton
-from roscert.verify._train_reach import Excursion, worst_case_excursion
+from roscert.verify import (
+    Excursion,
+    InvariantBound,
+    Proved,
+    SmtAnswer,
+    TrainAutomaton,
+    Witness,
+    prove_invariant,
+    worst_case_excursion,
+)
 
 Verdict = Literal["proved", "refuted", "vacuous", "unknown"]
 Q = Fraction
@@ -40,24 +50,40 @@ Q = Fraction
 
 @dataclass
 class TrainCertificate:
-    """What :func:`certify` established, with the label of every claim (design §3)."""
+    """What :func:`certify` established, with the label of every claim (design §3).
+
+    ``verdict`` — ``proved`` (the kernel's :class:`~roscert.verify.Proved` bound with a passing
+    witness, and ``TrainSafe`` implied), ``vacuous`` (a proof but no witness), ``refuted`` (a
+    checked counterexample), ``unknown`` (neither); ``excursion`` — the exact reachability
+    computation; ``proof`` — the kernel's result (``None`` if the SMT rule refused);
+    ``answers`` — every solver answer (tagged); ``witness`` — the witness run;
+    ``campaign``/``counterexample`` — the tested / refuting runs; ``seconds`` — phase →
+    nanoseconds."""
 
     params: TrainParams
     verdict: Verdict
     excursion: Excursion
-    smt: list[SmtAnswer] = field(default_factory=list)
+    proof: Proved[InvariantBound] | None = None
+    answers: tuple[SmtAnswer, ...] = ()
     witness: TrainRun | None = None
-    witness_ok: bool = False
     campaign: SearchCampaign | None = None
     counterexample: Counterexample | None = None
-    seconds: dict[str, int] = field(default_factory=dict)   # phase → nanoseconds
+    seconds: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def witness_ok(self) -> bool:
+        """Whether a passing witness is attached to the proof (or, without a proof, whether the
+        witness run passed its checks)."""
+        if self.proof is not None:
+            return self.proof.label == "proved"
+        return self.witness is not None and _witness(self.witness).ok
 
     def solver_tags(self) -> list[str]:
-        return sorted({a.tag for a in self.smt})
+        return sorted({a.tag for a in self.answers})
 
     def smt_proves(self, solver: str) -> bool | None:
         """All obligations ``unsat`` by ``solver`` (``None`` if it was not asked)."""
-        ans = [a for a in self.smt if a.solver == solver]
+        ans = [a for a in self.answers if a.solver == solver]
         return None if not ans else all(a.proves for a in ans)
 
     def to_json(self) -> dict[str, Any]:
@@ -75,7 +101,7 @@ class TrainCertificate:
                 "network": f"0 < delta < {self.params.net_delay}",
             },
             "reachability": {
-                "label": "proved" if e.sup_pos is not None else "refuted",
+                "label": self._label(),
                 "command_latency": e.latency.render(),
                 "stages": {d.name: d.render() for d in e.stages},
                 "sup_abs_pos": None if e.sup_pos is None else str(e.sup_pos),
@@ -85,17 +111,22 @@ class TrainCertificate:
                 "TrainSafe": None if e.sup_pos is None else e.sup_pos <= self.params.safe_pos,
             },
             "invariant": {
-                "obligations": len({a.query for a in self.smt}),
+                "label": self._label(),
+                "method": None if self.proof is None else self.proof.method,
+                "obligations": len({a.query for a in self.answers}),
                 "z3_all_unsat": self.smt_proves("z3"),
                 "cvc5_all_unsat": self.smt_proves("cvc5"),
                 "solvers": self.solver_tags(),
-                "not_unsat": sorted({f"{a.solver}:{a.query}:{a.status}" for a in self.smt
+                "not_unsat": sorted({f"{a.solver}:{a.query}:{a.status}" for a in self.answers
                                      if not a.proves}),
+                "sha256": {a.query: a.sha256 for a in self.answers},
             },
             "seconds": {k: f"{v / 1e9:.4f}" for k, v in self.seconds.items()},
         }
         if self.witness is not None:
-            out["witness"] = {"label": "checked" if self.witness_ok else "failed",
+            w = _witness(self.witness)
+            out["witness"] = {"label": "checked" if w.ok else "failed", "source": w.source,
+                              "violations": {k: list(v) for k, v in w.checks.items() if v},
                               **_run_json(self.witness)}
         c = self.campaign
         if c is not None:
@@ -112,27 +143,35 @@ class TrainCertificate:
                 **_run_json(cx.run, events=True)}
         return out
 
+    def _label(self) -> str:
+        """The label of the bound: the kernel proof's (``proved``/``vacuous``), ``refuted`` with a
+        counterexample, else ``not proved``."""
+        if self.proof is not None:
+            return self.proof.label
+        return "refuted" if self.counterexample is not None else "not proved"
+
     def summary(self) -> str:
         """Plain-text lines for the terminal."""
         e = self.excursion
         p = self.params
         lines = [f"train: {self.verdict.upper()}  (controller timing {p.controller_timing} "
                  f"{p.controller_delay().render()}, motor policy {p.motor_policy})"]
+        lab = self._label()
         if e.sup_pos is not None:
             rel = "<" if not e.attained else "<="
-            lines.append(f"  proved   sup |posX| = {e.sup_pos} ({float(e.sup_pos):.4f} m, "
+            lines.append(f"  {lab:8} sup |posX| = {e.sup_pos} ({float(e.sup_pos):.4f} m, "
                          f"{'attained' if e.attained else 'not attained'}); train end to wall "
                          f"{'>' if not e.attained else '>='} {e.clearance} m")
             if e.sup_pos <= p.safe_pos:
-                lines.append(f"  proved   TrainSafe |posX| {rel} {e.sup_pos} <= {p.safe_pos}")
+                lines.append(f"  {lab:8} TrainSafe |posX| {rel} {e.sup_pos} <= {p.safe_pos}")
             else:
                 lines.append(f"  TrainSafe |posX| <= {p.safe_pos} is not implied (sup "
                              f"{e.sup_pos})")
         else:
             lines.append("  reachability: the excursion is unbounded under these specs")
-        if self.smt:
+        if self.answers:
             z, c = self.smt_proves("z3"), self.smt_proves("cvc5")
-            n = len({a.query for a in self.smt})
+            n = len({a.query for a in self.answers})
             lines.append(f"  invariant: {n} obligations; z3 {'all unsat' if z else 'NOT all unsat'}"
                          f"; cvc5 {'all unsat' if c else 'not all unsat' if c is False else '-'}"
                          f"  [{', '.join(self.solver_tags())}]")
@@ -168,6 +207,20 @@ def _run_json(r: TrainRun, events: bool = False) -> dict[str, Any]:
     return d
 
 
+def _witness(run: TrainRun) -> Witness:
+    """The kernel :class:`~roscert.verify.Witness` of a run: its ``CPS.check`` plus "exercises"
+    (the train moves and both alert sensors sent); poses are ``(posX, 0, 0)`` at its extremes."""
+    rep = run.check()
+    checks = {name: tuple(str(v) for v in vs) for name, vs in rep.violations.items()}
+    checks["exercises"] = () if set(run.sides_reached) == {"left", "right"} and \
+        run.max_pos != run.min_pos else (
+        f"the train reached the alert zones {list(run.sides_reached)}, not both",)
+    zero = Fraction(0)
+    return Witness(f"roscert.sim {run.plant} plant, checked by CPS.check", checks,
+                   {"max posX": (run.max_pos, zero, zero), "min posX": (run.min_pos, zero, zero)},
+                   run.execution)
+
+
 def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
             cross_check: bool = True, shrink_budget: int = 80) -> TrainCertificate:
     """Certify the train's safety for ``params`` (see the module doc for every part)."""
@@ -180,11 +233,9 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
     # checked: a witness that the specs admit a moving, alerting train
     t0 = time.perf_counter_ns()
     try:
-        w = simulate_run(params, "nominal", visits=2)
-        cert.witness = w
-        cert.witness_ok = w.check().ok and len(set(w.sides_reached)) == 2 and w.max_pos != w.min_pos
+        cert.witness = simulate_run(params, "nominal", visits=2)
     except InfeasibleRun:
-        cert.witness_ok = False
+        cert.witness = None
     ns["witness"] = time.perf_counter_ns() - t0
     if exc.collision_possible:
         t0 = time.perf_counter_ns()
@@ -194,23 +245,29 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
             cert.verdict = "refuted"
         return cert
     assert exc.sup_pos is not None
+    # proved: the kernel's SMT rule on the invariant for the exact bound; TrainSafe (|posX| <=
+    # safe_pos) is part of the claim only when the bound implies it (findings item 5)
     t0 = time.perf_counter_ns()
-    obligations = TrainAutomaton(model, exc.sup_pos).obligations()
-    cert.smt = [decide(q, "z3") for q in obligations]
-    ns["smt_z3"] = time.perf_counter_ns() - t0
-    if cross_check:
-        t0 = time.perf_counter_ns()
-        cert.smt += [decide(q, "cvc5") for q in obligations]
-        ns["smt_cvc5"] = time.perf_counter_ns() - t0
+    safe = exc.sup_pos <= params.safe_pos
+    obligations = [q for q in TrainAutomaton(model, exc.sup_pos).obligations()
+                   if safe or not q.name.startswith("TrainSafe:")]
+    outcome = prove_invariant("posX", exc.sup_pos, exc.attained, obligations,
+                              {"TrainSafe": params.safe_pos} if safe else {},
+                              cross_check=("cvc5",) if cross_check else ())
+    cert.answers = outcome.answers
+    cert.proof = outcome.proof
+    ns["smt"] = time.perf_counter_ns() - t0
+    if cert.proof is not None and cert.witness is not None:
+        w = _witness(cert.witness)
+        if w.ok:
+            cert.proof = cert.proof.with_witness(w)
     if campaign_runs:
         t0 = time.perf_counter_ns()
         cert.campaign = adversarial_search(params, campaign_runs, seed=seed)
         ns["campaign"] = time.perf_counter_ns() - t0
-    z3_ok = cert.smt_proves("z3")
-    if not cert.witness_ok:
-        cert.verdict = "vacuous"
-    elif z3_ok and exc.sup_pos <= params.safe_pos:
-        cert.verdict = "proved"
+    if cert.proof is not None:
+        label = cert.proof.label
+        cert.verdict = "vacuous" if label == "vacuous" else ("proved" if safe else "unknown")
     return cert
 
 

@@ -14,11 +14,10 @@ from pathlib import Path
 from typing import Any, Literal
 
 from roscert.errors import InputError
-from roscert.verify._train_reach import Delay, MotorPolicy, TrainSafetyModel
+from roscert.verify import MOTOR_POLICIES, Delay, MotorPolicy, TrainSafetyModel
 
 ControllerTiming = Literal["legacy", "window", "swsemantics"]
 CONTROLLER_TIMINGS: tuple[ControllerTiming, ...] = ("legacy", "window", "swsemantics")
-MOTOR_POLICIES: tuple[MotorPolicy, ...] = ("spacing", "ignore_repeats", "restart")
 
 _Q = Fraction
 

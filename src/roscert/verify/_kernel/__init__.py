@@ -4,5 +4,7 @@ Only the modules of this package can create a :class:`~roscert.verify.Proved` re
 small: ``_proved.py`` (the token, ``Proved``, ``Witness``), ``_balls.py`` (ball conversions, sin/cos
 ranges), ``_timing.py`` (receive-time intervals from ``SwSemantics`` and ``accDelDelay``),
 ``_tube.py`` (``changesTo`` envelopes of a command sequence), ``_reach.py`` (unicycle
-reachability), ``_target.py`` (the error relative to a box of targets).
+reachability), ``_target.py`` (the error relative to a box of targets), ``_smt.py`` (the
+allow-listed SMT deciders), ``_smt_rule.py`` (every obligation ``unsat`` → a proved invariant
+bound).
 """

@@ -1,25 +1,31 @@
-"""Allow-listed SMT deciders (z3, cvc5) behind one interface (design §6, the KeYmaera X idea).
+"""KERNEL — the allow-listed SMT deciders (z3, cvc5) behind one interface (design §6, the
+KeYmaera X idea: external deciders are allow-listed and their results tagged).
 
 An obligation is an :class:`SmtQuery`: an SMT-LIB 2.6 script (declarations and assertions, no
 ``check-sat``) whose **unsatisfiability** is the claim, e.g. "the negated inductive step of an
 invariant has no model". The script text is the common exchange format, so the very same text is
 given to both solvers and can be stored in a certificate and re-run by a reader.
 
-Only solvers in :data:`ALLOWED_SOLVERS` can be asked. An answer is an :class:`SmtAnswer` tagged
-with the solver's name and version (read from the solver library at run time). It can only be
-made here (a private token is checked at construction), so code elsewhere cannot forge an
-``unsat``. The caller decides what an answer means; this module states the rule:
-
-* ``unsat`` proves the claim (it is the only answer that does);
-* ``sat`` refutes it and comes with the solver's model (values printed in SMT-LIB syntax);
-* ``unknown`` (timeout, incompleteness — cvc5 answers ``unknown`` for satisfiable transcendental
-  queries, see ``notes/platform.md``) is evidence of nothing.
-
-No floats: elapsed time is kept in integer nanoseconds.
+Review notes
+------------
+* Only solvers in :data:`ALLOWED_SOLVERS` can be asked. An :class:`SmtAnswer` is tagged with the
+  solver's name and version (read from the solver library at run time) and the exact script it
+  answered (``query_text``); it can only be made by :func:`decide` (the private ``_TOKEN`` is
+  checked at construction, and no module outside the kernel may import it), so code elsewhere
+  cannot forge an ``unsat``.
+* ``unsat`` proves the claim (the only answer that does); ``sat`` refutes it and comes with the
+  solver's model (values in SMT-LIB syntax); ``unknown`` (timeout, incompleteness — cvc5
+  answers ``unknown`` for satisfiable transcendental queries, ``notes/platform.md``) is evidence
+  of nothing.
+* The trusted surface is the parse path (z3 ``from_string``, cvc5 ``InputParser``) and the
+  status mapping below. A proof is made from answers only by the rule in ``_smt_rule.py``.
+* No floats: elapsed time is kept in integer nanoseconds.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -53,13 +59,19 @@ class SmtQuery:
         """The complete SMT-LIB script (with ``set-logic`` and ``check-sat``) a reader can re-run."""
         return f"(set-logic {self.logic})\n{self.script}\n(check-sat)\n"
 
+    def sha256(self) -> str:
+        """sha256 (hex) of :meth:`full_text`: what an answer and a certificate refer to."""
+        return hashlib.sha256(self.full_text().encode("utf-8")).hexdigest()
+
 
 @dataclass(frozen=True, slots=True)
 class SmtAnswer:
     """A solver's answer to an :class:`SmtQuery`, tagged with ``solver`` and ``version``.
 
-    ``model`` holds the satisfying assignment for ``sat`` (name → SMT-LIB value text),
-    ``reason`` the solver's explanation for ``unknown``; ``nanoseconds`` is the wall time.
+    ``query`` is the obligation's name and ``sha256`` the hash of the exact script answered
+    (:meth:`SmtQuery.full_text`); ``model`` holds the satisfying assignment for ``sat`` (name →
+    SMT-LIB value text), ``reason`` the solver's explanation for ``unknown``; ``nanoseconds`` is
+    the wall time.
     """
 
     query: str
@@ -69,11 +81,12 @@ class SmtAnswer:
     nanoseconds: int
     model: tuple[tuple[str, str], ...] = ()
     reason: str = ""
+    sha256: str = ""
     _token: object = None
 
     def __post_init__(self) -> None:
         if self._token is not _TOKEN:
-            raise VerificationError("an SmtAnswer can only be produced by roscert.verify._smt.decide",
+            raise VerificationError("an SmtAnswer can only be produced by roscert.verify.decide",
                                     field="SmtAnswer", allowed="answers from decide()")
 
     @property
@@ -87,6 +100,7 @@ class SmtAnswer:
         return f"{self.solver} {self.version}"
 
 
+@functools.cache
 def solver_version(solver: SolverName) -> str:
     """The version string of an allow-listed solver, as its library reports it."""
     if solver == "z3":
@@ -117,7 +131,7 @@ def decide(query: SmtQuery, solver: SolverName = "z3", *, timeout_ms: int = 10_0
     else:
         status, model, reason = _run_cvc5(query, timeout_ms)
     return SmtAnswer(query.name, solver, solver_version(solver), status,
-                     time.perf_counter_ns() - start, model, reason, _TOKEN)
+                     time.perf_counter_ns() - start, model, reason, query.sha256(), _TOKEN)
 
 
 def decide_all(query: SmtQuery, solvers: Sequence[SolverName] = ALLOWED_SOLVERS, *,
