@@ -67,42 +67,45 @@ def float_program(x: float, y: float, p: Any = DEFAULT_PARAMS) -> list[tuple[flo
 
 
 class RawFlintProgram:
-    """robotPureProgam directly on arb at one fixed precision that suffices here (64 bits; the
-    radius of ``r·delRes`` is checked against ``delEps``, so the ball's midpoint is a valid
-    ``approximate``), constants converted once: the speed limit for this program on arb."""
+    """robotPureProgam directly on arb at one fixed precision that suffices here (flint's default
+    53 bits, so no precision switch; the radius of ``r·delRes`` is checked against ``delEps``, so
+    the ball's midpoint is a valid ``approximate``), rounded half down in integers
+    (``Q2Zapprox``); constants and the four commands made once: the speed limit for this
+    program on arb."""
 
-    def __init__(self, p: Any = DEFAULT_PARAMS, prec: int = 64) -> None:
-        self.p, self.prec = p, prec
+    def __init__(self, p: Any = DEFAULT_PARAMS, prec: int = 53) -> None:
+        self.p, self.prec, self.den = p, prec, p.del_res
         with ctx.workprec(prec):
             self.k_rot = arb(p.del_res) / arb(fmpq(p.rotspeed.numerator, p.rotspeed.denominator))
             self.k_trans = arb(p.del_res) / arb(fmpq(p.linspeed.numerator,
                                                      p.linspeed.denominator))
             self.eps = arb(fmpq(p.del_eps.numerator, p.del_eps.denominator))
-            self.half = arb(1) / 2
+            self.half_pi = arb.pi() / 2
+        zero = Q(0)
+        self.zero, self.stop, self.drive = zero, (zero, zero), (p.linspeed, zero)
+        self.turn = {1: (zero, p.rotspeed), -1: (zero, -p.rotspeed)}
 
     def _round(self, b: arb) -> int:
         if not b.rad() <= self.eps:
             raise ArithmeticError("precision too low")
-        m = b.mid()
-        fl = m.floor()
-        r = fl if m - fl <= self.half else fl + 1
-        return int(r.unique_fmpz())
+        m, e = b.mid().man_exp()
+        num, k = int(m), -int(e)
+        if k <= 0:
+            return num << -k
+        fl = num >> k
+        return fl if 2 * (num - (fl << k)) <= 1 << k else fl + 1
 
     def __call__(self, x: Q, y: Q) -> list[tuple[Q, tuple]]:
-        p = self.p
-        old = ctx.prec
-        ctx.prec = self.prec
-        try:
-            X, Y = arb(fmpq(x.numerator, x.denominator)), arb(fmpq(y.numerator, y.denominator))
-            theta = arb.atan2(Y, X) if x != 0 else arb.pi() / (2 if y >= 0 else -2)
-            d1 = self._round(abs(theta) * self.k_rot)
-            d3 = self._round((X * X + Y * Y).sqrt() * self.k_trans)
-        finally:
-            ctx.prec = old
-        den = p.del_res
-        sign = -1 if y < 0 else 1
-        return [(Q(0), (Q(0), sign * p.rotspeed)), (Q(d1, den), (Q(0), Q(0))),
-                (p.delay, (p.linspeed, Q(0))), (Q(d3, den), (Q(0), Q(0)))]
+        if ctx.prec != self.prec:
+            raise ArithmeticError("run at the default precision")
+        X, Y = arb(fmpq(x.numerator, x.denominator)), arb(fmpq(y.numerator, y.denominator))
+        ny = y.numerator
+        theta = arb.atan2(Y, X) if x.numerator != 0 else self.half_pi
+        d1 = self._round(abs(theta) * self.k_rot)
+        d3 = self._round((X * X + Y * Y).sqrt() * self.k_trans)
+        den = self.den
+        return [(self.zero, self.turn[-1 if ny < 0 else 1]), (Q(d1, den), self.stop),
+                (self.p.delay, self.drive), (Q(d3, den), self.stop)]
 
 
 raw_flint_program = RawFlintProgram()

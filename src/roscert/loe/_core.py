@@ -72,27 +72,23 @@ _set_payload = Message.__dict__["payload"].__set__
 _set_header = Message.__dict__["header"].__set__
 
 
-def _checked_message(topic: Topic, payload: Any, delay: Fraction) -> Message:
-    """``Message(topic, payload, Header(delay))`` for a ``Fraction`` ``delay >= 0``, already
-    checked by the caller (every public constructor still validates)."""
-    h = _new(Header)
-    _set_delay(h, delay)
-    m = _new(Message)
-    _set_topic(m, topic)
-    _set_payload(m, payload)
-    _set_header(m, h)
-    return m
-
-
 def mk_imm_mesg(topic: Topic, payload: Any) -> Message:
     """ROSCoq ``mkImmMesg``: a message with delay 0."""
-    return _checked_message(topic, payload, _ZERO)
+    return mk_delayed_mesg(topic, payload, _ZERO)
 
 
 def mk_delayed_mesg(topic: Topic, payload: Any, delay: Fraction | int) -> Message:
     """ROSCoq ``mkDelayedMesg``: a message to be sent ``delay`` seconds late."""
-    if type(delay) is Fraction and delay.numerator >= 0:  # the common case: already exact, >= 0
-        return _checked_message(topic, payload, delay)
+    if type(delay) is Fraction and delay.numerator >= 0:
+        # the common case, already exact and >= 0: Message(topic, payload, Header(delay)) built
+        # without re-validating
+        h = _new(Header)
+        _set_delay(h, delay)
+        m = _new(Message)
+        _set_topic(m, topic)
+        _set_payload(m, payload)
+        _set_header(m, h)
+        return m
     return Message(topic, payload, Header(_as_fraction(delay, "delay")))
 
 

@@ -142,6 +142,10 @@ def tapprox_ball(r: Arb, den: int, eps: int | Fraction) -> Arb:
     return arb(fmpq(lo, den)).union(arb(fmpq(hi, den)))
 
 
+#: (eps, den, t, 2^-(t+1)) of the last tapprox call; one tuple, consistent across threads
+_last_grid: tuple[object, int, int, Arb] = (None, 0, 0, None)
+
+
 @overload
 def tapprox(r: Real | int | Fraction, den: int, eps: int | Fraction) -> Fraction: ...
 
@@ -159,11 +163,17 @@ def tapprox(r: Any, den: int, eps: int | Fraction) -> Any:
     On an arb ball (region certificates) it returns, at the current ``ctx.prec``, a ball that
     contains every possible result (:func:`tapprox_ball`)."""
     if type(r) is Real and r._q is None and type(den) is int and den > 0:
-        # the hot path (a program's duration): _target_bits checks eps itself; the enclosure
-        # made when r was built usually suffices (grid_approx's first test, without the calls)
-        t = _target_bits(eps) + den.bit_length()
+        # the hot path (a program's duration): the enclosure made when r was built usually
+        # suffices (grid_approx's first test, without its calls); a program passes the same
+        # eps object every time, so t and the radius bound are looked up by identity
+        global _last_grid
+        last_eps, last_den, t, lim = _last_grid
+        if eps is not last_eps or den != last_den:
+            t = _target_bits(eps) + den.bit_length()  # checks eps
+            lim = _limit(t + 1)
+            _last_grid = (eps, den, t, lim)
         b = r._ball
-        if b.is_finite() and b.rad() <= _limit(t + 1):
+        if b.is_finite() and b.rad() <= lim:
             num, k = _grid_point(b, t)
         else:
             num, k = grid_approx(r, t)

@@ -405,7 +405,8 @@ def _unary(op: str, fn: Callable[[Arb], Arb], a: Real) -> Real:
     if old != EAGER_BITS:  # the default context needs no switch (setting ctx.prec costs ~0.3 µs)
         ctx.prec = EAGER_BITS
     try:
-        r._ball = fn(a._ball if a._kind > _CONST else _eager_arg(a))
+        # nodes and exact dyadic leaves (shared integers) hold a usable ball: no call
+        r._ball = fn(a._ball if a._kind > _CONST or a._prec == _ALWAYS else _eager_arg(a))
     finally:
         if old != EAGER_BITS:
             ctx.prec = old
@@ -430,8 +431,8 @@ def _binary(op: str, fn: Callable[[Arb, Arb], Arb], a: Real, b: Real) -> Real:
     if old != EAGER_BITS:
         ctx.prec = EAGER_BITS
     try:
-        r._ball = fn(a._ball if a._kind > _CONST else _eager_arg(a),
-                     b._ball if b._kind > _CONST else _eager_arg(b))
+        r._ball = fn(a._ball if a._kind > _CONST or a._prec == _ALWAYS else _eager_arg(a),
+                     b._ball if b._kind > _CONST or b._prec == _ALWAYS else _eager_arg(b))
     finally:
         if old != EAGER_BITS:
             ctx.prec = old
@@ -1220,7 +1221,9 @@ def atan2(y: Operand, x: Operand) -> Real:
     continuous function away from the origin and the negative x-axis; a point that cannot be
     separated from them within the precision cap raises ``PrecisionError``.
     """
-    qy, qx = _q_of(y, "y"), _q_of(x, "x")
+    # a rational target (ROSCoq's Cart2D ℚ) is the hot path: no _q_of calls for Fractions
+    qy = y if type(y) is Fraction else _q_of(y, "y")
+    qx = x if type(x) is Fraction else _q_of(x, "x")
     if qx is not None and qy is not None:
         if qx.numerator == 0:
             return mul(pi, _qsign_q(qy, Fraction(1, 2)))

@@ -137,7 +137,8 @@ class GoToPoint:
     params: ICreateParams
 
     def __call__(self, target: Cart2D[Any]) -> list[Command]:
-        return robot_pure_program(_target_payload(target), self.params)
+        p = self.params
+        return _program(_target_payload(target), _constants(p), REALS, p.delay)
 
 
 def controller_handler(params: ICreateParams) -> PureHandler:
