@@ -1,5 +1,8 @@
-"""A REAL roscore for the ROS 1 tests: started once per session on a free loopback port, polled
-until ``/rosout`` is registered, stopped by PID (SIGINT, then SIGKILL). Never mocked."""
+"""Shared fixtures. A REAL roscore for the ROS 1 tests (tests/ros, tests/reliability): started once
+per session on a free loopback port, polled until ``/rosout`` is registered, stopped by PID
+(SIGINT, then SIGKILL). Never mocked. It lives at the root because rospy allows one node per
+process: two session roscores (one per directory) would leave the node on the first master while
+child processes are pointed at the second."""
 
 from __future__ import annotations
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import logging
 import threading
+from collections.abc import Callable
 from fractions import Fraction
 from typing import Any
 
@@ -118,6 +119,7 @@ class DriverAdapter:
         self._last_seen = transport.now_ns()
         self.stopped_reason: str | None = None
         self.twists_sent = 0
+        self._stop_listeners: list[Callable[[str], None]] = []
         transport.advertise(self._twist)
         transport.subscribe(command, self._on_command)
         if heartbeat is not None:
@@ -189,6 +191,13 @@ class DriverAdapter:
         if first:
             _log.warning("driver %s stops the robot: %s", self.loc, reason)
         self._send(Polar2D(Fraction(0), Fraction(0)))
+        if first:
+            for fn in list(self._stop_listeners):
+                fn(reason)
+
+    def add_stop_listener(self, fn: Callable[[str], None]) -> None:
+        """Call ``fn(reason)`` once, when a stop is first latched (after the zero Twist went out)."""
+        self._stop_listeners.append(fn)
 
     def on_controller_failure(self, exc: BaseException) -> None:
         """For :class:`~roscert.ros._runner.NodeRunner`'s ``on_failure``."""

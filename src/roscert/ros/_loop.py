@@ -11,13 +11,13 @@ tool. All nodes share one :class:`TraceRecorder`, so the run is one :class:`~ros
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Any
 
 from roscert.agents import QInterval, SoftwareAgent
 from roscert.errors import SpecError
-from roscert.loe import Topic, Trace
+from roscert.loe import EventRef, Topic, Trace
 from roscert.physics import VelocityActuator
 from roscert.ros._convert import (
     OdomSample,
@@ -28,7 +28,15 @@ from roscert.ros._convert import (
 )
 from roscert.ros._driver import HEARTBEAT, DriverAdapter, Heartbeat, heartbeat_codec
 from roscert.ros._monitor import MonitorBounds, MonitorVerdict, RuntimeMonitor
-from roscert.ros._runner import Clock, NodeRunner, ReceiveInfo, RosData, TraceRecorder, Transport
+from roscert.ros._runner import (
+    NS_PER_S,
+    Clock,
+    NodeRunner,
+    ReceiveInfo,
+    RosData,
+    TraceRecorder,
+    Transport,
+)
 from roscert.ros._simrobot import ODOM, SimRobot
 from roscert.sim import Plant
 
@@ -70,9 +78,16 @@ class LiveLoop:
         self.driver = DriverAdapter(transport, vel_b, cmd_vel=names.cmd_vel, rate_hz=rate_hz,
                                     calibration=calibration, timeout=timeout, heartbeat=hb_b,
                                     recorder=self.recorder)
-        self.monitor = RuntimeMonitor(bounds or MonitorBounds(), agents={"SWNODE": agent},
-                                      stop=self.driver.stop)
+        b = bounds or MonitorBounds()
+        if velocity_topic not in b.watched_topics:  # the driver records every command receive
+            b = replace(b, watched_topics=(*b.watched_topics, velocity_topic))
+        self._closing = False
+        self._inbox_reported = False
+        self.monitor = RuntimeMonitor(b, agents={"SWNODE": agent}, stop=self.driver.stop,
+                                      arrival=self._arrival)
         self.recorder.add_listener(self.monitor.on_event)
+        # any fail-safe stop (controller lost, handler failure, bad command) voids the run too
+        self.driver.add_stop_listener(self._on_driver_stop)
         self.robot = (SimRobot(transport, actuator, plant, clock=self.clock, cmd_vel=names.cmd_vel,
                                odom=names.odom) if actuator is not None and plant is not None
                       else None)
@@ -80,9 +95,26 @@ class LiveLoop:
         self.odometry: list[tuple[Fraction, OdomSample]] = []
         transport.subscribe(self._odom_b, self._on_odom)
         self.runner = NodeRunner(agent, transport, [goal_b, vel_b], loc="SWNODE",
-                                 recorder=self.recorder, on_failure=self.driver.on_controller_failure)
+                                 recorder=self.recorder, on_failure=self._on_failure)
         self.heartbeat = Heartbeat(self.runner, hb_b)
         self.runner.wait_for_subscribers(velocity_topic, 1, 10.0)
+
+    def _arrival(self, ref: EventRef) -> Fraction | None:
+        info = self.recorder.receive_info(ref)
+        return None if info is None else info.arrival
+
+    def _now(self) -> Fraction:
+        return self.clock.to_time(max(self.transport.now_ns(), self.clock.epoch_ns))
+
+    def _on_failure(self, exc: BaseException) -> None:
+        self.monitor.fail("handler", self._now(),
+                          f"controller handler raised {type(exc).__name__}: {exc}")
+        self.driver.on_controller_failure(exc)
+
+    def _on_driver_stop(self, reason: str) -> None:
+        if self._closing or reason.startswith("monitor:"):
+            return  # a normal shutdown, or the monitor's own stop
+        self.monitor.fail("controllerAlive", self._now(), f"driver stopped the robot: {reason}")
 
     def _on_odom(self, data: RosData, info: ReceiveInfo) -> None:
         s = self._odom_b.from_ros(data)
@@ -91,8 +123,20 @@ class LiveLoop:
         self.monitor.on_odometry(t, s)
 
     def poll(self) -> None:
-        """Let the monitor look for overdue deliveries (call periodically)."""
-        self.monitor.poll(self.clock.to_time(self.transport.now_ns()))
+        """Let the monitor look for overdue deliveries, including a message waiting in the
+        controller's inbox beyond the delivery bound (call periodically)."""
+        now = self.transport.now_ns()
+        self.monitor.poll(self.clock.to_time(max(now, self.clock.epoch_ns)))
+        d = self.monitor.bounds.delivery
+        oldest = self.runner.oldest_waiting_ns()
+        if d is not None and oldest is not None and not self._inbox_reported:
+            waited = Fraction(now - oldest, NS_PER_S)
+            if waited > d.hi:
+                self._inbox_reported = True
+                self.monitor.fail("accDelDelay", self.clock.to_time(max(now, self.clock.epoch_ns)),
+                                  f"a message has waited {float(waited) * 1e3:.3f} ms in the "
+                                  f"controller's inbox, beyond the delivery bound "
+                                  f"{float(d.hi) * 1e3:.3f} ms")
 
     def trace(self) -> Trace:
         return self.recorder.trace()
@@ -102,6 +146,7 @@ class LiveLoop:
 
     def close(self) -> None:
         """Stop the controller, send zero velocity, stop the robot simulation."""
+        self._closing = True
         self.runner.close()
         self.driver.close()
         if self.robot is not None:

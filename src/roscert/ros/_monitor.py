@@ -14,7 +14,18 @@ observed on a live run, and the monitor checks each event as it is recorded (a
 * ``timingAcc`` — every send of a monitored software agent happens within ``timingAcc`` of
   ``t_recv + procTime + Σ_{j≤i} d_j`` (``SwSemantics``, spec §1.6);
 * ``odomEnvelope`` — every odometry sample lies in the caller's envelope (e.g. the verifier's
-  reachability box).
+  reachability box);
+* ``EOReliableDelivery`` — each send is received at most once per receiving location and, per
+  (sender, topic), in publication order (FIFO): a receive carrying a wire key already received
+  there is a duplicate, one carrying a smaller sequence number than an earlier receive is
+  reordered (loss shows up as ``accDelDelay``: a watched send never delivered);
+* ``timeIndexConsistent`` — event times at one location never decrease (a clock stepped back);
+* receives from outside peers, which have no recorded send, still bound their delay from below by
+  their inbox wait ``t_recv − arrival`` (``arrival``, when given): a wait beyond ``delivery.hi``
+  breaks ``accDelDelay`` whatever the sender did (e.g. a flood of goals).
+
+:meth:`RuntimeMonitor.fail` reports a breach observed elsewhere (the controller's handler raised,
+the driver lost the controller): the run is then no longer the certified one either.
 
 On the first breach the monitor logs which assumption broke, calls ``stop`` (normally
 :meth:`DriverAdapter.stop`, which publishes a zero ``Twist``) and the verdict becomes void. Later
@@ -124,8 +135,13 @@ class RuntimeMonitor:
     ``timingAcc``); ``stop(reason)`` is called once, on the first breach."""
 
     def __init__(self, bounds: MonitorBounds, *, agents: Mapping[Loc, SoftwareAgent[Any]] = {},
-                 stop: Callable[[str], None] | None = None) -> None:
+                 stop: Callable[[str], None] | None = None,
+                 arrival: Callable[[EventRef], Fraction | None] | None = None) -> None:
         self.bounds = bounds
+        self._arrival = arrival  # receive -> its arrival time before queueing (seconds)
+        self._received: set[tuple[Loc, SendKey]] = set()
+        self._last_seq: dict[tuple[Loc, str, str], int] = {}
+        self._loc_time: dict[Loc, Fraction] = {}
         self._agents = dict(agents)
         self._stop = stop
         self._lock = threading.Lock()
@@ -146,15 +162,22 @@ class RuntimeMonitor:
         broken: list[Breach] = []
         with self._lock:
             self._last_t = max(self._last_t, ev.time)
+            before = self._loc_time.get(ev.loc)
+            if before is not None and ev.time < before:
+                broken.append(Breach("timeIndexConsistent", ev.ref, ev.time,
+                                     f"event time {float(ev.time):.6f} s is before the previous "
+                                     f"event's {float(before):.6f} s at {ev.loc} (clock stepped "
+                                     f"back)"))
+            self._loc_time[ev.loc] = max(ev.time, before) if before is not None else ev.time
             if ev.is_send:
                 self._send_time[ev.ref] = ev.time
+                if ev.message.topic.name in self._watched:  # before a receive that raced ahead
+                    self._undelivered[ev.ref] = ev.time
                 if key is not None:
                     self._key_send[key] = ev.ref
                     early = self._awaiting.pop(key, None)
                     if early is not None:
                         self._check_delivery(early, ev.ref, broken)
-                if ev.message.topic.name in self._watched:
-                    self._undelivered[ev.ref] = ev.time
                 agent = self._agents.get(ev.loc)
                 block = self._block.get(ev.loc)
                 if agent is not None and block is not None:
@@ -174,6 +197,8 @@ class RuntimeMonitor:
                 agent = self._agents.get(ev.loc)
                 if agent is not None:
                     self._block[ev.loc] = (ev.time + agent.proc_time, Fraction(0))
+                if key is not None:
+                    self._check_fifo(ev, key, broken)
                 cause = ev.cause
                 if cause is None and key is not None:
                     cause = self._key_send.get(key)
@@ -183,8 +208,35 @@ class RuntimeMonitor:
                     self._awaiting[key] = ev
                 else:
                     self._n_unchecked += 1
+                self._check_wait(ev, broken)
         for b in broken:
             self._report(b)
+
+    def _check_fifo(self, ev: Event, key: SendKey, out: list[Breach]) -> None:
+        if (ev.loc, key) in self._received:
+            out.append(Breach("EOReliableDelivery", ev.ref, ev.time,
+                              f"duplicate delivery: {key.ros_name} message {key.seq} from "
+                              f"{key.sender} was already received at {ev.loc}"))
+            return
+        self._received.add((ev.loc, key))
+        link = (ev.loc, key.sender, key.ros_name)
+        last = self._last_seq.get(link)
+        if last is not None and key.seq < last:
+            out.append(Breach("EOReliableDelivery", ev.ref, ev.time,
+                              f"out-of-order delivery (not FIFO): {key.ros_name} message "
+                              f"{key.seq} from {key.sender} after message {last}"))
+        self._last_seq[link] = key.seq if last is None else max(last, key.seq)
+
+    def _check_wait(self, ev: Event, out: list[Breach]) -> None:
+        d = self.bounds.delivery
+        if d is None or self._arrival is None:
+            return
+        arrived = self._arrival(ev.ref)
+        if arrived is not None and ev.time - arrived > d.hi:
+            out.append(Breach("accDelDelay", ev.ref, ev.time,
+                              f"waited {float(ev.time - arrived) * 1e3:.3f} ms in the inbox "
+                              f"before processing, beyond the delivery bound "
+                              f"{float(d.hi) * 1e3:.3f} ms"))
 
     def _check_delivery(self, recv: Event, send: EventRef, out: list[Breach]) -> None:
         t_send = self._send_time[send]
@@ -224,6 +276,12 @@ class RuntimeMonitor:
                                        f"(bound {float(d.hi) * 1e3:.3f} ms)"))
         for b in late:
             self._report(b)
+
+    def fail(self, assumption: str, t: Fraction, reason: str) -> None:
+        """Report a breach observed outside the event stream (at time ``t``, seconds), e.g.
+        ``"handler"`` when the controller's handler raised or ``"controllerAlive"`` when the
+        driver lost the controller; it voids the run and stops the robot like any other."""
+        self._report(Breach(assumption, None, t, reason))
 
     # -- result ---------------------------------------------------------------------------------
 

@@ -463,6 +463,12 @@ class NodeRunner(Generic[S]):
             time.sleep(0.001)
         return self.idle
 
+    def oldest_waiting_ns(self) -> int | None:
+        """Arrival time (monotonic ns) of the oldest message still waiting in the inbox, or
+        ``None``: how long it has waited is a lower bound on its delivery delay."""
+        with self._inbox_lock:
+            return self._inbox[0][2].arrival_ns if self._inbox else None
+
     def inject(self, topic: Topic, data: RosData, info: ReceiveInfo) -> None:
         """Deliver a message as if it came from the transport (used by bag replay)."""
         self._enqueue(topic, data, info)
