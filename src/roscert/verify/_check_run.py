@@ -30,6 +30,7 @@ recorded run only samples; a robot's checker adds its own sampled check (e.g. th
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -76,8 +77,18 @@ def _ref(r: EventRef) -> str:
     return f"{r.loc}#{r.index}"
 
 
+def _payload(p: Any) -> str:
+    """A payload in short exact form: ``Polar2D(1/10, 0)`` rather than its ``repr``."""
+    if isinstance(p, Fraction):
+        return q_str(p)
+    if dataclasses.is_dataclass(p) and not isinstance(p, type):
+        inner = ", ".join(_payload(getattr(p, f.name)) for f in dataclasses.fields(p))
+        return f"{type(p).__name__}({inner})"
+    return repr(p)
+
+
 def _msg(m: Message) -> str:
-    return f"{m.topic.name}:{m.payload!r} after {q_str(m.delay)} s"
+    return f"{m.topic.name}:{_payload(m.payload)} after {q_str(m.delay)} s"
 
 
 @dataclass(frozen=True)
@@ -217,7 +228,7 @@ def check_handler_outputs(agent: SoftwareAgent[Any], trace: Trace, loc: Loc, *,
                 findings.append(Finding((recv.ref, sends[i].ref),
                                         f"sent {_msg(sends[i].message)}; the certified handler "
                                         f"computes {_msg(outs[i])} for the recorded input "
-                                        f"{recv.message.payload!r}"))
+                                        f"{_payload(recv.message.payload)}"))
     return CheckResult(name, f"{loc}'s sends equal its handler's output for each recorded "
                              "input", n, tuple(findings))
 

@@ -177,6 +177,10 @@ def _cmds(cmds: Sequence[tuple[Fraction, Polar2D[Fraction]]]) -> str:
     return "[" + ", ".join(f"({d}, ({c.rad}, {c.theta}))" for d, c in cmds) + "]"
 
 
+def _xy(p: Any) -> str:
+    return f"({p.x}, {p.y})" if isinstance(p, Cart2D) else repr(p)
+
+
 def _target_check(trace: Trace, target: Cart2D[Fraction]) -> tuple[CheckResult, Event | None]:
     recvs = [e for e in trace.at(SWNODE) if e.is_receive]
     findings = []
@@ -185,11 +189,11 @@ def _target_check(trace: Trace, target: Cart2D[Fraction]) -> tuple[CheckResult, 
     else:
         if recvs[0].message.payload != target:
             p = recvs[0].message.payload
-            findings.append(Finding((recvs[0].ref,), f"{SWNODE} received the target {p!r}, the "
-                                                     f"certificate is for {target!r}"))
+            findings.append(Finding((recvs[0].ref,), f"{SWNODE} received the target {_xy(p)}, "
+                                                     f"the certificate is for {_xy(target)}"))
         for r in recvs[1:]:
             findings.append(Finding((r.ref,), f"a further receive at {SWNODE} "
-                                              f"({r.message.payload!r}): the certificate covers "
+                                              f"({_xy(r.message.payload)}): the certificate covers "
                                               "one target (SwRecvDeqOnly0)"))
     return (CheckResult("target", f"{SWNODE} receives the certified target ({target.x}, "
                                   f"{target.y}) once", len(recvs), tuple(findings)),
