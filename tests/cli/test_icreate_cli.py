@@ -66,6 +66,8 @@ def test_certify_negative_target_text_and_report(tmp_path: Path,
     assert "589/125" in out and "rest box [proved]" in out and "paper box at mt3 [paper]" in out
     page = (tmp_path / "index.html").read_text()
     assert "data:image/png;base64," in page
+    assert "adversarial (bang-bang corners + directed search)" in page    # the campaign's table
+    assert "adversarial (bang-bang corners), exact engine" in page
     saved = json.loads((tmp_path / "certificate.json").read_text())
     assert saved["target"] == ["-1", "1"] and saved["label"] == "proved"
     # --target=X,Y and exact rational text give the same certificate numbers

@@ -41,7 +41,7 @@ def register(subparsers: Any) -> None:
 def run_demo(args: argparse.Namespace) -> int:
     from roscert._progress import progress
     from roscert.cli._icreate import box_table, campaign_text
-    from roscert.robots.icreate import certify_target, run_campaign, write_certificate_report
+    from roscert.robots.icreate import attack_and_report, certify_target
 
     for name, value, low in (("--runs", args.runs, 1), ("--exact-runs", args.exact_runs, 1),
                              ("--seed", args.seed, 0)):
@@ -57,16 +57,11 @@ def run_demo(args: argparse.Namespace) -> int:
         f"the pose boxes: {cert.label} in {cert.seconds:.2f} s")
     total = args.exact_runs + args.runs
     with progress(total, "adversarial campaign", json_output=args.json, unit="runs") as bar:
-        exact = run_campaign(cert, "adversarial", args.exact_runs, seed=args.seed,
-                             engine="exact", keep=args.exact_runs, on_done=bar.advance)
-        floats = run_campaign(cert, "adversarial", args.runs, seed=args.seed,
-                              engine="vectorised", on_done=bar.advance)
+        page, exact, floats = attack_and_report(
+            Path(args.out), cert, exact=args.exact_runs, vectorised=args.runs, seed=args.seed,
+            on_done=bar.advance, notes=("Made by `roscert demo`: target (1, 1), default "
+                                        "parameters (docs/icreate-bounds.md).",))
     tight = floats.tightness(cert)
-    page = write_certificate_report(
-        Path(args.out), cert, campaigns=(floats, exact),
-        runs=[("adversarial", ex) for ex in exact.executions],
-        notes=("Made by `roscert demo`: target (1, 1), default parameters "
-               "(docs/icreate-bounds.md).",))
     seconds = time.perf_counter() - t0
     ok = cert.label == "proved" and exact.ok and floats.ok
     if args.json:

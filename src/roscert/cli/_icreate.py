@@ -110,7 +110,8 @@ def add_certify_arguments(p: argparse.ArgumentParser) -> None:
     add_cluster_arguments(p)
     _add_common(p)
     p.add_argument("--report", metavar="DIR", help="also write the certificate's HTML page "
-                   "(DIR/index.html, DIR/certificate.json)")
+                   "(DIR/index.html, DIR/certificate.json) with an adversarial campaign: 12 "
+                   "exact simulator runs (drawn) and 2000 vectorised runs + the directed search")
 
 
 def _text_table(header: list[str], rows: list[list[str]]) -> str:
@@ -200,14 +201,14 @@ def _run_region(args: argparse.Namespace, params: Any) -> int:
 
 
 def run_certify(args: argparse.Namespace) -> int:
-    from roscert.robots.icreate import certify_target, write_certificate_report
+    from roscert.robots.icreate import attack_and_report, certify_target
 
     params = params_from_args(args)
     if args.region is not None:
         return _run_region(args, params)
     target = parse_target(args.target)
     cert = certify_target(target, params)
-    page = write_certificate_report(args.report, cert) if args.report else None
+    page = attack_and_report(args.report, cert)[0] if args.report else None
     if args.json:
         _dump(cert.to_json())
         if page is not None:

@@ -16,7 +16,8 @@ roscert's public API.
   claim, used to measure tightness).
 * Campaigns: :func:`run_campaign` → :class:`ICreateCampaign` (exact simulator runs checked by
   ``CPS.check`` or a vectorised float campaign, against a certificate's boxes: spread, escapes,
-  tightness), :func:`exact_runs`, :func:`write_certificate_report` (the HTML page with the plot).
+  tightness), :func:`exact_runs`, :func:`write_certificate_report` (the HTML page with the plot),
+  :func:`attack_and_report` (that page with a small adversarial campaign).
 * The paper's experiment (spec §5): :func:`paper_experiment` → :class:`ExperimentRow`,
   :func:`experiment_results`, :func:`experiment_markdown`, :func:`write_experiments_doc`,
   :func:`generated_block` (``docs/experiments.md``).
@@ -33,6 +34,7 @@ from roscert.robots.icreate._campaign import (
     FLOAT_ULPS_PER_STEP,
     ExactRun,
     ICreateCampaign,
+    attack_and_report,
     exact_runs,
     float_tolerance,
     run_campaign,
@@ -124,6 +126,7 @@ __all__ = [
     "TableMotorPrec",
     "WitnessProvider",
     "adversarial_spread",
+    "attack_and_report",
     "certify_target",
     "check_icreate_run",
     "controller",

@@ -484,3 +484,21 @@ def write_certificate_report(directory: str | Path, cert: ICreateCertificate, *,
     summaries = [c.summary(data) for c in campaigns]
     page = page_from_certificate(data, pictures=pictures, campaigns=summaries, notes=notes)
     return write_report(directory, page)
+
+
+def attack_and_report(directory: str | Path, cert: ICreateCertificate, *, exact: int = 12,
+                      vectorised: int = 2000, seed: int = 0,
+                      on_done: Callable[[int], None] | None = None,
+                      notes: Sequence[str] = ()
+                      ) -> tuple[Path, ICreateCampaign, ICreateCampaign]:
+    """The certificate page with an adversarial campaign: ``exact`` simulator runs (checked,
+    drawn in the plot) and ``vectorised`` float runs plus the directed search, both from
+    ``seed``. Returns the page's path and the two campaigns (exact, vectorised)."""
+    ex = run_campaign(cert, "adversarial", exact, seed=seed, engine="exact", keep=exact,
+                      on_done=on_done)
+    fl = run_campaign(cert, "adversarial", vectorised, seed=seed, engine="vectorised",
+                      on_done=on_done)
+    page = write_certificate_report(directory, cert, campaigns=(fl, ex),
+                                    runs=[("adversarial", e) for e in ex.executions],
+                                    notes=notes)
+    return page, ex, fl
