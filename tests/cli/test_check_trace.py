@@ -34,6 +34,7 @@ def sim_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, Any]:
     its odometry beside it, and the certificate JSON."""
     d = tmp_path_factory.mktemp("sim")
     cert = certify_target(TARGET)
+    assert cert.witness is not None
     ex = cert.witness.execution
     trace = d / "run.jsonl"
     write_jsonl(ex.trace, trace)

@@ -47,6 +47,7 @@ EPOCH = 1_700_000_000_123_456_789  # a wall-clock reading, ns
 
 def _sim() -> tuple[Trace, list[tuple[F, OdomSample]]]:
     cert = certify_target((F(1, 5), F(1, 5)))
+    assert cert.witness is not None
     ex = cert.witness.execution
     return ex.trace, sim_odometry(ex, rate_hz=5)
 
