@@ -19,7 +19,8 @@ from roscert.errors import InputError, RoscertError
 # Command modules, in the order `roscert --help` lists them.
 _COMMAND_MODULES: tuple[str, ...] = ("roscert.cli._dds", "roscert.cli._eval", "roscert.cli._run",
                                      "roscert.cli._certify", "roscert.cli._trace",
-                                     "roscert.cli._demo", "roscert.cli._icreate")
+                                     "roscert.cli._demo", "roscert.cli._icreate",
+                                     "roscert.cli._check_cert")
 
 
 class _Parser(argparse.ArgumentParser):
