@@ -1044,6 +1044,9 @@ def _pow_int(x: Real, n: int) -> Real:
     return _unary("pow_int", f, x)
 
 
+_MAX_ROOT_DEGREE: Final = 1 << 16
+
+
 def _pow_rational(x: Real, e: Fraction) -> Real:
     """``x^(a/b)`` = ``(x^(1/b))^a`` for ``x ≥ 0`` (b > 1)."""
     a, b = e.numerator, e.denominator
@@ -1056,9 +1059,13 @@ def _pow_rational(x: Real, e: Fraction) -> Real:
                 raise DomainError("0 raised to a negative power", field="base",
                                   allowed="a real apart from 0 for a negative exponent")
             return _exact(Fraction(0))
-        r = _exact_root(x._q, b)
+        r = _exact_root(x._q, b) if b <= _MAX_ROOT_DEGREE else None
         if r is not None:
-            return _exact(r ** a)
+            return _pow_int(_exact(r), a)  # size-guarded like any exact power
+    if b > _MAX_ROOT_DEGREE:
+        # flint takes a root's degree as a C long (x^(18e-122) raised OverflowError): a root of
+        # huge degree is exp(e·log x), the real-exponent path (x > 0)
+        return _binary("pow", _pow, x, _exact(e))
 
     def root(v: Arb) -> Arb:
         return v.root(b)
