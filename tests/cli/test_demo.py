@@ -64,14 +64,14 @@ def test_demo_as_installed_takes_seconds(tmp_path: Path) -> None:
     seconds = time.monotonic() - t0
     assert proc.returncode == 0, proc.stderr
     assert "20000 adversarial runs" in proc.stdout and (tmp_path / "r" / "index.html").exists()
-    # the demo needs no ROS install and no cluster: neither rospy (Debian's ROS 1) nor Dask is
-    # even imported
+    # the demo needs no ROS install and no cluster: neither rospy (Debian's ROS 1), Cyclone DDS
+    # nor Dask is even imported
     check = subprocess.run([sys.executable, "-c",
                             "import sys; from roscert.cli import main; "
                             f"main(['demo', '--out', {str(tmp_path / 's')!r}, '--runs', '500', "
                             "'--exact-runs', '1', '--json']); "
                             "print(sorted(m for m in sys.modules if m.startswith(('rospy', "
-                            "'roslib', 'dask', 'distributed'))))"],
+                            "'roslib', 'cyclonedds', 'dask', 'distributed'))))"],
                            capture_output=True, text=True, timeout=120)
     assert check.returncode == 0, check.stderr
     assert check.stdout.strip().splitlines()[-1] == "[]"

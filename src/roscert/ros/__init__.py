@@ -1,7 +1,12 @@
 """Run roscert software agents on ROS: the ROS 1 back end (rospy, real ``roscore``), the ROS 2 wire
 (Cyclone DDS), message conversions, delay scheduling, the Twist keep-alive driver adapter, a live
 simulated robot, bag recording, recorded runs as traces (:func:`read_run`: a JSON Lines trace
-and its odometry, or a bag) and the runtime monitor. See ``docs/ros-mapping.md``."""
+and its odometry, or a bag) and the runtime monitor. See ``docs/ros-mapping.md``.
+
+The DDS names load lazily (on first use) so that importing ``roscert.ros`` for its data types
+does not import Cyclone DDS."""
+
+from typing import TYPE_CHECKING, Any
 
 from roscert.ros._bag import BagMessage, RecordingTransport, bag_format, read_bag, write_bag
 from roscert.ros._bag_trace import (
@@ -27,7 +32,6 @@ from roscert.ros._convert import (
     vector3_cart2d,
     vector3_polar2d,
 )
-from roscert.ros._dds import DdsTransport, check_loopback_config, connect, loopback_config
 from roscert.ros._driver import DriverAdapter, Heartbeat
 from roscert.ros._loop import LiveLoop, LoopNames, RosExample
 from roscert.ros._monitor import Breach, MonitorBounds, MonitorVerdict, OdomBox, RuntimeMonitor
@@ -43,6 +47,19 @@ from roscert.ros._runner import (
     Transport,
 )
 from roscert.ros._simrobot import SimRobot
+
+if TYPE_CHECKING:
+    from roscert.ros._dds import DdsTransport, check_loopback_config, connect, loopback_config
+
+_LAZY_DDS = frozenset({"DdsTransport", "check_loopback_config", "connect", "loopback_config"})
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY_DDS:
+        from roscert.ros import _dds
+
+        return getattr(_dds, name)
+    raise AttributeError(f"module 'roscert.ros' has no attribute {name!r}")
 
 __all__ = [
     "TRACE_TOPIC",
