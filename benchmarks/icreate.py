@@ -149,9 +149,11 @@ def handler_table(n: int) -> None:
     r = "roscert handler (Real)"
     print(f"Handler latency per target message, target (1, 1), delRes {DEFAULT_PARAMS.del_res}, "
           f"{n} calls each (interleaved)")
-    print(f"{'contender':<24} {'median µs':>10} {'p99 µs':>10} {'roscert/this (median)':>22}")
+    print(f"{'contender':<24} {'median µs':>10} {'p99 µs':>10} {'roscert/this (median)':>22} "
+          f"{'roscert/this (p99)':>19}")
     for k in lat:
-        print(f"{k:<24} {med[k]:>10.1f} {p99[k]:>10.1f} {med[r] / med[k]:>22.2f}")
+        print(f"{k:<24} {med[k]:>10.1f} {p99[k]:>10.1f} {med[r] / med[k]:>22.2f} "
+              f"{p99[r] / p99[k]:>19.2f}")
     print(f"target: roscert handler median <= 30 µs -> {'met' if med[r] <= 30 else 'NOT met'} "
           f"({med[r]:.1f} µs)")
     print()
