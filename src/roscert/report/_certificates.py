@@ -24,8 +24,9 @@ from roscert.report._model import (
 )
 
 ICREATE_SCHEMA = "roscert.icreate-certificate/1"
-TRAIN_SCHEMA = "roscert.train-certificate/1"
-SCHEMAS = (ICREATE_SCHEMA, TRAIN_SCHEMA)
+TRAIN_SCHEMA = "roscert.train-certificate/2"
+TRAIN_SCHEMA_V1 = "roscert.train-certificate/1"   # read the same way: /2 only added/renamed fields
+SCHEMAS = (ICREATE_SCHEMA, TRAIN_SCHEMA, TRAIN_SCHEMA_V1)
 """The certificate schemas this report reads (name/major version)."""
 
 _COORD = {"x": "x", "y": "y", "theta": "θ", "xp": "X'", "yp": "Y'", "phi": "φ"}
@@ -287,7 +288,7 @@ def page_from_certificate(data: Mapping[str, Any], *, pictures: Sequence[Picture
     schema = _get(data, "schema", "")
     if schema == ICREATE_SCHEMA:
         return _icreate_page(data, pictures, campaigns, notes)
-    if schema == TRAIN_SCHEMA:
+    if schema in (TRAIN_SCHEMA, TRAIN_SCHEMA_V1):
         return _train_page(data, pictures, campaigns, notes)
     raise InputError(f"unknown certificate schema {schema!r}", field="schema",
                      allowed=", ".join(SCHEMAS))

@@ -1,7 +1,9 @@
 """The certified train: exact worst case, SMT invariant, witness, campaign, refuted mutants, CLI."""
 
+import hashlib
 import json
 from fractions import Fraction as Q
+from pathlib import Path
 
 import pytest
 
@@ -14,10 +16,12 @@ from roscert.robots.train import (
     find_counterexample,
     load_params,
     params_from_mapping,
+    params_sha256,
     run_horizon,
     simulate_run,
     write_counterexample_pictures,
 )
+from roscert.robots.train import _program as train_program
 from roscert.verify import TrainAutomaton, decide, worst_case_excursion
 
 P = TrainParams()
@@ -73,6 +77,15 @@ def test_certificate_proved_with_witness_and_campaign():
     assert j["reachability"]["min_clearance_to_wall"] == "23/2"
     assert j["invariant"]["z3_all_unsat"] and j["invariant"]["cvc5_all_unsat"]
     json.dumps(j)
+    # provenance, named as in the iCreate certificate (docs/certificate-format.md)
+    assert j["schema"] == "roscert.train-certificate/2"
+    assert set(j["versions"]) == {"python-flint", "z3", "cvc5", "numpy", "python"}
+    assert j["roscert_version"] and j["created"].endswith("+00:00")
+    src = (Path(train_program.__file__)).read_bytes()
+    assert j["program_sha256"] == hashlib.sha256(src).hexdigest()
+    assert j["params_sha256"] == params_sha256(P) != params_sha256(P.with_(alert_dist=Q(20)))
+    assert j["proof"]["bound"] == "173/2" and j["proof"]["strict"]
+    assert j["proof"]["properties"] == {"TrainSafe": "95"}
 
 
 def test_vacuous_when_the_train_never_moves():

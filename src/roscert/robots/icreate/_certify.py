@@ -4,11 +4,6 @@ witness execution, compare with the paper's box (design §3, §3a)."""
 
 from __future__ import annotations
 
-import datetime
-import functools
-import hashlib
-import inspect
-import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -29,8 +24,12 @@ from roscert.verify import (
     UnicycleReach,
     Witness,
     interval_json,
+    json_sha256,
+    library_versions,
     prove_reach,
     q_str,
+    source_sha256,
+    utc_now,
 )
 
 Q = Fraction
@@ -49,13 +48,9 @@ EVENTS = {"mt1": 1, "mt2": 2, "mt3": 3}
 """Instants named as in the paper: ``mt_n`` = the robot's receipt of command ``n``."""
 
 
-def _sha256_file(module: Any) -> str:
-    return hashlib.sha256(inspect.getsource(module).encode("utf-8")).hexdigest()
-
-
 def program_sha256() -> str:
     """sha256 of the robot program's source file (``roscert/robots/icreate/_program.py``)."""
-    return _sha256_file(_program)
+    return source_sha256(_program)
 
 
 def params_json(params: ICreateParams) -> dict[str, Any]:
@@ -83,31 +78,7 @@ def params_json(params: ICreateParams) -> dict[str, Any]:
 
 def params_sha256(params: ICreateParams) -> str:
     """sha256 of the canonical JSON of the parameters (a changed parameter voids a certificate)."""
-    import json
-
-    text = json.dumps(params_json(params), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
-@functools.cache
-def library_versions() -> dict[str, str]:
-    """Versions of what a certificate's numbers depend on: the arithmetic (python-flint), the
-    solvers (z3, cvc5), numpy (campaigns) and Python; ``"absent"`` for one not installed."""
-    from importlib import metadata
-
-    out: dict[str, str] = {}
-    for name, dist in (("python-flint", "python-flint"), ("z3", "z3-solver"), ("cvc5", "cvc5"),
-                       ("numpy", "numpy")):
-        try:
-            out[name] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[name] = "absent"
-    out["python"] = platform.python_version()
-    return out
-
-
-def _utc_now() -> str:
-    return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    return json_sha256(params_json(params))
 
 
 def _as_target(target: Any) -> Cart2D[Fraction]:
@@ -181,7 +152,7 @@ class ICreateCertificate:
     program_sha256: str
     params_sha256: str
     seconds: float
-    created: str = field(default_factory=_utc_now)
+    created: str = field(default_factory=utc_now)
 
     @property
     def label(self) -> str:

@@ -2,8 +2,12 @@
 device specs ``ProximitySensor`` and ``SlowMotorQ``, the controller ``controller_program``."""
 
 from roscert.robots.train._certify import (
+    SCHEMA,
     TrainCertificate,
     certify,
+    params_sha256,
+    program_sha256,
+    property_text,
     write_counterexample_pictures,
 )
 from roscert.robots.train._params import (
@@ -12,6 +16,7 @@ from roscert.robots.train._params import (
     load_params,
     params_from_mapping,
 )
+from roscert.robots.train._program import MOTOR, PSENSOR, controller_program
 from roscert.robots.train._runs import (
     LATE,
     STRATEGIES,
@@ -27,14 +32,11 @@ from roscert.robots.train._runs import (
 from roscert.robots.train._specs import (
     BASEMOTOR,
     LEFT,
-    MOTOR,
-    PSENSOR,
     RIGHT,
     SWCONTROLLER,
     ProximitySensor,
     SlowMotorQ,
     controller,
-    controller_program,
     proxsensor,
     sensor_view,
     train_cps,
@@ -42,6 +44,10 @@ from roscert.robots.train._specs import (
 from roscert.verify import MOTOR_POLICIES
 
 __all__ = [
+    "SCHEMA",
+    "params_sha256",
+    "program_sha256",
+    "property_text",
     "BASEMOTOR",
     "CONTROLLER_TIMINGS",
     "LEFT",

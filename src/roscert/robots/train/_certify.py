@@ -23,6 +23,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any, Literal
 
+from roscert.robots.train import _program
 from roscert.robots.train._params import TrainParams
 from roscert.robots.train._runs import (
     Counterexample,
@@ -40,12 +41,37 @@ from roscert.verify import (
     SmtAnswer,
     TrainAutomaton,
     Witness,
+    json_sha256,
+    library_versions,
     prove_invariant,
+    source_sha256,
+    utc_now,
     worst_case_excursion,
 )
 
 Verdict = Literal["proved", "refuted", "vacuous", "unknown"]
 Q = Fraction
+
+SCHEMA = "roscert.train-certificate/2"
+
+
+def program_sha256() -> str:
+    """sha256 of the train program's source file (``roscert/robots/train/_program.py``)."""
+    return source_sha256(_program)
+
+
+def params_sha256(params: TrainParams) -> str:
+    """sha256 of the canonical JSON of the parameters (``TrainParams.to_dict``)."""
+    return json_sha256(params.to_dict())
+
+
+def property_text(params: TrainParams) -> str:
+    """The claim of a train certificate, in words (the certificate's ``property``)."""
+    return (f"for every behaviour ProximitySensor, SlowMotorQ (motor policy "
+            f"{params.motor_policy}), the controller timing ({params.controller_timing}) and "
+            f"accDelDelay allow, and every time t: |posX(t)| stays below the proved bound (so the "
+            f"train's ends keep the proved clearance to the walls at ±{params.boundary} m), and "
+            f"TrainSafe |posX(t)| <= {params.safe_pos}")
 
 
 @dataclass
@@ -69,6 +95,13 @@ class TrainCertificate:
     campaign: SearchCampaign | None = None
     counterexample: Counterexample | None = None
     seconds: dict[str, int] = field(default_factory=dict)
+    program_sha256: str = field(default_factory=program_sha256)
+    params_sha256: str = ""
+    created: str = field(default_factory=utc_now)
+
+    def __post_init__(self) -> None:
+        if not self.params_sha256:
+            self.params_sha256 = params_sha256(self.params)
 
     @property
     def witness_ok(self) -> bool:
@@ -88,12 +121,21 @@ class TrainCertificate:
 
     def to_json(self) -> dict[str, Any]:
         """The certificate as JSON-ready data (rationals as ``p/q`` strings)."""
+        from roscert import __version__
+
         e = self.excursion
+        pr = self.proof
         out: dict[str, Any] = {
-            "schema": "roscert.train-certificate/1",
+            "schema": SCHEMA,
+            "roscert_version": __version__,
+            "created": self.created,
+            "versions": dict(library_versions()),
             "robot": "train",
-            "params": self.params.to_dict(),
             "verdict": self.verdict,
+            "property": property_text(self.params),
+            "program_sha256": self.program_sha256,
+            "params_sha256": self.params_sha256,
+            "params": self.params.to_dict(),
             "assumptions": {
                 "controller_timing": self.params.controller_timing,
                 "controller_delay": self.params.controller_delay().render(),
@@ -121,6 +163,11 @@ class TrainCertificate:
                                      if not a.proves}),
                 "sha256": {a.query: a.sha256 for a in self.answers},
             },
+            "proof": None if pr is None else {
+                "label": pr.label, "method": pr.method, "quantity": pr.claim.quantity,
+                "bound": str(pr.claim.bound), "strict": not pr.claim.attained,
+                "properties": {k: str(v) for k, v in pr.claim.properties},
+                "solvers": list(pr.claim.solver_tags())},
             "seconds": {k: f"{v / 1e9:.4f}" for k, v in self.seconds.items()},
         }
         if self.witness is not None:

@@ -27,7 +27,8 @@ from roscert.cps import CheckReport, Execution
 from roscert.errors import InputError
 from roscert.physics import PiecewisePolynomial
 from roscert.robots.train._params import TrainParams
-from roscert.robots.train._specs import LEFT, PSENSOR, RIGHT, proxsensor, train_cps
+from roscert.robots.train._program import PSENSOR
+from roscert.robots.train._specs import LEFT, RIGHT, proxsensor, train_cps
 from roscert.sim import (
     AdversarialPlant,
     NominalPlant,

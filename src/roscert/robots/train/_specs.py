@@ -1,6 +1,6 @@
-"""The train CPS (spec §3, ``examples/train.v``) from roscert's public API: topics, locations,
-the two ``ProximitySensor`` devices, the ``SlowMotorQ`` motor, the ``SwControllerProgram``
-controller, the network and the physical model."""
+"""The train CPS (spec §3, ``examples/train.v``) from roscert's public API: locations, the two
+``ProximitySensor`` devices, the ``SlowMotorQ`` motor, the controller node running
+``SwControllerProgram`` (``_program.py``), the network and the physical model."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, cast
 
-from roscert.agents import DeviceEnvelope, PureHandler, SoftwareAgent
+from roscert.agents import DeviceEnvelope, SoftwareAgent
 from roscert.cps import (
     CPS,
     CPSBuilder,
@@ -21,15 +21,11 @@ from roscert.cps import (
     ZoneAlert,
 )
 from roscert.errors import SpecError
-from roscert.loe import Event, Topic, Violation, mk_imm_mesg
+from roscert.loe import Event, Violation, mk_imm_mesg
 from roscert.physics import PiecewisePolynomial, Train, TrainModel, VelocityActuator
 from roscert.physics import check_train_physics as _check_train_physics
 from roscert.robots.train._params import TrainParams
-
-MOTOR = Topic("MOTOR", Fraction)
-"""``MOTOR``: the velocity command, m/s (payload ℚ)."""
-PSENSOR = Topic("PSENSOR", bool)
-"""``PSENSOR``: an alert; the payload is the side (``left = False``, ``right = True``)."""
+from roscert.robots.train._program import MOTOR, PSENSOR, controller_program
 
 BASEMOTOR = "BASEMOTOR"
 SWCONTROLLER = "SWCONTROLLER"
@@ -234,12 +230,6 @@ class SlowMotorQ:
                                          f"reactionTime {self.reaction_time} s"))
         out += self._actuator().check(physics, self.effective(local_events))
         return out
-
-
-def controller_program(speed: Fraction) -> PureHandler:
-    """``liftToMesg (SwControllerProgram speed)``: a right alert → ``−speed``, a left alert →
-    ``+speed``, sent immediately on ``MOTOR``."""
-    return PureHandler(PSENSOR, MOTOR, lambda side: [(Fraction(0), -speed if side else speed)])
 
 
 def controller(p: TrainParams) -> SoftwareAgent[None]:
