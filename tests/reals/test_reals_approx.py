@@ -75,6 +75,20 @@ def test_tapprox_spec(num: int, den: int, eps: Fraction, k: int) -> None:
     assert lt_eps(abs(r * den - z), eps + F(1, 2) + F(1, 10 ** 30), F(1, 10 ** 30))
 
 
+def test_tapprox_follows_each_calls_eps_and_den() -> None:
+    """The hot path remembers the last (eps, den): alternating requests still get their own."""
+    r = rr.sqrt(2) * 100
+    coarse, fine = F(1, 10), F(1, 10 ** 40)
+    for _ in range(2):
+        for den, eps in ((1000, coarse), (1000, fine), (10 ** 30, fine), (7, coarse)):
+            t = tapprox(r, den, eps)
+            assert (t * den).denominator == 1
+            bound = simple_approximate_err(den, eps)
+            assert lt_eps(abs(r - t), bound + F(1, 10 ** 80), F(1, 10 ** 80))
+    # √2·100 = 141.421356237309504880168872420969807…: to 10^-30, rounded to nearest
+    assert tapprox(r, 10 ** 30, fine) == F(141421356237309504880168872420970, 10 ** 30)
+
+
 def test_tapprox_and_friends_validate() -> None:
     with pytest.raises(InputError, match="den"):
         tapprox(rr.pi, 0, F(1, 10))
