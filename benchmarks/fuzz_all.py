@@ -29,8 +29,8 @@ from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
 from surfaces import SURFACES, Outcome, Surface, check_one, save_to_corpus  # noqa: E402
 
 #: share of the total per surface (the slow ones — a bag read, a NodeRunner — get less)
-WEIGHTS = {"expr": 22, "trace": 22, "rosmsg": 20, "params": 12, "cli": 10, "bag": 8,
-           "rosrunner": 6}
+WEIGHTS = {"expr": 20, "trace": 20, "rosmsg": 18, "params": 8, "icreate_params": 8, "cert": 8,
+           "cli": 8, "bag": 6, "rosrunner": 4}
 
 
 def _signature(out: Outcome) -> str:

@@ -677,5 +677,119 @@ RUNNER = Surface("rosrunner", st.tuples(st.just("pose_stamped_cart2d"),
                  _run_runner, _dump_rosmsg, _load_rosmsg, ".json")
 
 
+# ---------------------------------------------------------------------------------------------
+# iCreate parameters (TOML) and certificates (JSON through roscert check-cert's checker)
+
+_ICREATE_TOML: str | None = None
+
+
+def _icreate_toml() -> str:
+    global _ICREATE_TOML
+    if _ICREATE_TOML is None:
+        from roscert.robots.icreate import params_toml
+
+        _ICREATE_TOML = params_toml()
+    return _ICREATE_TOML
+
+
+@st.composite
+def _icreate_params(draw: st.DrawFn) -> str:
+    lines = _icreate_toml().splitlines()
+    for _ in range(draw(st.integers(1, 4))):
+        i = draw(st.integers(0, max(0, len(lines) - 1)))
+        line = lines[i]
+        if "=" in line and not line.lstrip().startswith("#"):
+            key = line.split("=", 1)[0]
+            val = draw(st.one_of(st.sampled_from(_BAD_VALUES).map(json.dumps),
+                                 st.integers(-10**20, 10**20).map(str), st.floats().map(_toml_value),
+                                 st.sampled_from(["true", "[]", "{}", '"1/3"', '"0"', "1e5"])))
+            lines[i] = f"{key}= {val}"
+        elif draw(st.booleans()):
+            del lines[i]
+    text = "\n".join(lines) + "\n"
+    if draw(st.integers(0, 4)) == 0:
+        text = _mutate(text.encode(), draw(_OPS)).decode("utf-8", "replace")
+    return text
+
+
+def _run_icreate_params(text: str) -> None:
+    from roscert.robots.icreate import load_params
+
+    p = _tmp("icreate.toml")
+    p.write_text(text, encoding="utf-8")
+    load_params(p)
+
+
+ICREATE_PARAMS = Surface("icreate_params", _icreate_params(), _run_icreate_params,
+                         lambda t: t.encode(), lambda b: b.decode(), ".toml")
+
+_CERT: dict[str, Any] | None = None
+
+
+def _cert() -> dict[str, Any]:
+    global _CERT
+    if _CERT is None:
+        from roscert.robots.icreate import certify_target
+
+        _CERT = certify_target((Fraction(1), Fraction(1))).to_json()
+    return _CERT
+
+
+def _paths(obj: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    out = [prefix]
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            out += _paths(v, (*prefix, k))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            out += _paths(v, (*prefix, i))
+    return out
+
+
+@st.composite
+def _certs(draw: st.DrawFn) -> bytes:
+    import copy
+
+    c = copy.deepcopy(_cert())
+    paths = _paths(c)[1:]
+    for _ in range(draw(st.integers(1, 3))):
+        path = draw(st.sampled_from(paths))
+        node: Any = c
+        try:
+            for k in path[:-1]:
+                node = node[k]
+            if draw(st.integers(0, 5)) == 0 and isinstance(node, dict):
+                node.pop(path[-1], None)
+            else:
+                node[path[-1]] = draw(_json_values)
+        except (KeyError, IndexError, TypeError):
+            pass
+    data = json.dumps(c).encode()
+    if draw(st.integers(0, 5)) == 0:
+        data = _mutate(data, draw(_OPS))
+    return data
+
+
+def _run_cert(data: bytes) -> None:
+    from roscert.cli._check_cert import check_certificate
+    from roscert.errors import InputError
+    from roscert.robots.icreate import load_certificate
+
+    p = _tmp("cert.json")
+    p.write_bytes(data)
+    cert = load_certificate(str(p))
+    res = check_certificate(cert)
+    if json.loads(data) == _cert():
+        assert res.valid, res.failures
+    elif not res.valid:
+        for fld, why in res.failures:
+            if not (fld and one_line(why)):
+                raise InputError(f"unclear failure {fld!r}: {why!r}", field="cert")
+
+
+CERT = Surface("cert", _certs(), _run_cert, lambda b: b, lambda b: b, ".json", deadline=3.0)
+
+
 SURFACES: dict[str, Surface] = {s.name: s for s in
-                                (EXPR, TRACE, BAG, PARAMS, CLI, ROSMSG, RUNNER)}
+                                (EXPR, TRACE, BAG, PARAMS, ICREATE_PARAMS, CERT, CLI, ROSMSG,
+                                 RUNNER)}

@@ -11,6 +11,7 @@ refused, because ``0.1`` in binary is not 1/10.
 
 from __future__ import annotations
 
+import re
 import tomllib
 from collections.abc import Mapping
 from fractions import Fraction
@@ -59,6 +60,9 @@ MOTOR_PREC_KEYS: dict[str, dict[str, str]] = {
 _RATIONAL = "an integer or a string such as \"1/2\" or \"0.005\" (exact; no TOML floats)"
 
 
+_EXPONENT = re.compile(r"[eE][+-]?([0-9_]+)$")
+
+
 def _rational(value: Any, name: str) -> Fraction:
     if isinstance(value, bool):
         raise InputError(f"{name} must be a rational, got the boolean {value!r}", field=name,
@@ -71,6 +75,11 @@ def _rational(value: Any, name: str) -> Fraction:
                          allowed=_RATIONAL)
     if isinstance(value, str):
         text = value.strip()
+        exp = _EXPONENT.search(text)
+        digits = exp.group(1).replace("_", "").lstrip("0") if exp is not None else ""
+        if len(digits) > 4 or (digits and int(digits) > 1000):  # Fraction("1e99999999") hangs
+            raise InputError(f"{name} = {value!r}: decimal exponent beyond ±1000", field=name,
+                             allowed=_RATIONAL)
         try:
             q = Fraction(text)
         except (ValueError, ZeroDivisionError):
@@ -105,7 +114,7 @@ def _motor_prec(raw: Any) -> Any:
                          field="motor_prec", allowed="a TOML table with kind = "
                                                      + " | ".join(MOTOR_PREC_KEYS))
     kind = raw.get("kind")
-    if kind not in MOTOR_PREC_KEYS:
+    if not isinstance(kind, str) or kind not in MOTOR_PREC_KEYS:
         raise InputError(f"motor_prec.kind = {kind!r} is unknown or missing", field="motor_prec.kind",
                          allowed=", ".join(repr(k) for k in MOTOR_PREC_KEYS))
     expected = {"kind": "the model", **MOTOR_PREC_KEYS[kind]}
