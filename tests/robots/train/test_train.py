@@ -194,3 +194,19 @@ def test_cli(tmp_path, capsys):
                  "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert len(out["runs"]) == 2 and all(not r["collided"] for r in out["runs"])
+
+
+def test_motor_starts_a_phase_only_for_a_new_command_under_ignore_repeats():
+    from roscert.loe import Event, EventKind, mk_imm_mesg
+    from roscert.robots.train import MOTOR, SlowMotorQ
+
+    def recv(i, t, v):
+        return Event("BASEMOTOR", i, Q(t), EventKind.RECEIVE, mk_imm_mesg(MOTOR, Q(v)))
+
+    evs = [recv(0, 1, -1), recv(1, 2, -1), recv(2, 3, 1)]
+    m = SlowMotorQ(Q(1), Q(1), "ignore_repeats")
+    assert [m.starts_phase(evs[:k]) for k in (1, 2, 3)] == [True, False, True]
+    assert not m.starts_phase([recv(0, 1, 1)])          # a repeat of initialVel
+    assert SlowMotorQ(Q(1), Q(1), "restart").starts_phase(evs[:2])
+    ph = m.phases_for(Q(1), None, Q(-1), [Q(1)])["velX"]
+    assert (ph.target, ph.reaction_time, ph.start.lo) == (-1, 1, 1)
