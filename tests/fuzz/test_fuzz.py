@@ -19,8 +19,8 @@ from roscert.errors import InputError
 
 _N = int(os.environ.get("ROSCERT_FUZZ_EXAMPLES", "0"))
 #: CI sample per surface (the slow surfaces get fewer): ≈ 25 s in total on this machine
-_SAMPLE = {"expr": 250, "trace": 250, "bag": 80, "params": 120, "icreate_params": 120,
-           "cert": 80, "cli": 80, "rosmsg": 300, "rosrunner": 40}
+_SAMPLE = {"expr": 500, "trace": 500, "bag": 150, "params": 250, "icreate_params": 250,
+           "cert": 150, "cli": 150, "rosmsg": 600, "rosrunner": 80}
 
 
 def _fuzz(name: str) -> None:

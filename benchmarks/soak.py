@@ -1,0 +1,195 @@
+"""Soak: the iCreate controller in a live loop for N minutes, a new target every second.
+
+    python benchmarks/soak.py [--minutes 10] [--seed 0]
+
+The whole live stack of ``roscert run icreate`` — :class:`~roscert.ros.LiveLoop` with the
+controller of :mod:`roscert.robots.icreate` on a :class:`~roscert.ros.NodeRunner`, the Twist
+keep-alive :class:`~roscert.ros.DriverAdapter`, a :class:`~roscert.ros.SimRobot` (nominal plant,
+odometry at 20 Hz), the :class:`~roscert.ros.RuntimeMonitor` and a crash-safe
+:class:`~roscert.loe.JsonlTraceWriter` — on an in-process transport (no roscore: the soak is about
+roscert's own threads, memory and timers, not rospy's). Parameters are the defaults with faster
+motions (``rotspeed`` 4 rad/s, ``linspeed`` 1 m/s, ``delay`` 1/5 s, ``reacTime`` 1/20 s) so each
+target's block of four commands ends within the second; targets are random, within 0.3 m and
+±80° of straight ahead.
+
+Reports RSS (start, after the first minute, end; growth per hour after warm-up), the send-time
+error ``actual − due`` of every controller send against ``sendTimeAcc`` (a missed deadline is an
+error beyond it), the monitor's verdict and the trace file's size. The peer is ``threading.Timer``
+armed for the same due times in the same run (what a plain Python node would use).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import random
+import resource
+import statistics
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+Q = Fraction
+
+
+def rss_mb() -> float:
+    with open(f"/proc/{os.getpid()}/statm") as f:
+        pages = int(f.read().split()[1])
+    return pages * resource.getpagesize() / 2**20
+
+
+class MemTransport:
+    """In-process bus: publish calls every subscriber synchronously (FIFO per publisher)."""
+
+    def __init__(self) -> None:
+        from roscert.ros import ReceiveInfo
+
+        self._info = ReceiveInfo
+        self.identity = "/soak"
+        self.subs: dict[str, list[Callable[[Any, Any], None]]] = {}
+        self.seq: dict[str, int] = {}
+        self.lock = threading.Lock()
+
+    def now_ns(self) -> int:
+        return time.monotonic_ns()
+
+    def advertise(self, binding: Any) -> None:
+        with self.lock:
+            self.seq.setdefault(binding.ros_name, 0)
+
+    def publish(self, binding: Any, data: dict[str, Any]) -> int:
+        with self.lock:
+            n = self.seq.get(binding.ros_name, 0)
+            self.seq[binding.ros_name] = n + 1
+            subs = list(self.subs.get(binding.ros_name, ()))
+        for cb in subs:
+            cb(data, self._info(self.identity, n, time.monotonic_ns()))
+        return n
+
+    def subscribe(self, binding: Any, callback: Callable[[Any, Any], None]) -> None:
+        with self.lock:
+            self.subs.setdefault(binding.ros_name, []).append(callback)
+
+    def wait_for_subscribers(self, binding: Any, count: int, timeout: float) -> bool:
+        return True
+
+    def close(self) -> None:
+        pass
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--minutes", type=float, default=10.0, help="duration (default 10)")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+
+    from roscert.agents import QInterval
+    from roscert.geometry import Cart2D
+    from roscert.loe import JsonlTraceWriter, mk_imm_mesg, recover_jsonl
+    from roscert.robots.icreate import DEFAULT_PARAMS, TARGETPOS, VELOCITY, controller, hw_agent
+    from roscert.ros import LiveLoop, MonitorBounds, bind, pose_stamped_cart2d
+    from roscert.sim import make_plant
+
+    params = DEFAULT_PARAMS.replace(rotspeed=Q(4), linspeed=Q(1), delay=Q(1, 5),
+                                    reac_time=Q(1, 20))
+    agent = controller(params)
+    tr = MemTransport()
+    lo = max(Q(0), params.expected_deliv_delay - params.deliv_delay_var)
+    bounds = MonitorBounds(delivery=QInterval(lo, params.expected_deliv_delay
+                                              + params.deliv_delay_var))
+    out = Path(tempfile.mkdtemp(prefix="roscert-soak-")) / "soak.jsonl"
+    writer = JsonlTraceWriter(out, flush_every=1)
+    loop = LiveLoop(tr, agent, target_topic=TARGETPOS, velocity_topic=VELOCITY,
+                    actuator=hw_agent(params), plant=make_plant("nominal"), bounds=bounds)
+    loop.recorder.add_listener(writer.on_event)
+    goal = bind(TARGETPOS, "/move_base_simple/goal", pose_stamped_cart2d())
+    tr.advertise(goal)
+
+    # the peer: a threading.Timer armed for the same due times (relative to the publish)
+    peer_err: list[float] = []
+
+    rng = random.Random(args.seed)
+    period = 1.0
+    n_targets = int(args.minutes * 60 / period)
+    rss0 = rss_mb()
+    rss1 = None
+    t0 = time.monotonic()
+    print(f"soak: {args.minutes} min, {n_targets} targets, trace {out}", flush=True)
+    pending_peer: list[threading.Timer] = []
+    for k in range(n_targets):
+        ang = rng.uniform(-1.4, 1.4)
+        r = rng.uniform(0.05, 0.3)
+        tgt = Cart2D(Q(round(r * math.cos(ang) * 1000), 1000), Q(round(r * math.sin(ang) * 1000),
+                                                                   1000))
+        t_pub = time.monotonic_ns()
+        tr.publish(goal, goal.to_ros(tgt))
+        # peer: the same block's nominal due times relative to the publish instant
+        _, outs = agent.handler.handle(None, mk_imm_mesg(TARGETPOS, tgt))
+        acc = Q(0)
+        for m in outs:
+            acc += m.delay
+            due = t_pub + round((params.proc_time + acc) * 10**9)
+
+            def fire(due: int = due) -> None:
+                peer_err.append((time.monotonic_ns() - due) / 1e9)
+            tm = threading.Timer(max(0.0, (due - time.monotonic_ns()) / 1e9), fire)
+            tm.start()
+            pending_peer.append(tm)
+        pending_peer = [t for t in pending_peer if t.is_alive()]
+        next_t = t0 + (k + 1) * period
+        while time.monotonic() < next_t:
+            loop.poll()
+            time.sleep(0.05)
+        if k == int(60 / period) - 1:
+            rss1 = rss_mb()
+        if (k + 1) % 60 == 0:
+            v = loop.verdict()
+            print(f"  {k + 1:4d} targets  RSS {rss_mb():7.1f} MB  sends {len(loop.runner.sends)}"
+                  f"  monitor {'ok' if v.valid else 'VOID: ' + str(v.first)}", flush=True)
+    time.sleep(1.0)
+    loop.poll()
+    loop.close()
+    writer.close()
+    for t in pending_peer:
+        t.join()
+    rss2 = rss_mb()
+    wall = time.monotonic() - t0
+    errs = [(s.actual_ns - s.requested_ns) / 1e9 for s in loop.runner.sends]
+    tol = float(params.send_time_acc)
+    v = loop.verdict()
+    rec = recover_jsonl(out)
+
+    def row(name: str, xs: list[float]) -> str:
+        xs = sorted(xs)
+        p99 = xs[min(len(xs) - 1, int(0.99 * len(xs)))] if xs else float("nan")
+        miss = sum(1 for x in xs if abs(x) > tol)
+        return (f"{name:<22} {len(xs):>7} {statistics.median(xs) * 1e3:>9.3f} {p99 * 1e3:>9.3f} "
+                f"{max(xs) * 1e3:>9.3f} {miss:>8}")
+
+    print()
+    print(f"{'send-time error':<22} {'sends':>7} {'p50 ms':>9} {'p99 ms':>9} {'max ms':>9} "
+          f"{'missed':>8}   (missed: |error| > sendTimeAcc = {tol * 1e3:.0f} ms)")
+    print(row("roscert Scheduler", errs))
+    print(row("threading.Timer (peer)", peer_err))
+    if errs and peer_err:
+        print(f"{'ratio peer/roscert p99':<22} "
+              f"{sorted(peer_err)[int(0.99 * len(peer_err))] / max(1e-9, sorted(errs)[int(0.99 * len(errs))]):>27.1f}")
+    growth = (rss2 - (rss1 or rss0)) / max(1e-9, (wall - 60) / 3600) if wall > 60 else float("nan")
+    print()
+    print(f"RSS start {rss0:.1f} MB, after 1 min {rss1 or float('nan'):.1f} MB, end {rss2:.1f} MB "
+          f"({growth:+.1f} MB/h after warm-up); wall {wall:.0f} s")
+    print(f"trace: {rec.events} events on disk ({out.stat().st_size / 2**20:.2f} MB), "
+          f"recorder {len(loop.recorder.events())} events, torn tail {rec.torn_bytes} B")
+    print(f"monitor: {'assumptions held' if v.valid else 'VOID: ' + str(v.first)}; "
+          f"{v.checked_receives} receives, {v.checked_sends} sends, {v.checked_odometry} odometry "
+          f"samples checked; driver twists sent {loop.driver.twists_sent}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
