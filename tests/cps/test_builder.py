@@ -57,7 +57,7 @@ def test_wiring_errors_name_agent_and_topic() -> None:
 
 def test_network_model_bounds() -> None:
     with pytest.raises(SpecError, match="zero delay"):
-        DelayBounds(F(0), F(1))
+        NetworkModel(DelayBounds(F(0), F(1)), F(1, 100))
     d = DelayBounds.below(1)
     assert d.contains(F(1, 2)) and not d.contains(F(1)) and not d.contains(F(0))
     n = NetworkModel(DelayBounds.around(F(1, 2), F(1, 10)), F(1, 100),
@@ -66,6 +66,23 @@ def test_network_model_bounds() -> None:
     assert n.acc_del_delay("x", "y", F(2))
     with pytest.raises(SpecError, match="min_gap"):
         NetworkModel(DelayBounds(F(1), F(2)), F(0))
+
+
+def test_network_model_needs_finite_positive_nonempty_delays() -> None:
+    import roscert.loe
+
+    assert DelayBounds is roscert.loe.DelayBounds   # one class: loe's accDelDelay
+    with pytest.raises(SpecError, match="no upper bound") as ei:
+        NetworkModel(DelayBounds(F(1), None), F(1, 100))
+    assert ei.value.field == "delay.hi"
+    with pytest.raises(SpecError, match="empty delay range"):
+        NetworkModel(DelayBounds(F(1), F(1), hi_open=True), F(1, 100))
+    with pytest.raises(SpecError, match="zero delay") as ei:
+        NetworkModel(DelayBounds.below(1), F(1, 100),
+                     links={("x", "y"): DelayBounds(F(-1), F(1), lo_open=True)})
+    assert ei.value.field == "links[('x', 'y')].lo"
+    NetworkModel(DelayBounds(F(1), F(1)), F(1, 100))    # a single closed delay is acceptable
+    assert str(DelayBounds.below(1)) == "(0, 1)" and str(DelayBounds(F(1, 2), None)) == "[1/2, ∞)"
 
 
 def test_check_groups_violations_by_checker() -> None:

@@ -5,7 +5,6 @@ model, validated at build time; ``CPS.check(execution)`` runs every checker (spe
 from roscert.cps._emission import SendWindow, SensorEmission, ZoneAlert
 from roscert.cps._parts import (
     Agent,
-    DelayBounds,
     DeviceAgent,
     ExternalAgent,
     ExternalSend,
@@ -19,6 +18,7 @@ from roscert.cps._validate import (
     check_output_timing,
     validate,
 )
+from roscert.loe import DelayBounds  # the network model's delay bounds are loe's accDelDelay
 
 __all__ = [
     "CPS",

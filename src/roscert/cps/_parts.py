@@ -11,9 +11,7 @@ from typing import Any, Protocol, runtime_checkable
 from roscert.agents import DeviceSpec, QInterval, SoftwareAgent
 from roscert.cps._emission import SensorEmission
 from roscert.errors import SpecError
-from roscert.loe import Event, Loc, Message, Topic, Violation
-
-Q = Fraction
+from roscert.loe import DelayBounds, Event, Loc, Message, Topic, Violation
 
 
 def _q(value: Any, name: str) -> Fraction:
@@ -121,44 +119,22 @@ Agent = SoftwareAgent[Any] | DeviceAgent | ExternalAgent
 """What a location runs."""
 
 
-@dataclass(frozen=True)
-class DelayBounds:
-    """Acceptable delivery delays ``δ`` (seconds) between ``lo`` and ``hi``; either end may be open
-    (e.g. the train's ``δ < 1``). ``δ`` must be positive: a receive follows its send in time."""
-
-    lo: Fraction
-    hi: Fraction
-    lo_open: bool = False
-    hi_open: bool = False
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "lo", _q(self.lo, "delay.lo"))
-        object.__setattr__(self, "hi", _q(self.hi, "delay.hi"))
-        if self.lo < 0 or (self.lo == 0 and not self.lo_open):
-            raise SpecError(f"delivery delay lower bound {self.lo} allows a zero delay",
-                            field="delay.lo", allowed="lo > 0, or lo = 0 with lo_open=True")
-        if self.hi < self.lo or (self.hi == self.lo and (self.lo_open or self.hi_open)):
-            raise SpecError(f"empty delay range lo={self.lo}, hi={self.hi}", field="delay.hi",
-                            allowed=f"> {self.lo}")
-
-    @staticmethod
-    def around(expected: Fraction | int, variation: Fraction | int) -> DelayBounds:
-        """``|δ − expected| ≤ variation`` (the iCreate's ``expectedDelivDelay``, ``delivDelayVar``)."""
-        e, v = _q(expected, "expected"), _q(variation, "variation")
-        return DelayBounds(e - v, e + v)
-
-    @staticmethod
-    def below(hi: Fraction | int) -> DelayBounds:
-        """``0 < δ < hi`` (the train's ``δ < 1``)."""
-        return DelayBounds(Q(0), _q(hi, "hi"), lo_open=True, hi_open=True)
-
-    def contains(self, d: Fraction) -> bool:
-        above = d > self.lo if self.lo_open else d >= self.lo
-        under = d < self.hi if self.hi_open else d <= self.hi
-        return above and under
-
-    def __str__(self) -> str:
-        return f"{'(' if self.lo_open else '['}{self.lo}, {self.hi}{')' if self.hi_open else ']'}"
+def _check_link_delay(b: DelayBounds[Any], name: str) -> None:
+    """What a link's delay bounds need beyond an ``accDelDelay``: a finite upper end (the
+    simulator and the verifier schedule deliveries by it), ``δ > 0`` (a receive follows its send
+    in time) and at least one acceptable delay."""
+    if not isinstance(b, DelayBounds):
+        raise SpecError(f"{name} must be a DelayBounds, got {b!r}", field=name,
+                        allowed="roscert.cps.DelayBounds")
+    if b.hi is None:
+        raise SpecError(f"{name} has no upper bound", field=f"{name}.hi",
+                        allowed="a rational (seconds)")
+    if b.lo < 0 or (b.lo == 0 and not b.lo_open):
+        raise SpecError(f"delivery delay lower bound {b.lo} allows a zero delay",
+                        field=f"{name}.lo", allowed="lo > 0, or lo = 0 with lo_open=True")
+    if b.hi == b.lo and (b.lo_open or b.hi_open):
+        raise SpecError(f"empty delay range lo={b.lo}, hi={b.hi}", field=f"{name}.hi",
+                        allowed=f"> {b.lo}")
 
 
 @dataclass(frozen=True)
@@ -171,9 +147,9 @@ class NetworkModel:
     ``recvSend``, ``noSpamRecv``, FIFO per link), the model of both paper examples.
     """
 
-    delay: DelayBounds
+    delay: DelayBounds[Fraction]
     min_gap: Fraction
-    links: Mapping[tuple[Hashable, Hashable], DelayBounds] = field(default_factory=dict)
+    links: Mapping[tuple[Hashable, Hashable], DelayBounds[Fraction]] = field(default_factory=dict)
     reliable: bool = True
 
     def __post_init__(self) -> None:
@@ -181,8 +157,11 @@ class NetworkModel:
         if self.min_gap <= 0:
             raise SpecError(f"min_gap must be > 0, got {self.min_gap}", field="min_gap",
                             allowed="rational > 0 (seconds)")
+        _check_link_delay(self.delay, "delay")
+        for link, b in self.links.items():
+            _check_link_delay(b, f"links[{link!r}]")
 
-    def bounds(self, sender: Loc, receiver: Loc) -> DelayBounds:
+    def bounds(self, sender: Loc, receiver: Loc) -> DelayBounds[Fraction]:
         """The delay bounds on the link ``sender → receiver``."""
         return self.links.get((sender, receiver), self.delay)
 

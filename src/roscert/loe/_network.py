@@ -11,6 +11,7 @@ from collections import deque
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Any, Generic, TypeVar
 
 from roscert.errors import InputError
 from roscert.loe._core import Event, EventKind, EventRef, Loc, Message, Topic, Trace, Violation
@@ -19,37 +20,65 @@ AccDelDelay = Callable[[Loc, Loc, Fraction], bool]
 """ROSCoq ``accDelDelay``: ``(sender, receiver, delay_seconds) -> acceptable?``."""
 
 
+H = TypeVar("H", bound=Fraction | None)
+"""The type of :attr:`DelayBounds.hi`: ``Fraction`` for a bounded range (what a
+:class:`~roscert.cps.NetworkModel` needs), ``None`` for no upper bound."""
+
+
+def _exact(value: Any, name: str) -> Fraction:
+    if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
+        raise InputError(f"DelayBounds.{name} must be an exact rational, got {value!r}",
+                         field=name, allowed="int or Fraction (seconds)")
+    return Fraction(value)
+
+
 @dataclass(frozen=True, slots=True)
-class DelayBounds:
-    """An ``accDelDelay`` that ignores the locations: the delay (seconds) lies between ``lo`` and
-    ``hi`` (``None`` = unbounded above), each end closed unless ``lo_open`` / ``hi_open``.
-    iCreate: ``|δ − expectedDelivDelay| ≤ delivDelayVar`` is
-    ``DelayBounds(expected − var, expected + var)``; train: ``δ < 1`` is
-    ``DelayBounds(0, 1, hi_open=True)``. It is a plain ``AccDelDelay`` callable; the delivery
-    checker recognises it and compares in integers."""
+class DelayBounds(Generic[H]):
+    """An ``accDelDelay`` that ignores the locations: the delay ``δ`` (seconds) lies between
+    ``lo`` and ``hi`` (``None`` = unbounded above), each end closed unless ``lo_open`` /
+    ``hi_open``. iCreate: ``|δ − expectedDelivDelay| ≤ delivDelayVar`` is
+    :meth:`around` ``(expected, var)``; train: ``δ < 1`` is :meth:`below` ``(1)``. It is a
+    plain ``AccDelDelay`` callable; the delivery checker recognises it and compares in
+    integers. A :class:`~roscert.cps.NetworkModel` further requires a finite ``hi``, ``δ > 0``
+    and a non-empty range."""
 
     lo: Fraction
-    hi: Fraction | None
+    hi: H
     lo_open: bool = False
     hi_open: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("lo", "hi"):
-            v = getattr(self, name)
-            if v is None and name == "hi":
-                continue
-            if isinstance(v, bool) or not isinstance(v, (int, Fraction)):
-                raise InputError(f"DelayBounds.{name} must be an exact rational, got {v!r}",
-                                 field=name, allowed="int or Fraction (seconds)")
-            object.__setattr__(self, name, Fraction(v))
-        if self.hi is not None and self.hi < self.lo:
-            raise InputError(f"DelayBounds: hi = {self.hi} < lo = {self.lo}", field="hi",
-                             allowed=f">= {self.lo}")
+        object.__setattr__(self, "lo", _exact(self.lo, "lo"))
+        if self.hi is not None:
+            object.__setattr__(self, "hi", _exact(self.hi, "hi"))
+            if self.hi < self.lo:
+                raise InputError(f"DelayBounds: hi = {self.hi} < lo = {self.lo}", field="hi",
+                                 allowed=f">= {self.lo}")
 
-    def __call__(self, _sender: Loc, _receiver: Loc, delay: Fraction) -> bool:
+    @staticmethod
+    def around(expected: Fraction | int, variation: Fraction | int) -> DelayBounds[Fraction]:
+        """``|δ − expected| ≤ variation`` (the iCreate's ``expectedDelivDelay``,
+        ``delivDelayVar``; seconds)."""
+        e, v = _exact(expected, "expected"), _exact(variation, "variation")
+        return DelayBounds(e - v, e + v)
+
+    @staticmethod
+    def below(hi: Fraction | int) -> DelayBounds[Fraction]:
+        """``0 < δ < hi`` (the train's ``δ < 1``; seconds)."""
+        return DelayBounds(Fraction(0), _exact(hi, "hi"), lo_open=True, hi_open=True)
+
+    def contains(self, delay: Fraction) -> bool:
+        """Whether ``delay`` (seconds) is acceptable."""
         if delay < self.lo or (self.lo_open and delay == self.lo):
             return False
         return self.hi is None or delay < self.hi or (not self.hi_open and delay == self.hi)
+
+    def __call__(self, _sender: Loc, _receiver: Loc, delay: Fraction) -> bool:
+        return self.contains(delay)
+
+    def __str__(self) -> str:
+        hi = "∞)" if self.hi is None else f"{self.hi}{')' if self.hi_open else ']'}"
+        return f"{'(' if self.lo_open else '['}{self.lo}, {hi}"
 
 
 @dataclass(frozen=True, slots=True)

@@ -276,7 +276,7 @@ def check_sw_structure(agent: SoftwareAgent[Any], trace: Trace, loc: Loc, *,
                              "cause links (spec §1.6)", len(trace.at(loc)), findings)
 
 
-def check_delivery_delays(trace: Trace, bounds: Callable[[Loc, Loc], DelayBounds], *,
+def check_delivery_delays(trace: Trace, bounds: Callable[[Loc, Loc], DelayBounds[Fraction]], *,
                           name: str = "accDelDelay") -> CheckResult:
     """Every receive whose delivering send is recorded (``Event.cause``) has delay
     ``t_recv − t_send`` inside ``bounds(sender, receiver)`` (the CPS's
@@ -316,7 +316,7 @@ def check_delivery_delays(trace: Trace, bounds: Callable[[Loc, Loc], DelayBounds
                        tuple(findings), tuple(notes))
 
 
-def _bounds_text(b: DelayBounds) -> str:
+def _bounds_text(b: DelayBounds[Fraction]) -> str:
     lo = f"{'(' if b.lo_open else '['}{q_decimal(b.lo * 1000, 3)}"
     hi = f"{q_decimal(b.hi * 1000, 3)}{')' if b.hi_open else ']'}"
     return f"{lo}, {hi} ms"

@@ -70,7 +70,7 @@ def external_agent(target: Cart2D[Fraction], window: QInterval) -> ExternalAgent
     return ExternalAgent((ExternalSend(window, mk_imm_mesg(TARGETPOS, target)),))
 
 
-def delivery_bounds(params: ICreateParams) -> DelayBounds:
+def delivery_bounds(params: ICreateParams) -> DelayBounds[Fraction]:
     """``accDelDelay``: ``|δ − expectedDelivDelay| ≤ delivDelayVar``, intersected with ``δ > 0``
     (a receive follows its send, ``globalCausal``)."""
     lo = params.expected_deliv_delay - params.deliv_delay_var
