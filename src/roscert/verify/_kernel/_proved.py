@@ -14,6 +14,11 @@ Review notes
 * Non-vacuity (``spec/findings.md``): a proof about specs no execution satisfies is worthless, so
   :attr:`Proved.label` is ``"proved"`` only when a witness execution is attached whose checks all
   passed, and ``"vacuous"`` otherwise.
+* Forging by the ordinary means is refused (``docs/soundness-audit.md`` §4): ``Proved`` cannot
+  be subclassed (``__init_subclass__``), and every accessor checks that the object was made by
+  ``__init__`` with the token (a private registry of issued results), so an instance made by
+  ``object.__new__`` with its slots filled in is rejected on first use. ``copy.copy`` /
+  ``deepcopy`` go through ``__reduce__`` and give a valid copy of the same claim.
 * Transport (``__reduce__``): a :class:`Proved` made by this kernel in a worker process of the
   same run (``roscert.distributed``: Dask workers import this same package) is rebuilt here on
   arrival by :func:`_restore` — the one construction site besides the rules themselves.
@@ -22,6 +27,7 @@ Review notes
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Generic, Protocol, TypeVar
@@ -73,11 +79,15 @@ class Proved(Generic[C]):
     ``claim`` is the statement (e.g. the reachable boxes), ``method`` names the kernel rule that
     produced it, ``witness`` is the attached non-vacuity evidence (or ``None``)."""
 
-    __slots__ = ("_claim", "_method", "_witness")
+    __slots__ = ("_claim", "_method", "_witness", "__weakref__")
 
     _claim: C
     _method: str
     _witness: Witness | None
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        # a subclass could fill the slots in its own __init__ and pass isinstance checks
+        raise TypeError("Proved cannot be subclassed: only roscert.verify's kernel makes proofs")
 
     def __init__(self, claim: C, method: str, token: object, witness: Witness | None = None):
         if token is not _KERNEL_TOKEN:
@@ -86,31 +96,44 @@ class Proved(Generic[C]):
         object.__setattr__(self, "_claim", claim)
         object.__setattr__(self, "_method", method)
         object.__setattr__(self, "_witness", witness)
+        _ISSUED.add(self)
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError("Proved is immutable")
 
+    def _issued(self) -> None:
+        """Refuse an object that did not come from ``__init__`` with the token."""
+        if self not in _ISSUED:
+            raise VerificationError("this Proved was not made by roscert.verify's kernel "
+                                    "(constructed around __init__)", field="proof",
+                                    allowed="a result of a kernel rule")
+
     @property
     def claim(self) -> C:
+        self._issued()
         return self._claim
 
     @property
     def method(self) -> str:
+        self._issued()
         return self._method
 
     @property
     def witness(self) -> Witness | None:
+        self._issued()
         return self._witness
 
     @property
     def label(self) -> str:
         """``"proved"`` when a passing witness execution is attached, else ``"vacuous"``
         (the specs might admit no execution at all; spec/findings.md)."""
+        self._issued()
         return "proved" if self._witness is not None and self._witness.ok else "vacuous"
 
     def with_witness(self, witness: Witness) -> Proved[C]:
         """This proof with ``witness`` attached. Raises :class:`VerificationError` if the witness
         contradicts the claim (e.g. its pose lies outside a proved box)."""
+        self._issued()
         conflicts = self._claim.witness_conflicts(witness)
         if conflicts:
             raise VerificationError(
@@ -122,10 +145,17 @@ class Proved(Generic[C]):
 
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
         # immutable slots defeat the default protocol; see the transport note above
+        self._issued()
         return (_restore, (self._claim, self._method, self._witness))
 
     def __repr__(self) -> str:
+        if self not in _ISSUED:
+            return "Proved(<not made by the kernel>)"
         return f"Proved({self._method}, label={self.label})"
+
+
+_ISSUED: weakref.WeakSet[Proved[Any]] = weakref.WeakSet()
+"""Every :class:`Proved` made by ``__init__`` with the token (weak: proofs still die normally)."""
 
 
 def _restore(claim: Any, method: str, witness: Witness | None) -> Proved[Any]:
