@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from roscert import _io as atomic_mod
 from roscert.errors import InputError
 from roscert.geometry import Polar2D
 from roscert.report import (
@@ -20,7 +21,6 @@ from roscert.report import (
     render_html,
     write_report,
 )
-from roscert.report import _atomic as atomic_mod
 
 F = Fraction
 EVIL = "<script>alert('x')</script>"

@@ -616,7 +616,8 @@ def write_pictures(cert: SystemCertificate, system: CertifiableSystem, out_dir: 
                    ) -> list[Path]:
     """The counterexample's (else the witness's) message-sequence diagram (SVG) and the robots'
     world trajectories (PNG) in ``out_dir``; returns the files written."""
-    from roscert.report import Polyline, sequence_svg, trajectory_png, write_atomic
+    from roscert._io import atomic_write_bytes
+    from roscert.report import Polyline, sequence_svg, trajectory_png
 
     ex = cert.counterexample or cert.witness_execution
     if ex is None:
@@ -640,6 +641,6 @@ def write_pictures(cert: SystemCertificate, system: CertifiableSystem, out_dir: 
     png = trajectory_png(lines, start=(r0.x, r0.y), zoom=False,
                          title=f"{system.name}: {kind} trajectories ({what})")
     f_svg, f_png = out_dir / f"{stem}.svg", out_dir / f"{stem}.png"
-    write_atomic(f_svg, svg.encode())
-    write_atomic(f_png, png)
+    atomic_write_bytes(f_svg, svg.encode())
+    atomic_write_bytes(f_png, png)
     return [f_svg, f_png]

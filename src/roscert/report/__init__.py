@@ -16,9 +16,12 @@ The report renders what it is given and computes no bound (design §2): boxes co
 * input types: :class:`Interval`, :class:`PlotBox`, :class:`Polyline`, :class:`NumberRow`,
   :class:`Spread`, :class:`CampaignSummary`, :class:`Picture`, :class:`PageData`;
   claim labels :data:`LABELS` (proved / checked / tested / refuted / vacuous) and
-  :data:`REFERENCE_LABEL` (``"paper"``: a cited number, not a roscert claim).
+  :data:`REFERENCE_LABEL` (``"paper"``: a cited number, not a roscert claim);
+* :func:`write_atomic` — :func:`roscert._io.atomic_write_bytes` under a public name, for
+  picture and page writers outside the library (``robots/…`` use only public API).
 """
 
+from roscert._io import atomic_write_bytes as write_atomic  # public name (see above)
 from roscert.report._adapters import (
     SampledPlanarPath,
     SampledSignal,
@@ -30,7 +33,6 @@ from roscert.report._adapters import (
     series_from_signal,
     trajectory_from_path,
 )
-from roscert.report._atomic import write_atomic
 from roscert.report._certificates import (
     SCHEMAS,
     campaign_from_extremes,

@@ -19,8 +19,8 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
+from roscert._io import atomic_write_bytes
 from roscert.errors import InputError
-from roscert.report._atomic import write_atomic
 from roscert.report._format import esc, fmt_exact, fmt_interval, fmt_number, fmt_value, to_exact
 from roscert.report._model import CampaignSummary, NumberRow, PageData, Picture, Table
 
@@ -330,6 +330,6 @@ def write_report(directory: str | os.PathLike[str], page_data: PageData) -> Path
     html_text = render_html(page_data)  # render fully before touching the disk
     out.mkdir(parents=True, exist_ok=True)
     if page_data.certificate is not None:
-        write_atomic(out / "certificate.json",
-                     _certificate_text(page_data.certificate).encode("utf-8"))
-    return write_atomic(out / "index.html", html_text.encode("utf-8"))
+        atomic_write_bytes(out / "certificate.json",
+                           _certificate_text(page_data.certificate).encode("utf-8"))
+    return atomic_write_bytes(out / "index.html", html_text.encode("utf-8"))
