@@ -8,6 +8,7 @@ from fractions import Fraction
 
 from roscert.errors import SpecError
 from roscert.loe import Violation
+from roscert.physics._constraints import continuity_violations, derivative_violation
 from roscert.physics._signal import PiecewisePolynomial
 
 
@@ -43,25 +44,16 @@ class Train:
 
 def check_train_physics(tr: Train) -> list[Violation]:
     """Check continuity, the initial conditions and ``posX' = velX`` exactly."""
-    out: list[Violation] = []
-    for name, s in (("pos_x", tr.pos_x), ("vel_x", tr.vel_x)):
-        for t in s.discontinuities():
-            out.append(Violation("TContR", (), f"{name} jumps at t = {t}"))
+    out = continuity_violations((("pos_x", tr.pos_x), ("vel_x", tr.vel_x)))
     if tr.pos_x(0) != tr.initial_pos:
         out.append(Violation("Train.initial", (),
                              f"posX(0) = {tr.pos_x(0)}, must be initialPos = {tr.initial_pos}"))
     if tr.vel_x(0) != tr.initial_vel:
         out.append(Violation("Train.initial", (),
                              f"velX(0) = {tr.vel_x(0)}, must be initialVel = {tr.initial_vel}"))
-    d = tr.pos_x.derivative()
-    knots = sorted(set(d.knots) | set(tr.vel_x.knots))
-    for t, a, b in zip(knots, d.refined(knots).coeffs, tr.vel_x.refined(knots).coeffs,
-                       strict=True):
-        if a != b:
-            out.append(Violation("Train.posX'=velX", (),
-                                 f"on the piece starting at t = {t}, posX' has coefficients "
-                                 f"{[str(c) for c in a]} but velX has {[str(c) for c in b]}"))
-            break
+    bad = derivative_violation("Train.posX'=velX", "posX", tr.pos_x, "velX", tr.vel_x)
+    if bad is not None:
+        out.append(bad)
     return out
 
 

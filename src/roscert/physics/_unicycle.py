@@ -22,6 +22,7 @@ from flint import acb, arb, ctx
 
 from roscert.errors import InputError, SpecError
 from roscert.loe import Violation
+from roscert.physics._constraints import continuity_violations, derivative_violation
 from roscert.physics._signal import PiecewisePolynomial, _shift, arb_of
 
 Q = Fraction
@@ -248,25 +249,17 @@ def check_icreate_physics(ic: ICreate, horizon: Fraction | None = None) -> list[
       must overlap the ball for ``∫ linVel cos θ`` over the same interval (a reported violation is
       certain: disjoint balls prove the relation false).
     """
-    out: list[Violation] = []
-    for name, s in (("lin_vel", ic.lin_vel), ("omega", ic.omega), ("theta", ic.theta)):
-        for t in s.discontinuities():
-            out.append(Violation("TContR", (), f"{name} jumps at t = {t}"))
-    for name, s in (("lin_vel", ic.lin_vel), ("omega", ic.omega), ("theta", ic.theta)):
+    named = (("lin_vel", ic.lin_vel), ("omega", ic.omega), ("theta", ic.theta))
+    out = continuity_violations(named)
+    for name, s in named:
         if s(0) != 0:
             out.append(Violation("iCreate.initial", (), f"{name}(0) = {s(0)}, must be 0"))
     x0, y0 = ic.position.enclose(Q(0))
     if not (x0.contains(0) and y0.contains(0)):
         out.append(Violation("iCreate.initial", (), f"position(0) = ({x0}, {y0}), must be 0"))
-    dth = ic.theta.derivative()
-    knots = sorted(set(dth.knots) | set(ic.omega.knots))
-    for t, a, b in zip(knots, dth.refined(knots).coeffs, ic.omega.refined(knots).coeffs,
-                       strict=True):
-        if a != b:
-            out.append(Violation("iCreate.theta'=omega", (),
-                                 f"on the piece starting at t = {t}, theta' has coefficients "
-                                 f"{[str(c) for c in a]} but omega has {[str(c) for c in b]}"))
-            break
+    bad = derivative_violation("iCreate.theta'=omega", "theta", ic.theta, "omega", ic.omega)
+    if bad is not None:
+        out.append(bad)
     times = sorted(set(ic.lin_vel.knots) | set(ic.theta.knots) | set(ic.position.sample_times()))
     last = times[-1] + 1 if horizon is None else horizon
     times = [t for t in times if t <= last] + ([last] if times[-1] < last else [])
