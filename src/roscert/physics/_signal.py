@@ -397,14 +397,8 @@ class PiecewisePolynomial:
             v0 = _horner(cs, s - k)
             if not lo <= v0 <= hi:
                 return s  # a jump out at a knot (discontinuous signal)
-            slope = cs[1] if len(cs) > 1 else Q(0)
             end = self.piece_end(i)
-            if slope > 0:
-                cross = s + (hi - v0) / slope
-            elif slope < 0:
-                cross = s + (lo - v0) / slope
-            else:
-                cross = None
+            cross = _band_exit(cs, s, v0, lo, hi, forward=True)
             if cross is not None and (end is None or cross < end):
                 return cross
             if end is None:
@@ -426,13 +420,7 @@ class PiecewisePolynomial:
             v1 = _horner(cs, s - k)
             if not lo <= v1 <= hi:
                 return s  # left limit outside: a jump at a knot
-            slope = cs[1] if len(cs) > 1 else Q(0)
-            if slope > 0:
-                cross = s + (lo - v1) / slope
-            elif slope < 0:
-                cross = s + (hi - v1) / slope
-            else:
-                cross = None
+            cross = _band_exit(cs, s, v1, lo, hi, forward=False)
             if cross is not None and cross > k:
                 return cross
             if i == 0:
@@ -442,6 +430,18 @@ class PiecewisePolynomial:
             s = k
             if not lo <= _horner(self.coeffs[i], s - self.knots[i]) <= hi:
                 return k
+
+
+def _band_exit(cs: Sequence[Fraction], s: Fraction, v: Fraction, lo: Fraction, hi: Fraction, *,
+               forward: bool) -> Fraction | None:
+    """Where the linear piece ``cs`` (value ``v`` at time ``s``) reaches the end of ``[lo, hi]``
+    it is heading for, moving forward in time from ``s`` or (``forward=False``) backward;
+    ``None`` if it is constant."""
+    slope = cs[1] if len(cs) > 1 else Q(0)
+    if slope == 0:
+        return None
+    rising = (slope > 0) == forward   # the value grows in the direction of travel
+    return s + ((hi if rising else lo) - v) / slope
 
 
 def breakpoints_between(signals: Iterable[PiecewisePolynomial], a: Fraction, b: Fraction
