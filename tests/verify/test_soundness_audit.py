@@ -43,8 +43,10 @@ from roscert.robots.icreate import (
     ICreateParams,
     certify_target,
     robot_pure_program,
+    schedule_for,
 )
-from roscert.verify import Proved
+from roscert.robots.icreate._region import certify_region
+from roscert.verify import Placement, Proved, prove_reach, prove_sweep, separation_bound
 
 Q = Fraction
 R = fmpq                 # the attack's exact rationals (flint's, ~10x faster than Fraction)
@@ -326,11 +328,16 @@ def steer_linear(spec: Spec, ex: Execution, steer: Steer) -> Signal:
 # Exact integration (closed form per piece; headings exact rationals, positions arb balls)
 
 
-def poses(spec: Spec, ex: Execution, prec: int = 96) -> dict[str, dict[str, arb]]:
+def poses(spec: Spec, ex: Execution, prec: int = 96, samples: Sequence[fmpq] = ()
+          ) -> dict[str, dict[str, arb]]:
     """The pose at ``mt1``–``mt3`` and at rest in world and target frame (arb balls that
-    contain the exact pose of the piecewise-constant execution)."""
+    contain the exact pose of the piecewise-constant execution), and at each absolute time of
+    ``samples`` (named ``"s0"``, ``"s1"``, …)."""
     marks = {f"mt{k}": ex.receives[k] for k in range(1, len(ex.receives))}
-    by_time = {t: name for name, t in marks.items()}
+    marks.update({f"s{i}": t for i, t in enumerate(samples)})
+    by_time: dict[fmpq, list[str]] = {}
+    for name, t in marks.items():
+        by_time.setdefault(t, []).append(name)
     lin, ang = ex.signals["lin"], ex.signals["ang"]
     # after the last breakpoint both signals are constant; the last command is an exact stop
     assert lin[-1][1] == 0 == ang[-1][1], "the execution does not come to rest"
@@ -350,8 +357,8 @@ def poses(spec: Spec, ex: Execution, prec: int = 96) -> dict[str, dict[str, arb]
                     "yp": ux * y - uy * x, "phi": arb(th) - alpha}
 
         for i, a in enumerate(times):
-            if a in by_time:
-                out[by_time[a]] = frame()
+            for name in by_time.get(a, ()):
+                out[name] = frame()
             if i + 1 == len(times):
                 break
             b = times[i + 1]
@@ -436,9 +443,12 @@ class Attacker:
     runs, and always the extremes and any escape)."""
 
     def __init__(self, spec: Spec, boxes: Boxes, rng: random.Random,
-                 check_every: int = 1) -> None:
+                 check_every: int = 1, samples: Sequence[fmpq] = (),
+                 on_pose: Any = None) -> None:
         self.spec, self.boxes, self.rng = spec, boxes, rng
         self.check_every = check_every
+        self.samples = list(samples)     # extra instants, seconds after T0
+        self.on_pose = on_pose           # on_pose(execution, poses) -> list of problems
         self.result = AttackResult()
         self.best: dict[tuple[str, str, int], Extreme] = {}
 
@@ -463,7 +473,11 @@ class Attacker:
         self.result.runs += 1
         if self.result.runs % self.check_every == 0:
             self._check(u, steer)
-        ps = poses(self.spec, ex)
+        ps = poses(self.spec, ex, samples=[ex.t0 + t for t in self.samples])
+        if self.on_pose is not None:
+            for problem in self.on_pose(ex, ps):
+                self._check(u, steer)
+                self.result.escapes.append(f"{problem} with knobs {[str(k) for k in u]}")
         for inst, coords in ps.items():
             box = self.boxes.get(inst)
             if box is None:
@@ -756,3 +770,138 @@ def test_copies_of_a_real_proof_stay_valid() -> None:
     for dup in (copy.copy(real), copy.deepcopy(real)):
         assert dup.label == real.label and dup.method == real.method
         assert dup.claim.boxes.keys() == real.claim.boxes.keys()
+
+
+# -- over all time: swept tubes and two-robot separation ---------------------------------------
+
+
+def _tube_problems(tube: Any, names: dict[str, Fraction]) -> Any:
+    """An ``on_pose`` check: every sampled pose (robot frame) lies in a swept piece covering
+    its time."""
+    def check(ex: Execution, ps: dict[str, dict[str, arb]]) -> list[str]:
+        bad = []
+        for name, t in names.items():
+            p = ps[name]
+            ok = False
+            for piece in tube.pieces:
+                if not piece.covers(t):
+                    continue
+                inside = True
+                for coord, iv in (("x", piece.x), ("y", piece.y), ("theta", piece.theta)):
+                    if p[coord].lower() > arb(_r(iv.hi)) or p[coord].upper() < arb(_r(iv.lo)):
+                        inside = False
+                ok = ok or inside
+            if not ok:
+                bad.append(f"pose at schedule time {t} outside the swept tube")
+        return bad
+    return check
+
+
+def test_swept_tube_contains_every_sampled_pose() -> None:
+    """``prove_sweep``: admissible poses at odd instants (inside reaction windows, at receive
+    windows, long after rest) lie in a piece covering that instant."""
+    target, params = (Q(1), Q(-1, 2)), DEFAULT_PARAMS.replace(reac_time=Q(1, 4))
+    _, schedule = schedule_for(Cart2D(*target), params)
+    rng = random.Random(5)
+    times = [c.receive.lo + (c.receive.hi + params.reac_time - c.receive.lo) * Q(k, 7)
+             for c in schedule.commands for k in range(8)]
+    times += [Q(rng.randrange(1, 30 * 997), 997) for _ in range(20)]
+    proof = prove_reach(schedule, samples=[Q(k, 2) for k in range(60)])
+    tube = prove_sweep(proof).claim
+    names = {f"s{i}": t for i, t in enumerate(times)}
+    spec = icreate_spec(target, params)
+    res = Attacker(spec, kernel_boxes(target, params), rng, samples=[_r(t) for t in times],
+                   on_pose=_tube_problems(tube, names)).run(steps=3, sweeps=0,
+                                                            instants=("rest",))
+    assert res.escapes == [] and res.runs > 50
+
+
+def test_separation_bound_holds_for_adversarial_pairs() -> None:
+    """``separation_bound`` for the pair layout (A east from the origin, B north from
+    (3/4, −3/4), both sent 3/2 m; B's controller gets its target ``W`` s after A's): the
+    distance of every pair of adversarial executions at every sampled instant is at least the
+    proved bound, and the bound is not vacuous (the closest pair comes within 10 cm of it)."""
+    pa, pb = Placement(Q(0), Q(0), Q(1), Q(0)), Placement(Q(3, 4), Q(-3, 4), Q(0), Q(1))
+    target = (Q(3, 2), Q(0))
+    wait = Q(21)
+    tubes, pools = [], []
+    for shift, seed in ((Q(0), 1), (wait, 2)):
+        params = DEFAULT_PARAMS.replace(proc_time=DEFAULT_PARAMS.proc_time + shift)
+        _, schedule = schedule_for(Cart2D(*target), params)
+        tubes.append(prove_sweep(prove_reach(schedule, samples=[Q(k, 4) for k in range(200)])))
+        spec = icreate_spec(target, params)
+        pool: list[dict[str, dict[str, arb]]] = []
+        times = [_r(Q(k, 4)) for k in range(4 * 21, 4 * 42)]
+        att = Attacker(spec, kernel_boxes(target, params), random.Random(seed), samples=times,
+                       on_pose=lambda ex, ps, pool=pool: pool.append(ps) or [])
+        att.run(steps=4, sweeps=0, instants=("rest",))
+        pools.append(pool[::12])
+    sep = separation_bound(tubes[0], pa, tubes[1], pb).claim
+    closest = None
+    for a in pools[0]:
+        for b in pools[1]:
+            for name in a:
+                if not name.startswith("s"):
+                    continue
+                (ax, ay), (bx, by) = (pa.point(a[name]["x"], a[name]["y"]),
+                                      pb.point(b[name]["x"], b[name]["y"]))
+                d2 = (ax - bx) ** 2 + (ay - by) ** 2
+                assert not d2 < arb(_r(sep.min_sq)), "closer than the proved separation"
+                closest = d2 if closest is None or d2 < closest else closest
+    assert closest is not None and sep.min_sq > 0
+    gap = closest.sqrt() - arb(_r(sep.min_sq)).sqrt()
+    assert gap < arb("0.1"), gap
+
+
+# -- region certificates -----------------------------------------------------------------------
+
+
+def test_region_bound_covers_targets_inside_it() -> None:
+    """``certify_region`` on a small rectangle: for sampled targets (corners, edges, interior)
+    every adversarial rest pose is within the region's proved distance and target-frame errors,
+    and the single-target certificate's target-frame box fits inside them."""
+    region = (Q(1), Q(9, 8), Q(1, 2), Q(5, 8))
+    cert = certify_region(*region, witness=None, tolerance=Q(1, 40))
+    assert cert.status == "converged" and not cert.failures
+    assert cert.distance is not None and cert.xp_err is not None and cert.yp_err is not None
+    dist, xe, ye = cert.distance, cert.xp_err, cert.yp_err
+    rng = random.Random(3)
+    targets = [(Q(1), Q(1, 2)), (Q(9, 8), Q(5, 8)), (Q(1), Q(5, 8)),
+               (Q(1) + Q(rng.randrange(1, 999), 8000), Q(1, 2) + Q(rng.randrange(1, 999), 8000))]
+    for target in targets:
+        spec = icreate_spec(target, DEFAULT_PARAMS)
+        with ctx.workprec(96):
+            norm = arb(_r(target[0] ** 2 + target[1] ** 2)).sqrt()
+            tx, ty = arb(_r(target[0])), arb(_r(target[1]))
+        boxes: Boxes = {"rest": {
+            "xp": (norm + arb(_r(xe.lo)), norm + arb(_r(xe.hi))),
+            "yp": (arb(_r(ye.lo)), arb(_r(ye.hi))),
+            "x": (tx - arb(_r(dist)), tx + arb(_r(dist))),
+            "y": (ty - arb(_r(dist)), ty + arb(_r(dist))),
+            "theta": (arb(-10), arb(10)), "phi": (arb(-10), arb(10))}}
+
+        def within(ex: Execution, ps: dict[str, dict[str, arb]], tx: arb = tx, ty: arb = ty
+                   ) -> list[str]:
+            p = ps["rest"]
+            d2 = (p["x"] - tx) ** 2 + (p["y"] - ty) ** 2
+            return [] if not d2 > arb(_r(dist)) ** 2 else ["rest pose farther than the bound"]
+
+        res = Attacker(spec, boxes, rng, on_pose=within).run(steps=4, sweeps=0,
+                                                             instants=("rest",))
+        assert res.escapes == [], (target, res.escapes[:2])
+        single = certify_target(target, witness=None).final_box
+        assert single.xp is not None and single.yp is not None
+        with ctx.workprec(96):
+            assert single.xp.lo >= lower_q_of(norm + arb(_r(xe.lo)))
+            assert single.xp.hi <= upper_q_of(norm + arb(_r(xe.hi)))
+        assert ye.lo <= single.yp.lo and single.yp.hi <= ye.hi
+
+
+def lower_q_of(x: arb) -> Fraction:
+    m, e = x.lower().man_exp()
+    return Q(int(m)) * Q(2) ** int(e)
+
+
+def upper_q_of(x: arb) -> Fraction:
+    m, e = x.upper().man_exp()
+    return Q(int(m)) * Q(2) ** int(e)

@@ -87,6 +87,10 @@ class Placement:
 
     def point(self, px: Any, py: Any) -> tuple[Any, Any]:
         """The world image of a robot-frame point (rationals or arb balls)."""
+        if isinstance(px, arb) or isinstance(py, arb):
+            # Fraction * arb is not defined; balls of the exact coefficients keep containment
+            c, s, x, y = (ball(v) for v in (self.cos, self.sin, self.x, self.y))
+            return (x + c * px - s * py, y + s * px + c * py)
         return (self.x + self.cos * px - self.sin * py, self.y + self.sin * px + self.cos * py)
 
 
