@@ -38,6 +38,7 @@ from fractions import Fraction
 
 from roscert.errors import InputError
 from roscert.loe._core import Event, EventKind, EventRef, Loc, Trace, Violation
+from roscert.loe._window import EventWindow, optional_seconds
 
 MinGap = Fraction | Mapping[Loc, Fraction]
 """``minGap`` in seconds: one value for every location or one per location (all ``> 0``)."""
@@ -88,9 +89,6 @@ class _LocState:
         self.tags: frozenset[tuple[Loc, int]] = frozenset()
 
 
-_EVICT_EVERY = 256  # evict the window in batches; memory stays within horizon + this many events
-
-
 class EventAxiomChecker:
     """The incremental checker behind :func:`check_event_axioms_stream` and
     :func:`check_event_axioms`: :meth:`feed` one event at a time, then :meth:`finish`.
@@ -106,11 +104,7 @@ class EventAxiomChecker:
     def __init__(self, min_gap: MinGap | int, *, horizon: Fraction | None = None,
                  resolve: Callable[[EventRef], Event | None] | None = None) -> None:
         self._gap_of = _gap_lookup(min_gap)
-        if horizon is not None and (isinstance(horizon, bool) or not isinstance(
-                horizon, (int, Fraction)) or horizon < 0):
-            raise InputError(f"horizon must be a rational >= 0, got {horizon!r}", field="horizon",
-                             allowed="Fraction >= 0 (seconds) or None")
-        self._horizon = None if horizon is None else Fraction(horizon)
+        self._horizon = optional_seconds(horizon, "horizon")
         self._resolve = resolve
         # The horizon as an integer pair, only when links are looked up in the window.
         self._hn: int | None = None
@@ -118,9 +112,7 @@ class EventAxiomChecker:
         if self._horizon is not None and resolve is None:
             self._hn, self._hd = self._horizon.as_integer_ratio()
         self._locs: dict[Loc, _LocState] = {}
-        self._window: dict[tuple[Loc, int], Event] = {}
-        self._order: deque[tuple[int, int, tuple[Loc, int], Event]] = deque()
-        self._fed = 0
+        self._window = EventWindow(self._horizon)
         self._max_n, self._max_d = -1, 1
         # Forward links: the cause has not arrived yet. Only invalid or out-of-time-order input
         # produces them, so they cost nothing on valid streams.
@@ -133,21 +125,8 @@ class EventAxiomChecker:
     def _bad(self, axiom: str, events: tuple[EventRef, ...], reason: str) -> None:
         self.violations.append(Violation(axiom, events, reason))
 
-    def _cutoff(self) -> tuple[int, int]:
-        assert self._horizon is not None
-        cut = Fraction(self._max_n, self._max_d) - self._horizon
-        return cut.as_integer_ratio()
-
     def _evict(self) -> None:
-        cn, cd = self._cutoff()
-        order, window = self._order, self._window
-        while order:
-            tn, td, key, ev = order[0]
-            if not tn * cd < cn * td:
-                break
-            order.popleft()
-            if window.get(key) is ev:
-                del window[key]
+        cn, cd = self._window.evict(Fraction(self._max_n, self._max_d))
         for st in self._locs.values():
             so = st.starts_order
             while so and so[0][0] * cd < cn * so[0][1]:
@@ -203,7 +182,7 @@ class EventAxiomChecker:
             ckey = (cause.loc, cause.index)
             cst = self._locs.get(ckey[0])
             if cst is not None and cst.last is not None and ckey[1] <= cst.last.index:
-                c = self._window.get(ckey)
+                c = self._window.events.get(ckey)
                 if c is None and ckey == key:
                     c = e
                 if c is e:
@@ -228,13 +207,9 @@ class EventAxiomChecker:
             self._tagged[key] = tags
         if tn * self._max_d > self._max_n * td:
             self._max_n, self._max_d = tn, td
-        if self._resolve is None:
-            # setdefault: with a repeated index, a link names the first event (as Trace.get).
-            if self._window.setdefault(key, e) is e and self._horizon is not None:
-                self._order.append((tn, td, key, e))
-                self._fed += 1
-                if self._fed % _EVICT_EVERY == 0:
-                    self._evict()
+        # keep_first: with a repeated index, a link names the first event (as Trace.get).
+        if self._resolve is None and self._window.add(key, e, tn, td, keep_first=True):
+            self._evict()
         if self._pending:
             waiting = self._pending.pop(key, None)
             if waiting:

@@ -7,7 +7,6 @@ delivered it. ROSCoq's ``causedBy Es Er`` between locations is exactly that link
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
@@ -15,6 +14,7 @@ from typing import Any, Generic, TypeVar
 
 from roscert.errors import InputError
 from roscert.loe._core import Event, EventKind, EventRef, Loc, Message, Topic, Trace, Violation
+from roscert.loe._window import EventWindow, optional_seconds
 
 AccDelDelay = Callable[[Loc, Loc, Fraction], bool]
 """ROSCoq ``accDelDelay``: ``(sender, receiver, delay_seconds) -> acceptable?``."""
@@ -136,29 +136,19 @@ def possible_send_recv_pair(es: Event, er: Event, topic_info: Mapping[Loc, Topic
     return _pair_failure(es, er, topic_info, acc_del_delay) is None
 
 
-_EVICT_EVERY = 256  # evict the window in batches; memory stays within horizon + this many events
-
-
 class ReliableDeliveryChecker:
     """Incremental ``EOReliableDelivery`` checker (see :func:`check_reliable_delivery_stream`)."""
 
     def __init__(self, topic_info: Mapping[Loc, TopicInfo], acc_del_delay: AccDelDelay, *,
                  horizon: Fraction | None = None, grace: Fraction | None = None,
                  resolve: Callable[[EventRef], Event | None] | None = None) -> None:
-        for name, v in (("horizon", horizon), ("grace", grace)):
-            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, Fraction))
-                                  or v < 0):
-                raise InputError(f"{name} must be a rational >= 0, got {v!r}", field=name,
-                                 allowed="Fraction >= 0 (seconds) or None")
+        self._horizon = optional_seconds(horizon, "horizon")
+        self._grace = optional_seconds(grace, "grace")
         self._info = topic_info
         self._acc = acc_del_delay
-        self._horizon = None if horizon is None else Fraction(horizon)
-        self._grace = None if grace is None else Fraction(grace)
         self._resolve = resolve
         self._last_index: dict[Loc, int] = {}
-        self._window: dict[tuple[Loc, int], Event] = {}
-        self._order: deque[tuple[int, int, tuple[Loc, int], Event]] = deque()
-        self._fed = 0
+        self._window = EventWindow(self._horizon)
         self._undelivered: dict[tuple[Loc, int], Event] = {}
         self._delivered_early: set[tuple[Loc, int]] = set()
         self._waiting: dict[tuple[Loc, int], list[Event]] = {}
@@ -225,13 +215,9 @@ class ReliableDeliveryChecker:
         tn, td = e.time.as_integer_ratio()
         if tn * self._max_d > self._max_n * td:
             self._max_n, self._max_d = tn, td
-        if self._resolve is None:
-            self._window[key] = e
-            if self._horizon is not None:
-                self._order.append((tn, td, key, e))
-                self._fed += 1
-                if self._fed % _EVICT_EVERY == 0:
-                    self._evict()
+        # keep_first=False: with a repeated index, a link names the latest event so far.
+        if self._resolve is None and self._window.add(key, e, tn, td, keep_first=False):
+            self._window.evict(Fraction(self._max_n, self._max_d))
         if e.kind is EventKind.SEND:
             if key in self._delivered_early:
                 self._delivered_early.discard(key)
@@ -270,7 +256,7 @@ class ReliableDeliveryChecker:
         if cidx > self._last_index.get(cloc, -1):
             self._waiting.setdefault((cloc, cidx), []).append(e)
             return
-        s = self._window.get((cloc, cidx))
+        s = self._window.events.get((cloc, cidx))
         if s is None:
             what = ("older than the stated horizon or missing" if self._horizon is not None
                     else "not in the trace")
@@ -305,19 +291,6 @@ class ReliableDeliveryChecker:
                 and s.index > self._last_index.get(s.loc, -1)):
             # Delivered before the send was fed (only in a trace that breaks globalCausal).
             self._delivered_early.add(skey)
-
-    def _evict(self) -> None:
-        assert self._horizon is not None
-        cut = Fraction(self._max_n, self._max_d) - self._horizon
-        cn, cd = cut.as_integer_ratio()
-        order, window = self._order, self._window
-        while order:
-            tn, td, key, ev = order[0]
-            if not tn * cd < cn * td:
-                break
-            order.popleft()
-            if window.get(key) is ev:
-                del window[key]
 
     def finish(self) -> list[Violation]:
         """Report sends never (validly) received and receives whose send never arrived."""
