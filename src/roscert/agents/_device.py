@@ -30,15 +30,9 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, Protocol, runtime_checkable
 
+from roscert._checks import exact_rational
 from roscert.errors import SpecError
 from roscert.loe import Event, Violation
-
-
-def _q(value: Fraction | int, name: str) -> Fraction:
-    if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
-        raise SpecError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
-                        field=name, allowed="int or fractions.Fraction")
-    return Fraction(value)
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,8 +44,8 @@ class QInterval:
     hi: Fraction
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "lo", _q(self.lo, "interval.lo"))
-        object.__setattr__(self, "hi", _q(self.hi, "interval.hi"))
+        object.__setattr__(self, "lo", exact_rational(self.lo, "interval.lo", SpecError))
+        object.__setattr__(self, "hi", exact_rational(self.hi, "interval.hi", SpecError))
         if self.lo > self.hi:
             raise SpecError(f"empty interval [{self.lo}, {self.hi}]", field="interval",
                             allowed="lo <= hi")
@@ -66,7 +60,7 @@ class QInterval:
         """``value`` itself if already an interval, else the point interval of the rational."""
         if isinstance(value, QInterval):
             return value
-        return QInterval.point(_q(value, name))
+        return QInterval.point(exact_rational(value, name, SpecError))
 
     def contains(self, q: Fraction | int) -> bool:
         return self.lo <= q <= self.hi
@@ -114,9 +108,10 @@ class EnvelopePhase:
         if self.end is not None:
             object.__setattr__(self, "end", QInterval.coerce(self.end, "phase.end"))
         object.__setattr__(self, "before", QInterval.coerce(self.before, "phase.before"))
-        object.__setattr__(self, "target", _q(self.target, "phase.target"))
-        object.__setattr__(self, "eps", _q(self.eps, "phase.eps"))
-        object.__setattr__(self, "reaction_time", _q(self.reaction_time, "phase.reaction_time"))
+        object.__setattr__(self, "target", exact_rational(self.target, "phase.target", SpecError))
+        object.__setattr__(self, "eps", exact_rational(self.eps, "phase.eps", SpecError))
+        object.__setattr__(self, "reaction_time",
+                           exact_rational(self.reaction_time, "phase.reaction_time", SpecError))
         if self.eps < 0:
             raise SpecError(f"phase.eps must be >= 0, got {self.eps}", field="phase.eps",
                             allowed="rational >= 0")
@@ -186,7 +181,7 @@ class VelocityEnvelope:
         """Bounds on the signal's value at time ``s`` (seconds) over every admissible timing: the
         hull of the bounds of every phase that may govern at ``s``, and of ``initial`` while the
         first command may not yet have arrived."""
-        s = _q(s, "time")
+        s = exact_rational(s, "time", SpecError)
         out: QInterval | None = None
         if not self.phases or s < self.phases[0].start.hi:
             out = self.initial

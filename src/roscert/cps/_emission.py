@@ -19,18 +19,12 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, Protocol, runtime_checkable
 
+from roscert._checks import exact_rational
 from roscert.errors import SpecError
 from roscert.loe import Message
 from roscert.physics import PiecewisePolynomial
 
 Q = Fraction
-
-
-def _q(value: Any, name: str) -> Fraction:
-    if isinstance(value, bool) or not isinstance(value, int | Fraction):
-        raise SpecError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
-                        field=name, allowed="int or fractions.Fraction")
-    return Fraction(value)
 
 
 @dataclass(frozen=True)
@@ -47,8 +41,8 @@ class SendWindow:
     hi_open: bool = True
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "lo", _q(self.lo, "window.lo"))
-        object.__setattr__(self, "hi", _q(self.hi, "window.hi"))
+        object.__setattr__(self, "lo", exact_rational(self.lo, "window.lo", SpecError))
+        object.__setattr__(self, "hi", exact_rational(self.hi, "window.hi", SpecError))
         if self.hi < self.lo or (self.hi == self.lo and (self.lo_open or self.hi_open)):
             raise SpecError(f"empty send window {self}", field="window",
                             allowed="lo < hi, or lo == hi with both ends closed")
@@ -108,10 +102,8 @@ class ZoneAlert:
     tolerance: Fraction = Q(1, 2**20)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "level", _q(self.level, "level"))
-        object.__setattr__(self, "max_delay", _q(self.max_delay, "max_delay"))
-        object.__setattr__(self, "min_interval", _q(self.min_interval, "min_interval"))
-        object.__setattr__(self, "tolerance", _q(self.tolerance, "tolerance"))
+        for name in ("level", "max_delay", "min_interval", "tolerance"):
+            object.__setattr__(self, name, exact_rational(getattr(self, name), name, SpecError))
         if self.max_delay <= 0:
             raise SpecError(f"max_delay must be > 0, got {self.max_delay}", field="max_delay",
                             allowed="rational > 0 (seconds)")

@@ -8,17 +8,11 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any, Protocol, runtime_checkable
 
+from roscert._checks import exact_rational
 from roscert.agents import DeviceSpec, QInterval, SoftwareAgent
 from roscert.cps._emission import SensorEmission
 from roscert.errors import SpecError
 from roscert.loe import DelayBounds, Event, Loc, Message, Topic, Violation
-
-
-def _q(value: Any, name: str) -> Fraction:
-    if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
-        raise SpecError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
-                        field=name, allowed="int or fractions.Fraction")
-    return Fraction(value)
 
 
 def _identity(physics: Any) -> Any:
@@ -66,7 +60,7 @@ class ExternalSend:
 
     @staticmethod
     def at(time: Fraction | int, message: Message) -> ExternalSend:
-        return ExternalSend(QInterval.point(_q(time, "time")), message)
+        return ExternalSend(QInterval.point(exact_rational(time, "time", SpecError)), message)
 
 
 @dataclass(frozen=True)
@@ -153,7 +147,7 @@ class NetworkModel:
     reliable: bool = True
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "min_gap", _q(self.min_gap, "min_gap"))
+        object.__setattr__(self, "min_gap", exact_rational(self.min_gap, "min_gap", SpecError))
         if self.min_gap <= 0:
             raise SpecError(f"min_gap must be > 0, got {self.min_gap}", field="min_gap",
                             allowed="rational > 0 (seconds)")

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any
 
+from roscert._checks import exact_rational
 from roscert.errors import InputError
 
 Loc = Hashable
@@ -36,7 +37,7 @@ class Header:
 
     def __post_init__(self) -> None:
         if not isinstance(self.delay, Fraction):
-            object.__setattr__(self, "delay", _as_fraction(self.delay, "header.delay"))
+            object.__setattr__(self, "delay", exact_rational(self.delay, "header.delay"))
         if self.delay < 0:
             raise InputError(f"header.delay must be >= 0, got {self.delay}", field="header.delay",
                              allowed="rational >= 0")
@@ -89,7 +90,7 @@ def mk_delayed_mesg(topic: Topic, payload: Any, delay: Fraction | int) -> Messag
         _set_payload(m, payload)
         _set_header(m, h)
         return m
-    return Message(topic, payload, Header(_as_fraction(delay, "delay")))
+    return Message(topic, payload, Header(exact_rational(delay, "delay")))
 
 
 class EventKind(enum.Enum):
@@ -130,7 +131,7 @@ class Event:
 
     def __post_init__(self) -> None:
         if not isinstance(self.time, Fraction):
-            object.__setattr__(self, "time", _as_fraction(self.time, "event.time"))
+            object.__setattr__(self, "time", exact_rational(self.time, "event.time"))
         if self.time < 0:
             raise InputError(f"event.time must be >= 0, got {self.time}", field="event.time",
                              allowed="rational >= 0")
@@ -217,13 +218,6 @@ class Trace:
 
     def __repr__(self) -> str:
         return f"Trace({len(self)} events at {len(self._by_loc)} locations)"
-
-
-def _as_fraction(value: Any, name: str) -> Fraction:
-    if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
-        raise InputError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
-                         field=name, allowed="int or fractions.Fraction")
-    return Fraction(value)
 
 
 @dataclass(frozen=True, slots=True)

@@ -10,8 +10,9 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any, Generic, TypeVar
+from typing import Generic, TypeVar
 
+from roscert._checks import exact_rational
 from roscert.errors import InputError
 from roscert.loe._core import Event, EventKind, EventRef, Loc, Message, Topic, Trace, Violation
 from roscert.loe._window import EventWindow, optional_seconds
@@ -23,13 +24,6 @@ AccDelDelay = Callable[[Loc, Loc, Fraction], bool]
 H = TypeVar("H", bound=Fraction | None)
 """The type of :attr:`DelayBounds.hi`: ``Fraction`` for a bounded range (what a
 :class:`~roscert.cps.NetworkModel` needs), ``None`` for no upper bound."""
-
-
-def _exact(value: Any, name: str) -> Fraction:
-    if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
-        raise InputError(f"DelayBounds.{name} must be an exact rational, got {value!r}",
-                         field=name, allowed="int or Fraction (seconds)")
-    return Fraction(value)
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,9 +42,9 @@ class DelayBounds(Generic[H]):
     hi_open: bool = False
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "lo", _exact(self.lo, "lo"))
+        object.__setattr__(self, "lo", exact_rational(self.lo, "lo"))
         if self.hi is not None:
-            object.__setattr__(self, "hi", _exact(self.hi, "hi"))
+            object.__setattr__(self, "hi", exact_rational(self.hi, "hi"))
             if self.hi < self.lo:
                 raise InputError(f"DelayBounds: hi = {self.hi} < lo = {self.lo}", field="hi",
                                  allowed=f">= {self.lo}")
@@ -59,13 +53,13 @@ class DelayBounds(Generic[H]):
     def around(expected: Fraction | int, variation: Fraction | int) -> DelayBounds[Fraction]:
         """``|δ − expected| ≤ variation`` (the iCreate's ``expectedDelivDelay``,
         ``delivDelayVar``; seconds)."""
-        e, v = _exact(expected, "expected"), _exact(variation, "variation")
+        e, v = exact_rational(expected, "expected"), exact_rational(variation, "variation")
         return DelayBounds(e - v, e + v)
 
     @staticmethod
     def below(hi: Fraction | int) -> DelayBounds[Fraction]:
         """``0 < δ < hi`` (the train's ``δ < 1``; seconds)."""
-        return DelayBounds(Fraction(0), _exact(hi, "hi"), lo_open=True, hi_open=True)
+        return DelayBounds(Fraction(0), exact_rational(hi, "hi"), lo_open=True, hi_open=True)
 
     def contains(self, delay: Fraction) -> bool:
         """Whether ``delay`` (seconds) is acceptable."""

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 from fractions import Fraction
 
+from roscert._checks import exact_rational
 from roscert.errors import InputError
-from roscert.physics._signal import PiecewisePolynomial, _q
+from roscert.physics._signal import PiecewisePolynomial
 
 
 def between(b: Fraction, a: Fraction, c: Fraction, eps: Fraction) -> bool:
@@ -59,8 +60,8 @@ def changes_to_witness(f: PiecewisePolynomial, tm: Fraction | int, t: Fraction |
     seconds; ``v``, ``ε`` in the signal's unit. Exact for piecewise-linear ``f`` (see module doc).
     The witness returned is the earliest possible ``tr``.
     """
-    tmq, tq, vq = _q(tm, "tm"), _q(t, "t"), _q(v, "v")
-    rq, eq = _q(reac_time, "reac_time"), _q(eps, "eps")
+    tmq, tq, vq = exact_rational(tm, "tm"), exact_rational(t, "t"), exact_rational(v, "v")
+    rq, eq = exact_rational(reac_time, "reac_time"), exact_rational(eps, "eps")
     if rq < 0:
         raise InputError(f"reac_time must be >= 0, got {rq}", field="reac_time",
                          allowed="rational >= 0 (seconds)")

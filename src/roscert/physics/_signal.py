@@ -19,19 +19,11 @@ from typing import Any
 import numpy as np
 from flint import arb
 
+from roscert._checks import exact_rational
 from roscert.errors import InputError
 
 Q = Fraction
 _DEFAULT_TOL = Q(1, 2**20)   # seconds: brackets of irrational crossing times
-
-
-def _q(value: Any, name: str) -> Fraction:
-    if isinstance(value, Fraction):
-        return value
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise InputError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
-                         field=name, allowed="int or fractions.Fraction")
-    return Fraction(value)
 
 
 def _trim(cs: Sequence[Fraction]) -> tuple[Fraction, ...]:
@@ -82,7 +74,7 @@ class PiecewisePolynomial:
         if len(knots) == 0 or len(knots) != len(coeffs):
             raise InputError("need one coefficient tuple per knot and at least one knot",
                              field="knots", allowed="len(knots) == len(coeffs) >= 1")
-        ks = tuple(_q(k, "knots") for k in knots)
+        ks = tuple(exact_rational(k, "knots") for k in knots)
         if ks[0] != 0:
             raise InputError(f"the first knot must be 0 (signals live on [0, ∞)), got {ks[0]}",
                              field="knots", allowed="knots[0] == 0")
@@ -92,7 +84,8 @@ class PiecewisePolynomial:
                                  field="knots", allowed="strictly increasing rationals")
         self.knots: tuple[Fraction, ...] = ks
         self.coeffs: tuple[tuple[Fraction, ...], ...] = tuple(
-            _trim([_q(c, "coeffs") for c in cs]) if len(cs) else (Q(0),) for cs in coeffs)
+            _trim([exact_rational(c, "coeffs") for c in cs]) if len(cs) else (Q(0),)
+            for cs in coeffs)
         self._kf: np.ndarray | None = None   # float knots, built on first float evaluation
 
     @classmethod
@@ -114,7 +107,8 @@ class PiecewisePolynomial:
                          ) -> PiecewisePolynomial:
         """The continuous piecewise-linear signal through ``points`` ``(t, value)`` (strictly
         increasing times ≥ 0), constant before the first point and after the last one."""
-        pts = [(_q(t, "points.t"), _q(v, "points.value")) for t, v in points]
+        pts = [(exact_rational(t, "points.t"), exact_rational(v, "points.value"))
+               for t, v in points]
         if not pts:
             raise InputError("piecewise_linear needs at least one point", field="points",
                              allowed="non-empty list of (time, value)")
@@ -143,7 +137,7 @@ class PiecewisePolynomial:
 
     def __call__(self, t: Fraction | int) -> Fraction:
         """The exact value at the rational time ``t`` ≥ 0 (seconds)."""
-        tq = _q(t, "t")
+        tq = exact_rational(t, "t")
         if tq < 0:
             raise InputError(f"t must be >= 0, got {tq}", field="t", allowed="rational >= 0")
         i = self.piece_index(tq)
@@ -214,7 +208,7 @@ class PiecewisePolynomial:
 
     def refined(self, knots: Iterable[Fraction]) -> PiecewisePolynomial:
         """The same function with extra breakpoints inserted (for aligning two signals)."""
-        extra = sorted({_q(k, "knots") for k in knots} - set(self.knots))
+        extra = sorted({exact_rational(k, "knots") for k in knots} - set(self.knots))
         if extra and extra[0] < 0:
             raise InputError("knots must be >= 0", field="knots", allowed="rational >= 0")
         all_knots = sorted(set(self.knots) | set(extra))
@@ -244,7 +238,7 @@ class PiecewisePolynomial:
 
     def integral(self, initial: Fraction | int = 0) -> PiecewisePolynomial:
         """``F(t) = initial + ∫_0^t f`` — continuous, one degree higher, exact (``TBarrowQ``)."""
-        acc = _q(initial, "initial")
+        acc = exact_rational(initial, "initial")
         coeffs = []
         for i, cs in enumerate(self.coeffs):
             icoef = [acc] + [c / (k + 1) for k, c in enumerate(cs)]
@@ -293,7 +287,7 @@ class PiecewisePolynomial:
 
     def scale(self, k: Fraction | int) -> PiecewisePolynomial:
         """``k · f``."""
-        kq = _q(k, "k")
+        kq = exact_rational(k, "k")
         return PiecewisePolynomial(self.knots, [[kq * c for c in cs] for cs in self.coeffs])
 
     def __eq__(self, other: object) -> bool:
@@ -326,7 +320,7 @@ class PiecewisePolynomial:
     def value_range(self, a: Fraction | int, b: Fraction | int) -> tuple[Fraction, Fraction]:
         """Exact ``(min, max)`` of ``f`` on ``[a, b]`` (closure of the values), for pieces of
         degree ≤ 2 (vertices of quadratics are rational)."""
-        aq, bq = _q(a, "a"), _q(b, "b")
+        aq, bq = exact_rational(a, "a"), exact_rational(b, "b")
         if not 0 <= aq <= bq:
             raise InputError(f"need 0 <= a <= b, got [{aq}, {bq}]", field="a, b",
                              allowed="0 <= a <= b")
@@ -352,7 +346,8 @@ class PiecewisePolynomial:
         of ``t* = min {t ≥ start : f(t) ≤ level}``, or ``None`` if ``f > level`` on all of
         ``[start, ∞)``. Exact (``a == b``) on linear pieces and at rational roots; for degree ≤ 2
         (a quadratic crossing is bracketed with integer square roots, no floats)."""
-        sq, lq, tol = _q(start, "start"), _q(level, "level"), _q(tolerance, "tolerance")
+        sq, lq = exact_rational(start, "start"), exact_rational(level, "level")
+        tol = exact_rational(tolerance, "tolerance")
         if sq < 0 or tol <= 0:
             raise InputError(f"need start >= 0 and tolerance > 0, got {sq}, {tol}",
                              field="start/tolerance", allowed="start >= 0, tolerance > 0")
@@ -378,7 +373,7 @@ class PiecewisePolynomial:
                        tolerance: Fraction | int = _DEFAULT_TOL
                        ) -> tuple[Fraction, Fraction] | None:
         """As :meth:`first_at_most` for ``min {t ≥ start : f(t) ≥ level}``."""
-        return self.scale(-1).first_at_most(start, -_q(level, "level"), tolerance)
+        return self.scale(-1).first_at_most(start, -exact_rational(level, "level"), tolerance)
 
     def _linear_only(self, what: str) -> None:
         if self.degree > 1:
