@@ -680,6 +680,8 @@ def _grid_point(b: Arb, t: int) -> tuple[int, int]:
     m, ex = b.mid().man_exp()
     num, e = int(m), int(ex)
     s = -t - e  # bits beyond the grid
+    if s > num.bit_length() + 1:
+        return 0, t  # |midpoint| < 2^-(t+1): 0 is within 2^-(t+1) (exp(-2e45): no 10^45-bit shift)
     if s > _GRID_SLACK_BITS:
         return (num + (1 << (s - 1))) >> s, t  # round half up: error ≤ 2^(s-1)·2^e = 2^-(t+1)
     return num, -e
@@ -769,13 +771,16 @@ def _expr_str(n: Real, depth: int) -> str:
     return s if len(s) <= _SINGLE_LINE_LIMIT else s[: _SINGLE_LINE_LIMIT - 1] + "…"
 
 
+def _q_text(q: Fraction) -> str:
+    """``str(q)`` for messages; by its size when huge (str() of a >4300-digit int raises)."""
+    bits = max(abs(q.numerator).bit_length(), q.denominator.bit_length())
+    return str(q) if bits <= 4096 else f"<rational of {bits} bits>"
+
+
 def _expr_str_rec(n: Real, depth: int) -> str:
     if n._kind == _EXACT:
-        q = n._q
-        assert q is not None
-        bits = max(abs(q.numerator).bit_length(), q.denominator.bit_length())
-        # str() of a >4300-digit int raises ValueError; messages only need the size
-        return str(q) if bits <= 4096 else f"<rational of {bits} bits>"
+        assert n._q is not None
+        return _q_text(n._q)
     if n._kind == _CONST:
         return n._op
     if depth <= 0:
@@ -1052,7 +1057,7 @@ def _pow_rational(x: Real, e: Fraction) -> Real:
     a, b = e.numerator, e.denominator
     if x._q is not None:
         if x._q < 0:
-            raise DomainError(f"{x._q} raised to the non-integer power {e}", field="base",
+            raise DomainError(f"{_q_text(x._q)} raised to the non-integer power {_q_text(e)}", field="base",
                               allowed="base ≥ 0 for a non-integer exponent")
         if x._q == 0:
             if a < 0:
@@ -1082,7 +1087,7 @@ def power(a: Operand, b: Operand) -> Real:
             return _pow_int(x, y._q.numerator)
         return _pow_rational(x, y._q)
     if x._q is not None and x._q <= 0:
-        raise DomainError(f"{x._q} raised to a real power", field="base",
+        raise DomainError(f"{_q_text(x._q)} raised to a real power", field="base",
                           allowed="base > 0 for a real exponent")
     return _binary("pow", _pow, x, y)
 
@@ -1092,7 +1097,7 @@ def sqrt(a: Operand) -> Real:
     x = coerce(a, "sqrt")
     if x._q is not None:
         if x._q.numerator < 0:
-            raise DomainError(f"sqrt of the negative number {x._q}", field="sqrt",
+            raise DomainError(f"sqrt of the negative number {_q_text(x._q)}", field="sqrt",
                               allowed="argument ≥ 0")
         r = _exact_root(x._q, 2)
         if r is not None:
@@ -1113,7 +1118,7 @@ def log(a: Operand) -> Real:
     x = coerce(a, "log")
     if x._q is not None:
         if x._q <= 0:
-            raise DomainError(f"log of {x._q}", field="log", allowed="argument > 0")
+            raise DomainError(f"log of {_q_text(x._q)}", field="log", allowed="argument > 0")
         if x._q == 1:
             return _exact(Fraction(0))
     return _unary("log", arb.log, x)
@@ -1179,7 +1184,7 @@ def asin(a: Operand) -> Real:
     x = coerce(a, "asin")
     if x._q is not None:
         if abs(x._q) > 1:
-            raise DomainError(f"asin of {x._q}", field="asin", allowed="argument in [-1, 1]")
+            raise DomainError(f"asin of {_q_text(x._q)}", field="asin", allowed="argument in [-1, 1]")
         if x._q == 0:
             return x
     return _unary("asin", arb.asin, x)
@@ -1190,7 +1195,7 @@ def acos(a: Operand) -> Real:
     x = coerce(a, "acos")
     if x._q is not None:
         if abs(x._q) > 1:
-            raise DomainError(f"acos of {x._q}", field="acos", allowed="argument in [-1, 1]")
+            raise DomainError(f"acos of {_q_text(x._q)}", field="acos", allowed="argument in [-1, 1]")
         if x._q == 1:
             return _exact(Fraction(0))
     return _unary("acos", arb.acos, x)
@@ -1201,7 +1206,7 @@ def atanh(a: Operand) -> Real:
     x = coerce(a, "atanh")
     if x._q is not None:
         if abs(x._q) >= 1:
-            raise DomainError(f"atanh of {x._q}", field="atanh", allowed="argument in (-1, 1)")
+            raise DomainError(f"atanh of {_q_text(x._q)}", field="atanh", allowed="argument in (-1, 1)")
         if x._q == 0:
             return x
     return _unary("atanh", arb.atanh, x)
