@@ -183,6 +183,8 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(f"RSS start {rss0:.1f} MB, after 1 min {rss1 or float('nan'):.1f} MB, end {rss2:.1f} MB "
           f"({growth:+.1f} MB/h after warm-up); wall {wall:.0f} s")
+    print(f"retained in memory by design (written at the end of a run): {len(loop.odometry)} "
+          f"odometry samples, {len(loop.recorder.events())} trace events")
     print(f"trace: {rec.events} events on disk ({out.stat().st_size / 2**20:.2f} MB), "
           f"recorder {len(loop.recorder.events())} events, torn tail {rec.torn_bytes} B")
     print(f"monitor: {'assumptions held' if v.valid else 'VOID: ' + str(v.first)}; "

@@ -217,7 +217,7 @@ def _run_expr(text: str) -> None:
 
 
 EXPR = Surface("expr", EXPRESSIONS, _run_expr, lambda s: s.encode("utf-8", "surrogatepass"),
-               lambda b: b.decode("utf-8", "surrogatepass"), ".txt")
+               lambda b: b.decode("utf-8", "surrogatepass"), ".txt", deadline=5.0)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -408,7 +408,8 @@ PARAMS = Surface("params", _params_toml(), _run_params, lambda s: s.encode(), la
 # ---------------------------------------------------------------------------------------------
 # CLI arguments: roscert.cli.main(argv) in-process
 
-_TOKENS = ["eval", "certify", "simulate", "run", "dds", "check-cert", "train", "icreate", "--help",
+_TOKENS = ["eval", "certify", "simulate", "run", "dds", "check-cert", "check-trace", "trace",
+           "check", "params", "demo", "pair", "train", "icreate", "--help", "--cert", "--target",
            "-h", "--version", "--digits", "-d", "--json", "--params", "--campaign", "--runs",
            "--plant", "--seed", "--out", "--ros1", "--duration", "--rate", "--odom-box", "pub",
            "echo", "", "-", "--", "1", "-1", "1e9", "nan", "pi", "1/0", "\x00", "é", "x" * 300]
@@ -444,7 +445,7 @@ def _heavy(argv: list[str]) -> bool:
     except SystemExit:
         return False
     cmd = getattr(args, "command", None)
-    if cmd in ("run", "dds"):
+    if cmd in ("run", "dds", "demo"):
         return True
     if cmd in ("certify", "simulate"):
         params = getattr(args, "params", None)
@@ -480,6 +481,9 @@ def _run_cli(x: tuple[list[str], str]) -> None:
     if code != 0:
         lines = err.getvalue().strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("roscert"), f"stderr {err.getvalue()!r}"
+        from roscert.errors import InputError
+
+        raise InputError(f"exit {code}: {lines[0]}", field="argv")  # counted as a rejection
 
 
 CLI = Surface("cli", st.tuples(_argvs(), _CLI_PARAMS), _run_cli,

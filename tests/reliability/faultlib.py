@@ -204,12 +204,24 @@ def flood(transport: Transport, goal: TopicBinding, n: int, rate: float = FLOOD_
     """Publish ``n`` goals at ``rate`` per second (paced in 10 ms slices); returns the rate
     achieved."""
     data = goal.to_ros(Cart2D(Q(1, 10), Q(0)))
+    native = getattr(transport, "publish_native", None)
+    msg = None
+    if native is not None:  # ROS 1: build the genpy message once, as a fast publisher would
+        from roscert.ros._ros1 import message_class, to_native
+
+        msg = to_native(message_class(goal.ros_type), data)
+
+    def send() -> None:
+        if native is not None:
+            native(goal.ros_name, msg)
+        else:
+            transport.publish(goal, data)
     t0 = time.monotonic()
     per_slice = max(1, int(rate / 100))
     sent = 0
     while sent < n:
         for _ in range(min(per_slice, n - sent)):
-            transport.publish(goal, data)
+            send()
             sent += 1
         due = t0 + sent / rate
         pause = due - time.monotonic()
@@ -260,11 +272,13 @@ def run_live_fault(ros1: Any, fault: str, tmp: Path, *, prefix: str,
     try:
         # target straight ahead: no turn, drive 1/10 m at 1/10 m/s (velocity sends 0 s, 1 s, 2 s)
         ros1.publish(goal, goal.to_ros(Cart2D(Q(1, 10), Q(0))))
-        if fault == "flood":
+        flooder = None
+        if fault == "flood":  # from another thread, so the loop keeps polling meanwhile
             time.sleep(0.2)
             flood_ns = ros1.now_ns()
-            rate = flood(ros1, goal, flood_n)
-            notes.append(f"{flood_n} goals at {rate:.0f}/s")
+            rates: list[float] = []
+            flooder = threading.Thread(target=lambda: rates.append(flood(ros1, goal, flood_n)))
+            flooder.start()
         deadline = time.monotonic() + settle + (0.5 if fault == "none" else 2.5)
         while time.monotonic() < deadline:
             loop.poll()
@@ -272,6 +286,9 @@ def run_live_fault(ros1: Any, fault: str, tmp: Path, *, prefix: str,
             if not v.valid and fault != "none" and time.monotonic() > deadline - 2.5 + 0.0:
                 break
             time.sleep(0.02)
+        if flooder is not None:
+            flooder.join()
+            notes.append(f"{flood_n} goals at {rates[0]:.0f}/s")
         time.sleep(0.3)  # let the zero Twist stream be observed
         loop.poll()
     finally:
