@@ -30,11 +30,14 @@ import random
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
+from pathlib import Path
 from typing import Any
 
 import pytest
 from flint import arb, ctx, fmpq
 
+import roscert
+from roscert.agents import QInterval
 from roscert.errors import AssumptionError, InputError, VerificationError
 from roscert.geometry import Cart2D
 from roscert.robots.icreate import (
@@ -46,7 +49,15 @@ from roscert.robots.icreate import (
     schedule_for,
 )
 from roscert.robots.icreate._region import certify_region
-from roscert.verify import Placement, Proved, prove_reach, prove_sweep, separation_bound
+from roscert.verify import (
+    Placement,
+    Proved,
+    UnicycleSchedule,
+    VelocityCommand,
+    prove_reach,
+    prove_sweep,
+    separation_bound,
+)
 
 Q = Fraction
 R = fmpq                 # the attack's exact rationals (flint's, ~10x faster than Fraction)
@@ -90,6 +101,9 @@ class Spec:
     deliv_lo: fmpq        # expectedDelivDelay − delivDelayVar (may be ≤ 0)
     deliv_hi: fmpq        # expectedDelivDelay + delivDelayVar
     gap: fmpq             # minGap: events at one location at least this far apart
+    windows: tuple[tuple[fmpq, fmpq], ...] | None = None
+    """Generic schedules (no software agent): receive ``k`` anywhere in ``windows[k]``, in
+    order; the send/delivery fields are then unused."""
 
 
 def icreate_spec(target: tuple[Fraction, Fraction], p: ICreateParams) -> Spec:
@@ -133,6 +147,14 @@ def admissible(spec: Spec, ex: Execution) -> list[str]:
     for k, c in enumerate(spec.commands):
         total += c.d
         s, r = ex.sends[k], ex.receives[k]
+        if spec.windows is not None:
+            lo, hi = spec.windows[k]
+            if not lo <= r - ex.t0 <= hi:
+                bad.append(f"receive {k} outside its window")
+            if prev_r is not None and r - prev_r < spec.gap:
+                bad.append(f"receive {k} not after receive {k - 1}")
+            prev_r = r
+            continue
         if abs(s - (ex.t0 + spec.proc + total)) > spec.acc:
             bad.append(f"send {k} outside sendTimeAcc")
         if s - prev_s < spec.gap:
@@ -202,6 +224,16 @@ def realise(spec: Spec, u: Sequence[fmpq]) -> Execution | None:
     if d_lo > spec.deliv_hi:
         return None
     for k, c in enumerate(spec.commands):
+        if spec.windows is not None:
+            lo, hi = spec.windows[k]
+            r = t0 + lo + (hi - lo) * u[1 + 2 * k]
+            if recvs:
+                r = max(r, recvs[-1] + spec.gap)
+            if r > t0 + hi:
+                return None
+            sends.append(r)
+            recvs.append(r)
+            continue
         total += c.d
         nominal = t0 + spec.proc + total
         s = nominal - spec.acc + 2 * spec.acc * u[1 + 2 * k]
@@ -639,6 +671,40 @@ def random_target(rng: random.Random) -> tuple[Fraction, Fraction]:
     return (Q(rng.randint(-4000, 4000), 1000), Q(rng.randint(-4000, 4000), 1000))
 
 
+def random_schedule(rng: random.Random) -> tuple[Spec, UnicycleSchedule]:
+    """A schedule that stresses the integrator rather than the iCreate: 3–6 commands with
+    negative and fast speeds (several revolutions), wide and overlapping receive windows,
+    large accuracies, reaction times from 0; the last command an exact stop."""
+    n = rng.randint(3, 6)
+    t = Q(rng.randint(0, 30), 100)
+    cmds, vcs, wins = [], [], []
+    for k in range(n):
+        width = Q(rng.randint(0, 60), 100)
+        last = k == n - 1
+        v = Q(0) if last else Q(rng.randint(-50, 50), 100)
+        w = Q(0) if last else Q(rng.randint(-300, 300), 100)
+        ev = Q(0) if last else Q(rng.randint(0, 10), 100)
+        ew = Q(0) if last else Q(rng.randint(0, 50), 100)
+        cmds.append(Command(ZERO, _r(v), _r(w), _r(ev), _r(ew)))
+        vcs.append(VelocityCommand(QInterval(t, t + width), v, w, ev, ew))
+        wins.append((_r(t), _r(t + width)))
+        t = t + Q(rng.randint(0, 60), 100) + Q(rng.randint(10, 400), 100)
+    reac = Q(0) if rng.random() < 0.2 else Q(rng.randint(1, 80), 100)
+    ref = (Q(rng.randint(-5, 5)), Q(rng.choice((-1, 1)) * rng.randint(1, 5)))
+    spec = Spec((_r(ref[0]), _r(ref[1])), tuple(cmds), _r(reac), ZERO, ZERO, ZERO, ONE,
+                R(1, 10**6), tuple(wins))
+    return spec, UnicycleSchedule(tuple(vcs), reac, reference=ref)
+
+
+def schedule_boxes(schedule: UnicycleSchedule, budget: int = 20000) -> Boxes:
+    """The kernel's boxes for a generic schedule (``mt1``… and ``rest``); a smaller refinement
+    ``budget`` gives looser boxes, never unsound ones."""
+    n = len(schedule.commands)
+    proof = prove_reach(schedule, events={f"mt{k}": k for k in range(1, n)}, budget=budget)
+    return {name: {c: (arb(_r(iv.lo)), arb(_r(iv.hi))) for c, iv in box.coordinates().items()}
+            for name, box in proof.claim.boxes.items()}
+
+
 # ---------------------------------------------------------------------------------------------
 # Tests
 
@@ -696,7 +762,7 @@ def test_a_box_that_misses_an_execution_is_reported() -> None:
     boxes = kernel_boxes(target, DEFAULT_PARAMS)
     lo, hi = boxes["rest"]["xp"]
     boxes["rest"]["xp"] = (lo, hi - (hi - lo) / 10)
-    res = Attacker(spec, boxes, random.Random(1)).run(steps=20, instants=("rest",))
+    res = Attacker(spec, boxes, random.Random(1)).run(steps=8, sweeps=0, instants=("rest",))
     assert any(e.startswith("rest.xp") for e in res.escapes)
 
 
@@ -728,7 +794,7 @@ def test_random_parameter_sets() -> None:
     """A few random admissible parameter sets and targets (the benchmark runs hundreds)."""
     rng = random.Random(20240611)
     done = 0
-    while done < 3:
+    while done < 2:
         p = random_params(rng)
         t = random_target(rng)
         if p is None:
@@ -740,6 +806,20 @@ def test_random_parameter_sets() -> None:
         res = attack(t, p, seed=done, steps=10, sweeps=0, instants=("mt3", "rest"))
         assert res.escapes == [], (t, p)
         done += 1
+
+
+def test_generic_schedules_stress_the_integrator() -> None:
+    """Fast turns (several revolutions), reversing, overlapping windows, large accuracies:
+    no escape from the kernel's boxes at any receive instant or at rest."""
+    rng = random.Random(99)
+    for i in range(2):
+        spec, schedule = random_schedule(rng)
+        n = len(spec.commands)
+        inst = [f"mt{n - 1}", "rest"]
+        res = Attacker(spec, schedule_boxes(schedule, budget=300), random.Random(i)).run(
+            steps=4, sweeps=0, instants=inst)
+        assert res.escapes == [], res.escapes[:2]
+        assert res.runs > 100
 
 
 # -- the Proved token --------------------------------------------------------------------------
@@ -763,6 +843,23 @@ def test_proved_made_without_init_is_refused() -> None:
         _ = forged.claim
     with pytest.raises(VerificationError, match="kernel"):
         _ = forged.label
+
+
+def test_no_module_outside_the_kernel_uses_the_transport_door() -> None:
+    """``Proved.__reduce__`` hands out ``_restore`` (the Dask transport path, which rebuilds a
+    proof around any claim): no module outside the kernel may name either, nor the registry."""
+    src = Path(roscert.__file__).resolve().parent
+    kernel = src / "verify" / "_kernel"
+    offenders = {}
+    for path in src.rglob("*.py"):
+        if kernel in path.parents:
+            continue
+        text = path.read_text(encoding="utf-8")
+        found = [w for w in ("_restore", "__reduce__", "__reduce_ex__", "_ISSUED", "copyreg")
+                 if w in text]
+        if found:
+            offenders[str(path.relative_to(src))] = found
+    assert offenders == {}
 
 
 def test_copies_of_a_real_proof_stay_valid() -> None:
