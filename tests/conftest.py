@@ -15,6 +15,13 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Hypothesis' per-example deadline (200 ms) is a wall-clock limit; on a loaded 2-core CI machine it
+# fails correct tests. Speed is measured by benchmarks/, not by tests; hangs are caught by the fuzz
+# surfaces' own alarms.
+settings.register_profile("roscert", deadline=None)
+settings.load_profile("roscert")
 
 
 def _free_port() -> int:
