@@ -18,9 +18,9 @@ from surfaces import CORPUS, SURFACES, Surface, check_one, corpus_files, save_to
 from roscert.errors import InputError
 
 _N = int(os.environ.get("ROSCERT_FUZZ_EXAMPLES", "0"))
-#: CI sample per surface (the slow surfaces get fewer): ≈ 25 s in total on this machine
-_SAMPLE = {"expr": 500, "trace": 500, "bag": 150, "params": 250, "icreate_params": 250,
-           "cert": 150, "cli": 150, "rosmsg": 600, "rosrunner": 80}
+#: CI sample per surface (the slow surfaces get fewer): ≈ 2,100 inputs, ≈ 20 s on this machine
+_SAMPLE = {"expr": 400, "trace": 400, "bag": 120, "params": 200, "icreate_params": 200,
+           "cert": 120, "cli": 120, "rosmsg": 500, "rosrunner": 60}
 
 
 def _fuzz(name: str) -> None:

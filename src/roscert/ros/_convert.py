@@ -44,9 +44,11 @@ def float_to_rational(x: float, *, resolution: int | None = None, field: str = "
         raise InputError(f"{field} must be a number, got {x!r}", field=field, allowed="finite float")
     if isinstance(x, float) and not math.isfinite(x):
         raise InputError(f"{field} must be finite, got {x!r}", field=field, allowed="finite float")
-    if isinstance(x, int) and abs(x) > _FLOAT64_MAX:  # no float64 field holds it
-        raise InputError(f"{field} = {x.bit_length()}-bit integer is beyond float64",
-                         field=field, allowed="|value| <= 1.8e308")
+    if isinstance(x, int):
+        if abs(x) > _FLOAT64_MAX:  # no float64 field holds it
+            raise InputError(f"{field} = {x.bit_length()}-bit integer is beyond float64",
+                             field=field, allowed="|value| <= 1.8e308")
+        x = float(x)  # the binary64 a float64 field carries (2^62 - 1 arrives as 2^62)
     q = Fraction(x)
     if resolution is None:
         return q
