@@ -56,6 +56,7 @@ from roscert.verify import (
     VelocityCommand,
     prove_reach,
     prove_sweep,
+    receive_intervals,
     separation_bound,
 )
 
@@ -678,8 +679,11 @@ def random_schedule(rng: random.Random) -> tuple[Spec, UnicycleSchedule]:
     n = rng.randint(3, 6)
     t = Q(rng.randint(0, 30), 100)
     cmds, vcs, wins = [], [], []
+    prev_hi = t
     for k in range(n):
-        width = Q(rng.randint(0, 60), 100)
+        # windows may overlap but stay in order (lo and hi non-decreasing)
+        width = max(Q(rng.randint(0, 60), 100), prev_hi - t)
+        prev_hi = t + width
         last = k == n - 1
         v = Q(0) if last else Q(rng.randint(-50, 50), 100)
         w = Q(0) if last else Q(rng.randint(-300, 300), 100)
@@ -820,6 +824,38 @@ def test_generic_schedules_stress_the_integrator() -> None:
             steps=4, sweeps=0, instants=inst)
         assert res.escapes == [], res.escapes[:2]
         assert res.runs > 100
+
+
+def test_receive_intervals_contain_every_admissible_timing() -> None:
+    """``receive_intervals`` (point and interval delays) against receive times built from the
+    restated ``SwSemantics`` + ``accDelDelay`` + FIFO: every ordered timing lies inside."""
+    rng = random.Random(17)
+    for _ in range(40):
+        n = rng.randint(1, 5)
+        box = []
+        for _ in range(n):
+            lo = Q(rng.randint(0, 300), 100)
+            box.append(QInterval(lo, lo + Q(rng.randint(0, 50), 100)))
+        proc, acc = Q(rng.randint(0, 20), 1000), Q(rng.randint(0, 30), 1000)
+        d_lo, d_hi = Q(rng.randint(-10, 20), 1000), Q(rng.randint(21, 60), 1000)
+        ivs = receive_intervals(box, proc, acc, d_lo, d_hi)
+        for _ in range(30):
+            delays = [b.lo + b.width * Q(rng.randint(0, 8), 8) for b in box]
+            total, prev_s, prev_r, ok = Q(0), Q(0), None, True
+            recvs = []
+            for d in delays:
+                total += d
+                s = proc + total + acc * Q(rng.randint(-8, 8), 8)
+                delta = max(d_lo, Q(1, 10**6)) + (d_hi - max(d_lo, Q(1, 10**6))) * Q(
+                    rng.randint(0, 8), 8)
+                r = s + delta
+                if s <= prev_s or (prev_r is not None and r <= prev_r):
+                    ok = False          # not an execution (order); nothing to check
+                    break
+                prev_s, prev_r = s, r
+                recvs.append(r)
+            if ok:
+                assert all(iv.lo <= r <= iv.hi for iv, r in zip(ivs, recvs, strict=True))
 
 
 # -- the Proved token --------------------------------------------------------------------------
