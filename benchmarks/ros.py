@@ -1,15 +1,28 @@
-"""ROS back-end timing on a real roscore (loopback): run ``python benchmarks/ros.py [--sends N]``.
+"""ROS back-end timing on a real roscore (loopback): run ``python benchmarks/ros.py [--sends N]
+[--stress N] [--busy-hz HZ] [--no-realtime]``.
 
-Figures, measured in this run:
+Figures, measured in this run (the header line gives the machine load before and after, and the
+conditions):
 
-1. requested-delay honouring error (actual publish time − requested due time) over ≥ 1,000 delayed
-   sends of a NodeRunner, p50/p99/max — against the peer, the paper's Java shim, whose
-   ``java.util.Timer`` truncates each cumulative delay to whole milliseconds (error up to 1 ms
-   by construction, plus timer latency): the peer figure is that truncation on the same requested
-   delays, computed exactly;
+0. where a delay error can come from, measured alone: the wake-up lateness of a plain
+   ``threading.Event.wait(d)`` in a normal thread (what a naive shim gets), and of the bare
+   :class:`~roscert.ros.Scheduler` the runner uses (same policy as the runner), with no transport;
+1. requested-delay honouring error over ≥ 1,000 delayed sends of a NodeRunner (blocks of 10,
+   cumulative delays of 0.5–5 ms, a subscriber in this process so every publish really
+   serialises and queues), p50/p99/max of *publish call begins − requested due time* (the send
+   event's time, :class:`~roscert.ros._runner.SendRecord`), against the peer, the paper's Java
+   shim, whose ``java.util.Timer`` truncates each cumulative delay to whole milliseconds: the peer
+   figure is that truncation on the same requested delays, computed exactly (timer latency not
+   included); and the publish call's own duration (begins → returns), p50/p99/max;
 2. end-to-end latency goal → first ``/cmd_vel`` Twist (controller + driver adapter), p50/p99;
 3. runtime-monitor overhead per message (µs), target ≤ 50 µs;
 4. the raw rospy Twist round trip (the transport's own floor) for comparison.
+
+Conditions: ``--stress N`` runs N CPU-burning processes throughout (``benchmarks/_load.py``);
+``--busy-hz HZ`` makes rospy busy in this process — a child process publishes
+``nav_msgs/Odometry`` at HZ to a topic this process subscribes to, so rospy's receive thread
+competes for the GIL; ``--no-realtime`` runs the schedulers ``SCHED_OTHER`` (what an unprivileged
+user gets).
 
 Other transports add themselves to ``TRANSPORTS`` (name → factory returning a Transport); the DDS
 back end registers ``"dds"`` when ``roscert.ros._dds`` provides ``benchmark_transport()``.
@@ -19,18 +32,22 @@ A roscore is started on a free port unless ``ROS_MASTER_URI`` already answers.
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import random
+import select
 import signal
 import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import xmlrpc.client
 from collections.abc import Callable
 from fractions import Fraction
 
+from _load import CpuStress, load_text
 from roscert.agents import PureHandler, QInterval, SoftwareAgent
 from roscert.geometry import Cart2D, Polar2D
 from roscert.loe import Topic
@@ -41,8 +58,10 @@ from roscert.ros import (
     ReceiveInfo,
     RosData,
     RuntimeMonitor,
+    Scheduler,
     Transport,
     bind,
+    odometry_sample,
     twist_polar2d,
     vector3_cart2d,
     vector3_polar2d,
@@ -97,11 +116,53 @@ def start_roscore() -> subprocess.Popen[bytes] | None:
     return proc
 
 
-def delay_error(tr: Transport, n: int, tag: str) -> tuple[list[float], list[float]]:
-    """n delayed sends (blocks of 10 with random delays of 0.5–5 ms); returns (ours, java) errors, µs."""
+def _delays(n: int) -> list[list[int]]:
+    """n requested delays (ns) in blocks of 10, each 0.5–5 ms (µs resolution), deterministic."""
     rng = random.Random(1)
-    blocks = [[Fraction(rng.randrange(500, 5000), 10**6) for _ in range(10)]
-              for _ in range(n // 10)]
+    return [[rng.randrange(500, 5000) * 1000 for _ in range(10)] for _ in range(n // 10)]
+
+
+def event_wait_lateness(n: int) -> list[float]:
+    """Wake-up lateness (µs) of ``threading.Event.wait(d)`` in a plain thread, d as the sends."""
+    ev = threading.Event()
+    out: list[float] = []
+    for block in _delays(n):
+        for d in block:
+            due = time.monotonic_ns() + d
+            ev.wait(d / 1e9)
+            out.append((time.monotonic_ns() - due) / 1e3)
+    return out
+
+
+def scheduler_lateness(n: int, realtime: bool) -> tuple[list[float], str, int]:
+    """Lateness (µs) of the bare runner Scheduler: blocks of 10 cumulative due times, as the
+    runner schedules them; returns (lateness, policy, final margin ns)."""
+    sched = Scheduler(realtime=realtime, name="roscert-bench-sched")
+    out: list[float] = []
+    done = threading.Event()
+    for block in _delays(n):
+        done.clear()
+        due = time.monotonic_ns()
+        for i, d in enumerate(block):
+            due += d
+
+            def fire(t: int, due: int = due, last: bool = i == 9) -> None:
+                out.append((t - due) / 1e3)
+                if last:
+                    done.set()
+
+            sched.call_at(due, fire)
+        done.wait(5)
+        time.sleep(0.01)
+    sched.stop()
+    return out, sched.policy, sched.margin_ns
+
+
+def delay_error(tr: Transport, n: int, tag: str,
+                realtime: bool) -> tuple[list[float], list[float], list[float], str]:
+    """n delayed sends (blocks of 10 with random delays of 0.5–5 ms); returns the errors (µs) of
+    ours and of the Java peer, our publish call durations (µs) and the scheduler's policy."""
+    blocks = [[Fraction(d, 10**9) for d in b] for b in _delays(n)]
     it = iter(blocks)
 
     def program(c: Cart2D[Fraction]) -> list[tuple[Fraction, Polar2D[Fraction]]]:
@@ -112,15 +173,21 @@ def delay_error(tr: Transport, n: int, tag: str) -> tuple[list[float], list[floa
                           Fraction(1, 1000), Fraction(1, 1000))
     b_in = bind(TARGET, f"/bench_{tag}/in", vector3_cart2d())
     b_out = bind(VEL, f"/bench_{tag}/out", vector3_polar2d())
-    runner = NodeRunner(agent, tr, [b_in, b_out])
+    runner = NodeRunner(agent, tr, [b_in, b_out], realtime=realtime)
+    received: list[int] = []
+    tr.subscribe(b_out, lambda d, info: received.append(info.arrival_ns))
     tr.advertise(b_in)
-    tr.wait_for_subscribers(b_in, 1, 10)
+    if not (tr.wait_for_subscribers(b_in, 1, 10) and runner.wait_for_subscribers(VEL, 1, 10)):
+        raise RuntimeError(f"[{tag}] benchmark topics did not connect")
     for _ in blocks:
         tr.publish(b_in, {"x": 1.0, "y": 0.0, "z": 0.0})
         time.sleep(0.06)
     runner.wait_idle(30)
     runner.close()
+    if len(runner.sends) != n:
+        raise RuntimeError(f"[{tag}] {len(runner.sends)} of {n} sends went out")
     ours = [(s.actual_ns - s.requested_ns) / 1e3 for s in runner.sends]
+    dur = [(s.returned_ns - s.actual_ns) / 1e3 for s in runner.sends]
     java = []  # Java shim: Timer at Σ⌊1000·d_j⌋ ms after scheduling: error = truncation loss
     for ds in blocks:
         acc, acc_ms = Fraction(0), 0
@@ -128,16 +195,16 @@ def delay_error(tr: Transport, n: int, tag: str) -> tuple[list[float], list[floa
             acc += d
             acc_ms += int(1000 * d)  # ⌊1000·d⌋ per message, summed (as ROSCoqShim.java)
             java.append(float(Fraction(acc_ms, 1000) - acc) * 1e6)
-    return ours, java
+    return ours, java, dur, runner.scheduler.policy
 
 
-def goal_to_cmd_vel(tr: Transport, n: int, tag: str) -> list[float]:
+def goal_to_cmd_vel(tr: Transport, n: int, tag: str, realtime: bool) -> list[float]:
     agent = SoftwareAgent(PureHandler(TARGET, VEL, lambda c: [(Fraction(0), Polar2D(c.x, c.y))]),
                           None, (TARGET,), (VEL,), Fraction(0), Fraction(1, 1000))
     b_in = bind(TARGET, f"/bench_{tag}/goal", vector3_cart2d())
     b_vel = bind(VEL, f"/bench_{tag}/vel", vector3_polar2d())
     drv = DriverAdapter(tr, b_vel, cmd_vel=f"/bench_{tag}/cmd_vel", rate_hz=1, timeout=None)
-    runner = NodeRunner(agent, tr, [b_in, b_vel])
+    runner = NodeRunner(agent, tr, [b_in, b_vel], realtime=realtime)
     got: list[int] = []
 
     def on_twist(d: RosData, info: ReceiveInfo) -> None:
@@ -189,6 +256,69 @@ def monitor_overhead(n: int) -> float:
     return (time.perf_counter_ns() - t0) / len(evs) / 1e3
 
 
+class GcPauses:
+    """Every garbage collection while installed (``gc.callbacks``): generation and pause (µs)."""
+
+    def __init__(self) -> None:
+        self.pauses: list[tuple[int, float]] = []
+        self._t0 = 0
+
+    def __call__(self, phase: str, info: dict[str, int]) -> None:
+        if phase == "start":
+            self._t0 = time.perf_counter_ns()
+        else:
+            self.pauses.append((info["generation"], (time.perf_counter_ns() - self._t0) / 1e3))
+
+    def text(self) -> str:
+        by_gen = {g: [p for gg, p in self.pauses if gg == g] for g in (0, 1, 2)}
+        return "GC pauses " + ", ".join(
+            f"gen{g} {len(ps)}× max {max(ps, default=0.0):.0f} µs" for g, ps in by_gen.items())
+
+
+def busy_child(hz: float) -> int:
+    """The ``--busy-hz`` load: publish ``nav_msgs/Odometry`` on ``/bench_busy`` at ``hz`` until
+    stdin closes (the parent's exit)."""
+    import rospy
+    from nav_msgs.msg import Odometry
+
+    rospy.init_node("roscert_bench_busy", anonymous=True, disable_signals=True)
+    pub = rospy.Publisher("/bench_busy", Odometry, queue_size=100)
+    while pub.get_num_connections() == 0:
+        time.sleep(0.01)
+    sys.stdout.write("ready\n")
+    sys.stdout.flush()
+    msg, period, k = Odometry(), 1.0 / hz, 0
+    msg.pose.pose.orientation.w = 1.0
+    t0 = time.monotonic()
+    while not select.select([sys.stdin], [], [], 0)[0]:
+        msg.pose.pose.position.x = float(k)
+        pub.publish(msg)
+        k += 1
+        time.sleep(max(0.0, t0 + k * period - time.monotonic()))
+    os._exit(0)
+
+
+def start_busy(tr: Transport, hz: float) -> tuple[subprocess.Popen[str], list[int]]:
+    """Subscribe to ``/bench_busy`` through ``tr`` (conversion included, as a real subscriber)
+    and start the child that floods it; returns (child, arrival list)."""
+    got: list[int] = []
+    b_busy = bind(Topic("BUSY", object), "/bench_busy", odometry_sample())
+
+    def on_busy(d: RosData, info: ReceiveInfo) -> None:
+        b_busy.from_ros(d)  # the conversion a real odometry subscriber does
+        got.append(info.arrival_ns)
+
+    tr.subscribe(b_busy, on_busy)
+    child = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--busy-child", str(hz)],
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    assert child.stdout is not None
+    ready, _, _ = select.select([child.stdout], [], [], 20)
+    if not ready or child.stdout.readline() != "ready\n":
+        child.kill()
+        raise RuntimeError("busy publisher did not start")
+    return child, got
+
+
 def raw_round_trip(n: int) -> list[float]:
     import rospy
     from geometry_msgs.msg import Twist
@@ -211,41 +341,92 @@ def raw_round_trip(n: int) -> list[float]:
     return lat
 
 
+def _row(label: str, a: float, b: float | None) -> str:
+    if b is None:
+        return f"{label:58} {a:>10.1f} {'—':>10} {'—':>7}"
+    return f"{label:58} {a:>10.1f} {b:>10.1f} {a / b:>7.3f}"
+
+
+def _spread(label: str, xs: list[float], peer: list[float] | None = None) -> list[str]:
+    """p50, p99 and max rows of |xs| (µs) against |peer|."""
+    ax = [abs(x) for x in xs]
+    ap = [abs(x) for x in peer] if peer is not None else None
+    out = [_row(f"{label} p{p}", pct(ax, p), pct(ap, p) if ap else None) for p in (50, 99)]
+    out.append(_row(f"{label} max (n={len(xs)})", max(ax), max(ap) if ap else None))
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--sends", type=int, default=1000)
     ap.add_argument("--goals", type=int, default=200)
+    ap.add_argument("--stress", type=int, default=0, metavar="N",
+                    help="run N CPU-burning processes throughout")
+    ap.add_argument("--busy-hz", type=float, default=0, metavar="HZ",
+                    help="flood a topic this process subscribes to with Odometry at HZ")
+    ap.add_argument("--no-realtime", action="store_true",
+                    help="keep the scheduler threads SCHED_OTHER (no SCHED_FIFO)")
+    ap.add_argument("--transports", default=",".join(TRANSPORTS),
+                    help=f"comma-separated subset of {','.join(TRANSPORTS)}")
     ap.add_argument("--switch-interval", type=float, default=None,
                     help="sys.setswitchinterval (s) for the run; Python's default is 0.005")
+    ap.add_argument("--busy-child", type=float, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.busy_child is not None:
+        return busy_child(args.busy_child)
+    if args.sends < 1000:
+        print(f"note: {args.sends} sends (the issue's figure needs >= 1000)")
     if args.switch_interval:
         sys.setswitchinterval(args.switch_interval)
+    realtime = not args.no_realtime
+    names = [n for n in args.transports.split(",") if n]
+    before = load_text()
     core = start_roscore()
+    busy: subprocess.Popen[str] | None = None
     try:
-        rows = []
-        for name, factory in TRANSPORTS.items():
-            tr = factory()
-            ours, java = delay_error(tr, args.sends, name)
-            lat = goal_to_cmd_vel(tr, args.goals, name)
-            rows.append((name, ours, java, lat))
-        mon = monitor_overhead(20000)
-        raw = raw_round_trip(args.goals)
-        print(f"{'figure':52} {'roscert':>10} {'peer':>10} {'ratio':>7}")
-        for name, ours, java, lat in rows:
+        with CpuStress(args.stress):
+            trs = {name: TRANSPORTS[name]() for name in names}
+            busy_got: list[int] = []
+            if args.busy_hz:
+                busy, busy_got = start_busy(next(iter(trs.values())), args.busy_hz)
+            t_busy = time.monotonic()
+            gcp = GcPauses()
+            gc.callbacks.append(gcp)
+            waits = event_wait_lateness(args.sends)
+            sched, policy, margin = scheduler_lateness(args.sends, realtime)
+            rows = []
+            for name, tr in trs.items():
+                ours, java, dur, _ = delay_error(tr, args.sends, name, realtime)
+                lat = goal_to_cmd_vel(tr, args.goals, name, realtime)
+                rows.append((name, ours, java, dur, lat))
+            busy_rate = len(busy_got) / (time.monotonic() - t_busy) if args.busy_hz else 0.0
+            gc.callbacks.remove(gcp)
+            mon = monitor_overhead(20000)
+            raw = raw_round_trip(args.goals)
+            after = load_text()
+        print(f"conditions: scheduler {policy} (margin now {margin / 1e3:.0f} µs), "
+              f"stress {args.stress} proc, rospy busy "
+              + (f"{busy_rate:.0f} Odometry/s received" if args.busy_hz else "no")
+              + f", switch interval {sys.getswitchinterval() * 1e3:g} ms; {gcp.text()}; "
+              f"{before} before, {after} after")
+        print(f"{'figure (µs)':58} {'roscert':>10} {'peer':>10} {'ratio':>7}")
+        for line in _spread("[os] Event.wait(d) lateness (SCHED_OTHER)", waits):
+            print(line)
+        for line in _spread(f"[sched] bare Scheduler lateness ({policy})", sched):
+            print(line)
+        for name, ours, java, dur, lat in rows:
+            for line in _spread(f"[{name}] |delay error| (peer: Java ms timer)", ours, java):
+                print(line)
+            for line in _spread(f"[{name}] publish call duration", dur):
+                print(line)
             for p in (50, 99):
-                a, b = pct([abs(x) for x in ours], p), pct([abs(x) for x in java], p)
-                print(f"[{name}] |delay error| p{p} µs (peer: Java ms timer) "
-                      f"{a:>10.1f} {b:>10.1f} {a / b:>7.3f}")
-            a, b = max(abs(x) for x in ours), max(abs(x) for x in java)
-            print(f"[{name}] |delay error| max µs (n={len(ours)})".ljust(52)
-                  + f" {a:>10.1f} {b:>10.1f} {a / b:>7.3f}")
-            for p in (50, 99):
-                a, b = pct(lat, p), pct(raw, p)
-                print(f"[{name}] goal→/cmd_vel p{p} µs (peer: raw rospy Twist RTT)".ljust(52)
-                      + f" {a:>10.1f} {b:>10.1f} {a / b:>7.3f}")
-        print(f"{'monitor overhead per event µs (target 50)':52} {mon:>10.2f} {50.0:>10.1f} "
-              f"{mon / 50:>7.3f}")
+                print(_row(f"[{name}] goal→/cmd_vel p{p} (peer: raw rospy Twist RTT)",
+                           pct(lat, p), pct(raw, p)))
+        print(_row("monitor overhead per event (target 50)", mon, 50.0))
     finally:
+        if busy is not None:
+            busy.kill()
+            busy.wait(5)
         if core is not None:
             os.killpg(core.pid, signal.SIGINT)
             core.wait(15)

@@ -5,11 +5,13 @@ a **separate process** (so every message crosses the loopback network, not Cyclo
 shortcut) and this process as the outside world:
 
 * **delay honouring** — a handler answers each input with a block of 10 messages whose requested
-  delays are 0–4 ms (``≥ 1,000`` sends in all). The error of a send is its actual time minus the
-  ``SwSemantics`` due time ``t_recv + procTime + Σ_{j≤i} d_j`` (procTime = 0), on ``CLOCK_MONOTONIC``
-  (shared by both processes). roscert: :class:`~roscert.ros._runner.NodeRunner` (exact due times,
-  spin-wait scheduler). Peer: the Haskell shim's ``delayMsgs`` (spec §4.6) — ``sleep(d_i)`` before
-  each write, chained — on plain Cyclone DDS. "delivered" adds the wire: arrival here minus due.
+  delays are 0–4 ms (``≥ 1,000`` sends in all). The error of a send is the instant its write call
+  *begins* minus the ``SwSemantics`` due time ``t_recv + procTime + Σ_{j≤i} d_j`` (procTime = 0),
+  on ``CLOCK_MONOTONIC`` (shared by both processes); the write call's own duration (begins →
+  returns) is a separate figure. roscert: :class:`~roscert.ros._runner.NodeRunner` (exact due
+  times, the two-stage :class:`~roscert.ros.Scheduler`, ``SCHED_FIFO`` when permitted). Peer: the
+  Haskell shim's ``delayMsgs`` (spec §4.6) — ``sleep(d_i)`` before each write, chained — on plain
+  Cyclone DDS. "delivered" adds the wire: arrival here minus due.
 * **goal → first cmd_vel** — a ``geometry_msgs/PoseStamped`` goal goes to the controller node,
   whose first output (``geometry_msgs/Vector3`` on ``/icreate_vel``) goes through the driver adapter
   to a ``geometry_msgs/Twist`` on ``/cmd_vel``; latency is goal publish → Twist arrival. roscert:
@@ -21,8 +23,11 @@ shortcut) and this process as the outside world:
   plain DDS relays (goal → Vector3 → Twist, turn direction = sign of y) with no program, no
   conversion, no scheduler, no trace.
 
-Usage: ``python benchmarks/ros_dds.py [--blocks 100] [--goals 200]``; ``dds_figures()`` returns the
-rows for ``benchmarks/ros.py``. Ratio = roscert / peer (lower is better for roscert).
+Usage: ``python benchmarks/ros_dds.py [--blocks 100] [--goals 200] [--stress N] [--no-realtime]``
+(``--stress N``: N CPU-burning processes throughout, ``benchmarks/_load.py``; ``--no-realtime``:
+the node's schedulers stay ``SCHED_OTHER``); ``dds_figures()`` returns the table for
+``benchmarks/run_all``, with the machine load before and after in its notes. Ratio = roscert /
+peer (lower is better for roscert).
 """
 
 from __future__ import annotations
@@ -36,10 +41,11 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
+from _load import CpuStress, load_text
+from _table import Row, Table
 from roscert.agents import PureHandler, SoftwareAgent
 from roscert.geometry import Cart2D, Polar2D
 from roscert.loe import Topic
@@ -92,23 +98,26 @@ def _icreate_agent() -> SoftwareAgent[None]:
 # the node under test (child process)
 
 
-def _child_roscert() -> dict[str, Any]:
+def _child_roscert(realtime: bool) -> dict[str, Any]:
     delay_agent = SoftwareAgent(
         PureHandler(IN_T, OUT_T, lambda b: [(d, b * BLOCK + i) for i, d in enumerate(block_delays(b))]),
         None, (IN_T,), (OUT_T,), Fraction(0), Fraction(1, 1000))
     goal_agent = _icreate_agent()
     tr = DdsTransport("bench_node")
-    delay_runner = NodeRunner(delay_agent, tr, [B_IN, B_OUT], loc="DELAYNODE")
-    goal_runner = NodeRunner(goal_agent, tr, [B_GOAL, B_VEL], loc="SWNODE")
+    delay_runner = NodeRunner(delay_agent, tr, [B_IN, B_OUT], loc="DELAYNODE", realtime=realtime)
+    goal_runner = NodeRunner(goal_agent, tr, [B_GOAL, B_VEL], loc="SWNODE", realtime=realtime)
     driver = DriverAdapter(tr, B_VEL, cmd_vel=CMD_VEL, timeout=None)
     _ready_and_wait(lambda: tr.wait_for_subscribers(B_OUT, 1, 10)
                     and tr.wait_for_subscribers(driver.twist_binding, 1, 10))
-    sends = [(s.requested_ns, s.actual_ns) for s in delay_runner.sends]
+    sends = list(delay_runner.sends)
+    policy = delay_runner.scheduler.policy
     delay_runner.close()
     goal_runner.close()
     driver.close()
     tr.close()
-    return {"requested_ns": [r for r, _ in sends], "actual_ns": [a for _, a in sends]}
+    return {"requested_ns": [s.requested_ns for s in sends],
+            "actual_ns": [s.actual_ns for s in sends],
+            "returned_ns": [s.returned_ns for s in sends], "policy": policy}
 
 
 def _child_peer() -> dict[str, Any]:
@@ -136,6 +145,7 @@ def _child_peer() -> dict[str, Any]:
         ws.attach(c)
     requested: list[int] = []
     actual: list[int] = []
+    returned: list[int] = []
     stop = threading.Event()
 
     def loop() -> None:
@@ -148,8 +158,10 @@ def _child_peer() -> dict[str, Any]:
                         due = Fraction(t_recv)
                         for i, d in enumerate(block_delays(s.data)):
                             time.sleep(float(d))
-                            w_out.write(Int64(s.data * BLOCK + i))
-                            actual.append(time.monotonic_ns())
+                            sample = Int64(s.data * BLOCK + i)
+                            actual.append(time.monotonic_ns())  # the write begins
+                            w_out.write(sample)
+                            returned.append(time.monotonic_ns())
                             due += d * NS_PER_S
                             requested.append(round(due))
                     elif r is r_goal:
@@ -173,7 +185,8 @@ def _child_peer() -> dict[str, Any]:
     _ready_and_wait(matched)
     stop.set()
     th.join(2)
-    return {"requested_ns": requested, "actual_ns": actual}
+    return {"requested_ns": requested, "actual_ns": actual, "returned_ns": returned,
+            "policy": "SCHED_OTHER"}
 
 
 def _ready_and_wait(ready: Callable[[], bool]) -> None:
@@ -186,21 +199,6 @@ def _ready_and_wait(ready: Callable[[], bool]) -> None:
 
 # ---------------------------------------------------------------------------------------------
 # the measuring process
-
-
-@dataclass
-class Row:
-    """One benchmark figure: roscert's value, the peer's, both in ``unit``."""
-
-    figure: str
-    unit: str
-    roscert: float
-    peer: float
-    peer_name: str
-
-    @property
-    def ratio(self) -> float:
-        return self.roscert / self.peer if self.peer else float("inf")
 
 
 def _pct(xs: list[int], q: float) -> float:
@@ -232,8 +230,9 @@ class _Listener:
                 raise RuntimeError("benchmark: expected DDS messages did not arrive")
 
 
-def _measure(kind: str, blocks: int, goals: int) -> dict[str, list[int]]:
-    child = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--child", kind],
+def _measure(kind: str, blocks: int, goals: int, realtime: bool) -> dict[str, Any]:
+    child = subprocess.Popen([sys.executable, os.path.abspath(__file__), "--child", kind]
+                             + ([] if realtime else ["--no-realtime"]),
                              stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, env=dict(os.environ))
     assert child.stdin is not None and child.stdout is not None
@@ -268,26 +267,34 @@ def _measure(kind: str, blocks: int, goals: int) -> dict[str, list[int]]:
             child.wait()
         tr.close()
     res = json.loads(out.strip().splitlines()[-1])
-    req, act = res["requested_ns"], res["actual_ns"]
+    req, act, ret = res["requested_ns"], res["actual_ns"], res["returned_ns"]
     if len(req) != blocks * BLOCK or [v for v, _ in lis.out] != list(range(blocks * BLOCK)):
         raise RuntimeError("benchmark: sends lost or reordered")
     return {"send_err": [a - r for a, r in zip(act, req, strict=True)],
+            "write_dur": [e - a for a, e in zip(act, ret, strict=True)],
             "deliv_err": [t - r for (_, t), r in zip(lis.out, req, strict=True)],
-            "latency": latencies}
+            "latency": latencies, "policy": res["policy"]}
 
 
-def dds_figures(blocks: int = 100, goals: int = 200) -> list[Row]:
-    """Measure both figures for roscert and the plain-DDS peers on loopback (installs the loopback
+def dds_figures(blocks: int = 100, goals: int = 200, stress: int = 0,
+                realtime: bool = True) -> Table:
+    """Measure the figures for roscert and the plain-DDS peers on loopback (installs the loopback
     Cyclone configuration when ``CYCLONEDDS_URI`` is unset; uses ``ROS_DOMAIN_ID`` or a
-    benchmark-specific domain). Values in milliseconds."""
+    benchmark-specific domain), with ``stress`` CPU-burning processes running throughout and the
+    node's schedulers ``SCHED_FIFO`` when ``realtime`` and permitted. Values in milliseconds;
+    the notes give the conditions and the load."""
     ensure_loopback_env()
     os.environ.setdefault(DOMAIN_ENV, str(200 + os.getpid() % 30))
-    ours = _measure("roscert", blocks, goals)
-    peer = _measure("peer", blocks, goals)
+    before = load_text()
+    with CpuStress(stress):
+        ours = _measure("roscert", blocks, goals, realtime)
+        peer = _measure("peer", blocks, goals, realtime)
+    after = load_text()
     rows: list[Row] = []
     n = blocks * BLOCK
     for key, label, peer_name in (
             ("send_err", f"delay error at send ({n} sends)", "chained sleep, plain DDS"),
+            ("write_dur", f"write call duration ({n} sends)", "plain DDS write"),
             ("deliv_err", f"delay error delivered ({n} sends)", "chained sleep, plain DDS"),
             ("latency", f"goal -> first cmd_vel ({goals} goals)", "2 plain DDS relays")):
         for q, qname in ((0.5, "p50"), (0.99, "p99"), (1.0, "max")):
@@ -295,35 +302,46 @@ def dds_figures(blocks: int = 100, goals: int = 200) -> list[Row]:
                 continue
             rows.append(Row(f"{label} {qname}", "ms", _pct(ours[key], q) / 1e6,
                             _pct(peer[key], q) / 1e6, peer_name))
-    return rows
+    notes = [f"node scheduler {ours['policy']}, stress {stress} processes; {before} before, "
+             f"{after} after"]
+    return Table("ROS 2 wire (Cyclone DDS loopback) vs plain DDS peers", rows, notes)
 
 
-def print_table(rows: list[Row], out: Any = sys.stdout) -> None:
+def print_table(table: Table, out: Any = sys.stdout) -> None:
+    rows = table.rows
     w = max(len(r.figure) for r in rows)
     pw = max(len(r.peer_name) for r in rows)
+    for note in table.notes:
+        out.write(note + "\n")
     out.write(f"{'figure':<{w}}  {'roscert':>9}  {'peer':>9}  {'ratio':>6}  {'peer is':<{pw}}\n")
     for r in rows:
-        out.write(f"{r.figure:<{w}}  {r.roscert:>7.3f}ms  {r.peer:>7.3f}ms  {r.ratio:>6.2f}  "
-                  f"{r.peer_name:<{pw}}\n")
+        ratio = r.ratio
+        out.write(f"{r.figure:<{w}}  {r.roscert:>7.3f}ms  {r.peer or 0.0:>7.3f}ms  "
+                  f"{'—' if ratio is None else f'{ratio:.2f}':>6}  {r.peer_name:<{pw}}\n")
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
     ap.add_argument("--blocks", type=int, default=100, help="input blocks of 10 delayed sends")
     ap.add_argument("--goals", type=int, default=200, help="goals for the latency figure")
+    ap.add_argument("--stress", type=int, default=0, metavar="N",
+                    help="run N CPU-burning processes throughout")
+    ap.add_argument("--no-realtime", action="store_true",
+                    help="keep the node's scheduler threads SCHED_OTHER")
     ap.add_argument("--child", choices=("roscert", "peer"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
-        res = _child_roscert() if args.child == "roscert" else _child_peer()
+        res = (_child_roscert(not args.no_realtime) if args.child == "roscert"
+               else _child_peer())
         sys.stdout.write(json.dumps(res) + "\n")
         return 0
     if args.blocks * BLOCK < 1000:
         ap.error("--blocks must give at least 1,000 delayed sends (>= 100)")
     t0 = time.monotonic()
-    rows = dds_figures(args.blocks, args.goals)
+    table = dds_figures(args.blocks, args.goals, args.stress, not args.no_realtime)
     print(f"ROS 2 wire (Cyclone DDS {_cyclone_version()}, loopback), "
           f"{time.monotonic() - t0:.1f} s; ratio = roscert / peer")
-    print_table(rows)
+    print_table(table)
     return 0
 
 

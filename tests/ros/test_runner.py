@@ -3,6 +3,7 @@ against a real roscore in test_ros1.py)."""
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -22,6 +23,7 @@ from roscert.ros._runner import (
     Scheduler,
     TopicBinding,
     TraceRecorder,
+    sleep_holding_gil,
 )
 
 IN = Topic("IN", int)
@@ -181,3 +183,116 @@ def test_scheduler_orders_by_due_time() -> None:
     sched.stop()
     assert [g[0] for g in got] == ["a", "b", "c"]
     assert all(0 <= t - d < 2_000_000 for _, d, t in got)
+
+
+def test_scheduler_never_runs_a_task_early() -> None:
+    sched = Scheduler(spin_ns=1_000_000)
+    got: list[tuple[int, int]] = []
+    now = time.monotonic_ns()
+    for k in range(20):
+        due = now + 2_000_000 + k * 700_000
+        sched.call_at(due, lambda t, d=due: got.append((d, t)))
+    deadline = time.monotonic() + 2
+    while len(got) < 20 and time.monotonic() < deadline:
+        time.sleep(0.005)
+    sched.stop()
+    assert len(got) == 20 and all(t >= d for d, t in got)
+
+
+def test_sleep_holding_gil_keeps_other_threads_out() -> None:
+    stamps: list[int] = []
+    stop = threading.Event()
+
+    def spin() -> None:  # a Python thread that runs whenever it can get the GIL
+        while not stop.is_set():
+            stamps.append(time.monotonic_ns())
+
+    th = threading.Thread(target=spin)
+    th.start()
+    try:
+        while not stamps:
+            time.sleep(0.001)
+        t0 = time.monotonic_ns()
+        sleep_holding_gil(20_000_000)
+        t1 = time.monotonic_ns()
+        time.sleep(0.02)
+    finally:
+        stop.set()
+        th.join()
+    assert t1 - t0 >= 20_000_000
+    # it never ran during the 20 ms sleep (it may run once the call returns: a GIL drop request
+    # it made meanwhile is honoured there), but it did run before and after
+    assert not [t for t in stamps if t0 < t < t0 + 20_000_000]
+    assert any(t < t0 for t in stamps) and any(t > t1 for t in stamps)
+
+
+def test_scheduler_margin_adapts_to_measured_wakeups() -> None:
+    sched = Scheduler(spin_ns=2_000_000)
+    assert sched.margin_ns == 2_000_000  # starts at the cap
+    done = threading.Event()
+    now = time.monotonic_ns()
+    for k in range(48):  # 48 timed wake-ups, 3 ms apart
+        sched.call_at(now + (k + 1) * 3_000_000, (lambda t: done.set()) if k == 47
+                      else (lambda t: None))
+    assert done.wait(3)
+    late = sched.wake_lateness_ns()
+    margin = sched.margin_ns
+    sched.stop()
+    assert len(late) >= 32
+    m = 16 * (len(late) // 16)  # the margin was last recomputed at the m-th sample
+    s = sorted(late[:m])
+    assert margin == min(2_000_000, s[(99 * (m - 1)) // 100] + 50_000)
+    assert 50_000 <= margin <= 2_000_000
+
+
+def test_scheduler_realtime_policy_is_what_the_os_reports() -> None:
+    sched = Scheduler(realtime=True)
+    try:
+        tid = sched._thread.native_id
+        assert tid is not None
+        os_policy = os.sched_getscheduler(tid)
+    finally:
+        sched.stop()
+    assert sched.policy in ("SCHED_FIFO", "SCHED_OTHER")
+    assert (os_policy == os.SCHED_FIFO) == (sched.policy == "SCHED_FIFO")
+    plain = Scheduler()
+    try:
+        tid = plain._thread.native_id
+        assert tid is not None and os.sched_getscheduler(tid) == os.SCHED_OTHER
+    finally:
+        plain.stop()
+    assert plain.policy == "SCHED_OTHER"
+
+
+class PreparingMemoryTransport(MemoryTransport):
+    """A MemoryTransport that builds its wire message ahead (PreparingTransport)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.prepared_at: list[int] = []
+
+    def prepare(self, binding: TopicBinding, data: dict[str, Any]) -> Any:
+        self.prepared_at.append(self.now_ns())
+        return ("wire", dict(data))
+
+    def publish_prepared(self, binding: TopicBinding, prepared: Any) -> int:
+        tag, data = prepared
+        assert tag == "wire"
+        return self.publish(binding, data)
+
+
+def test_runner_prepares_ahead_and_records_publish_begin() -> None:
+    tr = PreparingMemoryTransport()
+    delays = [Fraction(20, 1000), Fraction(10, 1000)]
+    agent = _agent(lambda x: [(d, x + i) for i, d in enumerate(delays)])
+    b_in = _int_binding(IN, "/in")
+    runner = NodeRunner(agent, tr, [b_in, _int_binding(OUT, "/out")])
+    tr.publish(b_in, {"data": 3})
+    assert runner.wait_idle(2.0)
+    runner.close()
+    assert [p[1] for p in tr.published if p[0] == "/out"] == [{"data": 3}, {"data": 4}]
+    assert len(runner.sends) == 2 and len(tr.prepared_at) == 2
+    for s, prepared in zip(runner.sends, tr.prepared_at, strict=True):
+        assert prepared < s.requested_ns - 5_000_000  # built when the block was scheduled
+        assert s.requested_ns <= s.actual_ns <= s.returned_ns
+        assert s.event.time == runner.recorder.clock.to_time(s.actual_ns)

@@ -334,6 +334,8 @@ class DdsTransport:
         self._topics: dict[str, tuple[Any, str]] = {}
         self._writers: dict[str, Any] = {}
         self._seq: dict[str, int] = {}
+        self._pub_locks: dict[str, threading.Lock] = {}  # per DDS topic
+        self._out: dict[str, tuple[Any, threading.Lock, str]] = {}  # ros_name → writer, lock, name
         self._subs: list[_Subscription] = []
         self._closed = False
         from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication
@@ -354,16 +356,35 @@ class DdsTransport:
         """Create the DDS writer for ``binding`` (idempotent)."""
         self._writer(binding)
 
-    def publish(self, binding: TopicBinding, data: dict[str, Any]) -> int:
-        """Write one sample; returns its sequence number on this (identity, topic)."""
-        sample = to_idl(binding.ros_type, data)  # validate before taking the lock
-        with self._lock:
+    def prepare(self, binding: TopicBinding, data: dict[str, Any]) -> Any:
+        """The IDL sample for ``data`` (validated; built ahead of a delayed send, see
+        :class:`~roscert.ros._runner.PreparingTransport`)."""
+        return to_idl(binding.ros_type, data)
+
+    def publish_prepared(self, binding: TopicBinding, prepared: Any) -> int:
+        """Write a sample from :meth:`prepare`; returns its sequence number on this (identity,
+        topic)."""
+        out = self._out.get(binding.ros_name)
+        if out is None:
             writer = self._writer(binding)
-            writer.write(sample)
             name = dds_topic_name(binding.ros_name)
+            with self._lock:
+                out = self._out.setdefault(
+                    binding.ros_name, (writer, self._pub_locks.setdefault(name, threading.Lock()),
+                                       name))
+        writer, lock, name = out
+        # write and count under the topic's own lock (seq order = wire order), not the
+        # transport's: the receive thread and other topics never delay a publish
+        with lock:
+            self._check_open()
+            writer.write(prepared)
             seq = self._seq.get(name, 0)
             self._seq[name] = seq + 1
-            return seq
+        return seq
+
+    def publish(self, binding: TopicBinding, data: dict[str, Any]) -> int:
+        """Write one sample; returns its sequence number on this (identity, topic)."""
+        return self.publish_prepared(binding, self.prepare(binding, data))
 
     def subscribe(self, binding: TopicBinding,
                   callback: Callable[[RosData, ReceiveInfo], None]) -> None:

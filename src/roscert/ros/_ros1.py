@@ -26,8 +26,9 @@ from typing import Any
 from roscert.errors import InputError, SpecError
 from roscert.ros._runner import ReceiveInfo, RosData, TopicBinding
 
-_SEQ_LOCK = threading.Lock()
+_SEQ_LOCK = threading.Lock()  # guards the two tables below (not held while publishing)
 _SEQ: dict[str, int] = {}  # per-process publication counters, shared by every transport object
+_TOPIC_LOCKS: dict[str, threading.Lock] = {}  # per topic: counter and publish under one lock
 
 
 def _rospy() -> Any:
@@ -132,27 +133,36 @@ class Ros1Transport:
         self._pubs[binding.ros_name] = self._rospy.Publisher(binding.ros_name, cls, queue_size=1000)
         with _SEQ_LOCK:
             _SEQ.setdefault(binding.ros_name, 0)
+            _TOPIC_LOCKS.setdefault(binding.ros_name, threading.Lock())
 
-    def publish(self, binding: TopicBinding, data: dict[str, Any]) -> int:
+    def _publisher(self, binding: TopicBinding) -> Any:
         pub = self._pubs.get(binding.ros_name)
         if pub is None:
             raise SpecError(f"topic {binding.ros_name!r} was not advertised", field="ros_name",
                             allowed=", ".join(self._pubs) or "no advertised topic")
-        msg = to_native(self._class(binding), data)
-        with _SEQ_LOCK:  # counter and publish under one lock: seq order = wire order
+        return pub
+
+    def prepare(self, binding: TopicBinding, data: dict[str, Any]) -> Any:
+        """The genpy message for ``data`` on the advertised topic ``binding`` (built ahead of a
+        delayed send; see :class:`~roscert.ros._runner.PreparingTransport`)."""
+        self._publisher(binding)
+        return to_native(self._class(binding), data)
+
+    def publish_prepared(self, binding: TopicBinding, prepared: Any) -> int:
+        """Publish a genpy message from :meth:`prepare`: rospy serialises it and queues the bytes
+        for each connection's writer thread (``queue_size``), so the call does not wait for the
+        socket. Returns the topic's sequence number."""
+        pub = self._publisher(binding)
+        # counter and publish under the topic's lock: seq order = wire order; other topics (the
+        # driver's Twists, odometry) never wait for it
+        with _TOPIC_LOCKS[binding.ros_name]:
             seq = _SEQ[binding.ros_name]
             _SEQ[binding.ros_name] = seq + 1
-            pub.publish(msg)
+            pub.publish(prepared)
         return seq
 
-    def publish_native(self, ros_name: str, msg: Any) -> int:
-        """Publish an already built genpy message on an advertised topic (fast path)."""
-        pub = self._pubs[ros_name]
-        with _SEQ_LOCK:
-            seq = _SEQ[ros_name]
-            _SEQ[ros_name] = seq + 1
-            pub.publish(msg)
-        return seq
+    def publish(self, binding: TopicBinding, data: dict[str, Any]) -> int:
+        return self.publish_prepared(binding, self.prepare(binding, data))
 
     def subscribe(self, binding: TopicBinding,
                   callback: Callable[[RosData, ReceiveInfo], None]) -> None:

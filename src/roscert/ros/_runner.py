@@ -37,16 +37,19 @@ exact rational time (``Fraction(ns − epoch_ns, 10⁹)`` seconds of ``CLOCK_MON
 
 from __future__ import annotations
 
+import ctypes
 import heapq
 import itertools
 import logging
+import os
+import sys
 import threading
 import time
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any, Generic, Protocol, TypeVar
+from typing import Any, Generic, Protocol, TypeVar, cast
 
 from roscert.agents import SoftwareAgent
 from roscert.errors import InputError, SpecError
@@ -129,6 +132,19 @@ class Transport(Protocol):
     def wait_for_subscribers(self, binding: TopicBinding, count: int, timeout: float) -> bool: ...
 
     def close(self) -> None: ...
+
+
+class PreparingTransport(Transport, Protocol):
+    """A :class:`Transport` that can build the wire message ahead of time:
+    ``prepare(b, data)`` converts :data:`RosData` to the transport's native message (validating
+    it) and ``publish_prepared(b, prepared)`` sends it, returning the sequence number as
+    ``publish`` does. ``publish(b, data)`` must equal ``publish_prepared(b, prepare(b, data))``.
+    The :class:`NodeRunner` prepares each delayed send when it is scheduled, so that only the
+    hand-over to the wire happens at the due time."""
+
+    def prepare(self, binding: TopicBinding, data: dict[str, Any]) -> Any: ...
+
+    def publish_prepared(self, binding: TopicBinding, prepared: Any) -> int: ...
 
 
 # ---------------------------------------------------------------------------------------------
@@ -275,6 +291,71 @@ class TraceRecorder:
 # Scheduler
 
 
+RT_PRIORITY = 10
+"""``SCHED_FIFO`` priority of a realtime :class:`Scheduler` thread: above every normal
+(``SCHED_OTHER``) thread, below the kernel's interrupt threads (priority 50)."""
+
+_WINDOW = 256  # wake-up lateness samples kept for the adaptive margin
+_MARGIN_FLOOR_NS = 50_000  # the margin never goes below this (ns)
+_TAIL_NS = 30_000  # the last stretch of stage 2 is a busy-wait (ns)
+
+
+class _Timespec(ctypes.Structure):
+    _fields_ = [("tv_sec", ctypes.c_long), ("tv_nsec", ctypes.c_long)]
+
+
+def _load_nanosleep() -> Callable[[Any, Any], int] | None:
+    # ctypes.PyDLL does *not* release the GIL around the call (ctypes.CDLL would)
+    try:
+        fn = ctypes.PyDLL(None).nanosleep
+    except (OSError, AttributeError):  # pragma: no cover - not POSIX
+        return None
+    fn.argtypes = [ctypes.POINTER(_Timespec), ctypes.c_void_p]
+    fn.restype = ctypes.c_int
+    return cast(Callable[[Any, Any], int], fn)
+
+
+_NANOSLEEP = _load_nanosleep()
+
+
+def sleep_holding_gil(ns: int) -> None:
+    """Sleep at least ``ns`` nanoseconds (fewer if a signal interrupts) *without* releasing the
+    GIL: no other Python thread of the process runs meanwhile, so none can be holding the GIL when
+    the caller wakes. Busy-waits (also holding the GIL) where ``nanosleep`` is unavailable."""
+    if ns <= 0:
+        return
+    if _NANOSLEEP is None:  # pragma: no cover - not POSIX
+        end = time.monotonic_ns() + ns
+        while time.monotonic_ns() < end:
+            pass
+        return
+    ts = _Timespec(ns // NS_PER_S, ns % NS_PER_S)
+    _NANOSLEEP(ctypes.byref(ts), None)
+
+
+def _precise_timer_slack() -> None:
+    """Set the calling thread's timer slack to 1 ns (Linux ``PR_SET_TIMERSLACK``; the default
+    50 µs lets the kernel defer a timed wake-up by that much). No privileges needed."""
+    if not sys.platform.startswith("linux"):  # pragma: no cover - Linux only
+        return
+    try:
+        ctypes.CDLL(None).prctl(29, 1, 0, 0, 0)  # 29 = PR_SET_TIMERSLACK
+    except (OSError, AttributeError):  # pragma: no cover - no prctl
+        pass
+
+
+def _enter_realtime() -> str:
+    """Make the calling *thread* ``SCHED_FIFO`` at :data:`RT_PRIORITY` (on Linux ``pid 0`` is
+    the calling thread). Needs ``CAP_SYS_NICE`` (e.g. root) or an ``RLIMIT_RTPRIO`` ≥ the
+    priority; without it the thread stays ``SCHED_OTHER``. Returns the policy in force."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(RT_PRIORITY))
+    except (AttributeError, OSError) as exc:  # PermissionError without privileges
+        _log.info("scheduler thread stays SCHED_OTHER (SCHED_FIFO refused: %s)", exc)
+        return "SCHED_OTHER"
+    return "SCHED_FIFO"
+
+
 class _Task:
     __slots__ = ("due_ns", "fn", "cancelled")
 
@@ -289,30 +370,55 @@ class _Task:
 
 class Scheduler:
     """One thread running callbacks at monotonic due times (a heap keyed by due time, ties in
-    submission order).
+    submission order). Each callback receives the clock reading at which it started
+    (``fn(now_ns)``); callbacks run one at a time; an exception in one is logged and reported to
+    ``on_error``.
 
-    The thread sleeps on a condition variable until ``spin_ns`` before the due time (waking early if
-    an earlier task arrives), then spins on ``now_ns()`` — yielding the GIL each turn — until the due
-    time, which gives sub-millisecond accuracy on a loaded machine where a plain sleep overshoots by
-    0.1–1 ms. Each callback receives the clock reading at which it started (``fn(now_ns)``).
-    Callbacks run one at a time; an exception in one is logged and reported to ``on_error``.
+    Waiting for a due time has two stages (measured causes and figures: ``docs/ros-mapping.md``,
+    timing section):
+
+    1. sleep on a condition variable (GIL released; woken early when an earlier task arrives)
+       until ``due − margin``;
+    2. sleep the rest *holding the GIL* (:func:`sleep_holding_gil`), so that at the due instant no
+       other Python thread of the process (rospy's or DDS's receive threads, other schedulers) can
+       be holding it — waiting for the GIL otherwise costs up to the interpreter's 5 ms switch
+       interval — and busy-wait the last 30 µs (a timed wake-up overshoots by about 10 µs).
+       Other Python threads are paused for at most ``margin`` per task.
+
+    ``margin`` adapts: the p99 of the last 256 measured stage-1 wake-up latenesses plus 50 µs,
+    capped at ``spin_ns`` (and starting there); ``spin_ns = 0`` disables stage 2 (a plain sleep,
+    for tasks whose timing is not judged). Apart from that 30 µs tail nothing spins: the thread uses
+    no CPU while it waits.
+
+    ``realtime=True`` asks for ``SCHED_FIFO`` (:data:`RT_PRIORITY`) for this thread only: the OS
+    then wakes it within tens of µs even when every core is busy, which no in-process measure can
+    achieve under ``SCHED_OTHER``. It needs ``CAP_SYS_NICE`` (root) or ``RLIMIT_RTPRIO``; without
+    it the thread stays ``SCHED_OTHER`` (logged at INFO; :attr:`policy` says which). The thread's
+    timer slack is set to 1 ns either way (Linux).
     """
 
     def __init__(self, now_ns: Callable[[], int] = time.monotonic_ns, *,
-                 spin_ns: int = 2_000_000, name: str = "roscert-scheduler",
+                 spin_ns: int = 2_000_000, realtime: bool = False,
+                 name: str = "roscert-scheduler",
                  on_error: Callable[[BaseException], None] | None = None) -> None:
         if spin_ns < 0:
             raise InputError(f"spin_ns must be >= 0, got {spin_ns}", field="spin_ns",
                              allowed="integer >= 0 (nanoseconds)")
         self.now_ns = now_ns
         self.spin_ns = spin_ns
+        self._realtime = realtime
         self._on_error = on_error
         self._heap: list[tuple[int, int, _Task]] = []
         self._counter = itertools.count()
         self._cv = threading.Condition()
         self._stopped = False
+        self._margin = spin_ns
+        self._late: deque[int] = deque(maxlen=_WINDOW)
+        self.policy = "SCHED_OTHER"
+        self._ready = threading.Event()
         self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
         self._thread.start()
+        self._ready.wait()
 
     def call_at(self, due_ns: int, fn: Callable[[int], None]) -> _Task:
         """Run ``fn(now)`` at monotonic time ``due_ns`` (immediately if it has passed)."""
@@ -339,7 +445,29 @@ class Scheduler:
     def running(self) -> bool:
         return self._thread.is_alive() and not self._stopped
 
+    @property
+    def margin_ns(self) -> int:
+        """The current stage-2 length (ns): how long before a due time the GIL is taken."""
+        return self._margin
+
+    def wake_lateness_ns(self) -> list[int]:
+        """The recent stage-1 wake-up latenesses (ns, oldest first) the margin adapts to."""
+        with self._cv:
+            return list(self._late)
+
+    def _adapt(self) -> None:
+        if self.spin_ns == 0 or len(self._late) < 32:
+            return
+        s = sorted(self._late)
+        p99 = s[(99 * (len(s) - 1)) // 100]
+        self._margin = min(self.spin_ns, p99 + _MARGIN_FLOOR_NS)
+
     def _loop(self) -> None:
+        if self._realtime:
+            self.policy = _enter_realtime()
+        _precise_timer_slack()
+        self._ready.set()
+        now_ns = self.now_ns
         while True:
             with self._cv:
                 while True:
@@ -349,26 +477,32 @@ class Scheduler:
                         self._cv.wait()
                         continue
                     due = self._heap[0][0]
-                    wait_ns = due - self.now_ns() - self.spin_ns
+                    wake = due - self._margin
+                    wait_ns = wake - now_ns()
                     if wait_ns <= 0:
                         break
-                    self._cv.wait(wait_ns / NS_PER_S)
-            # spin outside the lock so producers are never blocked by it
-            while self.now_ns() < due:
-                time.sleep(0)
-                with self._cv:
-                    if self._stopped:
-                        return
-                    if self._heap and self._heap[0][0] < due:
-                        due = self._heap[0][0]
+                    if not self._cv.wait(wait_ns / NS_PER_S):  # timed out: a wake-up sample
+                        self._late.append(now_ns() - wake)
+                        if len(self._late) % 16 == 0:
+                            self._adapt()
+            # stage 2 outside the lock (holding the GIL nobody could take the lock anyway): sleep
+            # to within _TAIL_NS of the due time, then spin the tail (a timed wake-up overshoots
+            # by ~10 µs even under SCHED_FIFO)
+            remaining = due - now_ns()
+            while remaining > _TAIL_NS:
+                sleep_holding_gil(remaining - _TAIL_NS)
+                remaining = due - now_ns()
+            while now_ns() < due:
+                pass
             with self._cv:
-                if not self._heap:
-                    continue
+                if self._stopped:
+                    return
+                # the earliest task: ours, or one submitted meanwhile with an earlier due time
                 _, _, task = heapq.heappop(self._heap)
             if task.cancelled:
                 continue
             try:
-                task.fn(self.now_ns())
+                task.fn(now_ns())
             except BaseException as exc:  # noqa: BLE001 — reported, the loop must survive
                 _log.exception("scheduled task failed")
                 if self._on_error is not None:
@@ -381,11 +515,15 @@ class Scheduler:
 
 @dataclass(frozen=True, slots=True)
 class SendRecord:
-    """One executed send: requested and actual monotonic times (ns), for timing figures."""
+    """One executed send, for timing figures (monotonic ns): ``requested_ns`` is the
+    ``SwSemantics`` due time, ``actual_ns`` the instant the transport's publish call *began* (the
+    message was already converted and built: the call does only serialisation and the hand-over
+    to the wire) — the send event's time — and ``returned_ns`` the instant it returned."""
 
     requested_ns: int
     actual_ns: int
     event: Event
+    returned_ns: int
 
 
 class NodeRunner(Generic[S]):
@@ -397,13 +535,19 @@ class NodeRunner(Generic[S]):
     the events (a fresh one on the transport's clock if omitted). ``on_failure`` is called once, with
     the exception, when the handler or a conversion raises; the runner then stops processing (its
     pending sends are dropped) so that a driver adapter can stop the robot.
+
+    Timing: the handler and the sends run on one :class:`Scheduler` thread; ``spin_ns`` caps its
+    GIL-holding last stretch before each due time and ``realtime`` asks for ``SCHED_FIFO`` for that
+    thread (kept ``SCHED_OTHER`` without privileges; see :class:`Scheduler`). Each output is
+    converted and, on a :class:`PreparingTransport`, built into the wire message when its block is
+    scheduled; a send is recorded at the instant its publish call begins (:class:`SendRecord`).
     """
 
     def __init__(self, agent: SoftwareAgent[S], transport: Transport,
                  bindings: Sequence[TopicBinding], *, loc: Loc = "SWNODE",
                  recorder: TraceRecorder | None = None,
                  on_failure: Callable[[BaseException], None] | None = None,
-                 spin_ns: int = 2_000_000) -> None:
+                 spin_ns: int = 2_000_000, realtime: bool = True) -> None:
         by_topic = {b.topic: b for b in bindings}
         for t in (*agent.subscribes, *agent.publishes):
             if t not in by_topic:
@@ -424,7 +568,16 @@ class NodeRunner(Generic[S]):
         self._closed = False
         self._proc_ns = round(agent.proc_time * NS_PER_S)
         self.sends: list[SendRecord] = []
-        self.scheduler = Scheduler(transport.now_ns, spin_ns=spin_ns,
+        # prepare-ahead when the transport supports it (see PreparingTransport)
+        prep = getattr(transport, "prepare", None)
+        pub = getattr(transport, "publish_prepared", None)
+        if callable(prep) and callable(pub):
+            self._prepare: Callable[[TopicBinding, dict[str, Any]], Any] = prep
+            self._publish: Callable[[TopicBinding, Any], int] = pub
+        else:
+            self._prepare = lambda _b, data: data
+            self._publish = transport.publish
+        self.scheduler = Scheduler(transport.now_ns, spin_ns=spin_ns, realtime=realtime,
                                    name=f"roscert-runner-{loc}", on_error=self._fail)
         for t in agent.publishes:
             transport.advertise(by_topic[t])
@@ -529,20 +682,24 @@ class NodeRunner(Generic[S]):
         for i, m in enumerate(outs):
             acc += m.delay
             due = round(base + acc * NS_PER_S)
-            data_out = self._bindings[m.topic].to_ros(m.payload)  # convert now: fail before sending
-            self.scheduler.call_at(due, self._make_send(due, i, m, data_out, recv.ref))
+            b = self._bindings[m.topic]
+            # convert and build the wire message now: fail before sending, and keep the work
+            # out of the due instant
+            prepared = self._prepare(b, b.to_ros(m.payload))
+            self.scheduler.call_at(due, self._make_send(due, i, m, b, prepared, recv.ref))
 
-    def _make_send(self, due: int, i: int, m: Message, data: dict[str, Any],
+    def _make_send(self, due: int, i: int, m: Message, b: TopicBinding, prepared: Any,
                    cause: EventRef) -> Callable[[int], None]:
         def send(_now: int) -> None:
             if self._failed is not None or self._closed:
                 return
-            b = self._bindings[m.topic]
+            # the send event's time is when the publish call begins (SendRecord.actual_ns)
             t = self.transport.now_ns()
-            seq = self.transport.publish(b, data)
+            seq = self._publish(b, prepared)
+            t_ret = self.transport.now_ns()
             ev = self.recorder.record_send(self.loc, t, m, start_index=i, cause=cause,
                                            key=SendKey(self.transport.identity, b.ros_name, seq))
-            self.sends.append(SendRecord(due, t, ev))
+            self.sends.append(SendRecord(due, t, ev, t_ret))
             self._pending -= 1
             if self._pending == 0:
                 self._process_next(self.transport.now_ns())
