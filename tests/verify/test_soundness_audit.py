@@ -1038,3 +1038,93 @@ def lower_q_of(x: arb) -> Fraction:
 def upper_q_of(x: arb) -> Fraction:
     m, e = x.upper().man_exp()
     return Q(int(m)) * Q(2) ** int(e)
+
+
+# -- F8: a device's commands from one sender across handler invocations -----------------------
+
+
+@dataclass(frozen=True)
+class _Cart:
+    v: Any
+
+    @property
+    def x(self) -> Any:
+        return self.v.integral(0)
+
+
+class _CartModel:
+    def initial_signals(self) -> dict[str, Fraction]:
+        return {"v": Q(0)}
+
+    def assemble(self, signals: Any) -> _Cart:
+        return _Cart(signals["v"])
+
+
+def _two_invocation_cps(second_go: Any) -> Any:
+    """A cart whose controller gets ``GO 1`` (drive 0.2 m/s, stop 5 s later) at t = 0.1 s and
+    ``GO 1/2`` (creep at 0.1 m/s, no stop) at a time in ``second_go``. ``SwSemantics`` forbids
+    the controller to take ``GO 1/2`` before it has sent its stop, and FIFO delivers the stop
+    first, so in every execution the cart ends up creeping."""
+    from roscert.agents import PureHandler, SoftwareAgent
+    from roscert.cps import (
+        CPSBuilder,
+        DelayBounds,
+        DeviceAgent,
+        ExternalAgent,
+        ExternalSend,
+        NetworkModel,
+    )
+    from roscert.loe import Topic, mk_imm_mesg
+    from roscert.physics import VelocityActuator
+
+    speed, go = Topic("SPEED", Q), Topic("GO", Q)
+    motor = VelocityActuator(speed, ("v",), components=lambda c: (c,), reac_time=Q(1, 5),
+                             motor_prec=lambda c: (abs(c) / 20,), initial_cmd=Q(0))
+
+    def program(d: Fraction) -> list[tuple[Fraction, Fraction]]:
+        return [(Q(0), Q(1, 5)), (Q(5), Q(0))] if d == 1 else [(Q(0), Q(1, 10))]
+
+    controller = SoftwareAgent(PureHandler(go, speed, program), None, (go,), (speed,),
+                               proc_time=Q(1, 1000), timing_acc=Q(1, 100))
+    user = ExternalAgent((ExternalSend.at(Q(1, 10), mk_imm_mesg(go, Q(1))),
+                          ExternalSend(second_go, mk_imm_mesg(go, Q(1, 2)))))
+    return (CPSBuilder().add_topic(go, speed).add_agent("USER", user)
+            .add_agent("CONTROLLER", controller)
+            .add_agent("MOTOR", DeviceAgent(motor, subscribes=(speed,),
+                                            view=lambda cart: {"v": cart.v}, drives={"v": "v"}))
+            .network(NetworkModel(DelayBounds(Q(1, 1000), Q(1, 100)), min_gap=Q(1, 10**6)))
+            .physics(_CartModel()).build())
+
+
+WIDE = QInterval(Q(1, 5), Q(51, 10))
+
+
+def test_two_invocation_cps_is_not_certified_proved() -> None:
+    """The guard that holds today: the certificate of the F8 system is not ``proved`` (its
+    nominal witness run is infeasible), although its kernel tube is wrong (next test)."""
+    from roscert.certify import CertifiableSystem, Robot, StaysBelow
+
+    cps = _two_invocation_cps(WIDE)
+    cart = Robot("MOTOR", position=lambda physics: physics.x, radius=Q(1, 5))
+    cert = CertifiableSystem("f8", cps, (cart,), StaysBelow("MOTOR", Q(3))).certify()
+    assert cert.label != "proved"
+
+
+@pytest.mark.xfail(strict=True, reason="F8 (docs/soundness-audit.md): verify/_cps_reach."
+                   "cps_message_flow orders a device's receives by interval start, not by the "
+                   "sender's send order (FIFO), so the schedule ends with the stop although "
+                   "every execution ends with the creep command")
+def test_cps_schedule_tube_contains_a_checked_execution() -> None:
+    from roscert.sim import simulate
+    from roscert.verify import cps_schedules
+
+    cps = _two_invocation_cps(WIDE)
+    schedule = cps_schedules(cps, ["MOTOR"])["MOTOR"]
+    tube = prove_sweep(prove_reach(schedule, samples=[Q(k, 2) for k in range(1, 12)])).claim
+    # an execution of the same CPS: the second GO sent at the end of its window
+    late = simulate(_two_invocation_cps(QInterval.point(Q(51, 10))), "nominal")
+    assert cps.check(late).ok
+    assert [e.message.payload for e in late.trace.at("MOTOR")] == [Q(1, 5), Q(0), Q(1, 10)]
+    for t in (Q(6), Q(10), Q(20)):
+        x = late.physics.x(t)
+        assert any(p.covers(t) and p.x.lo <= x <= p.x.hi for p in tube.pieces), (t, x)
