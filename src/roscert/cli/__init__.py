@@ -23,11 +23,18 @@ _COMMAND_MODULES: tuple[str, ...] = ("roscert.cli._dds", "roscert.cli._eval", "r
                                      "roscert.cli._check_cert")
 
 
+def one_line(message: str) -> str:
+    """``message`` with every non-printable character (newlines, carriage returns, form feeds,
+    U+2028, lone surrogates, … as they can come in from arguments and files) escaped, so an error
+    is one line on the terminal."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in message)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that reports bad arguments as one line and exit code 2 (its default too)."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        sys.stderr.write(f"roscert: error: {message}\n")
+        sys.stderr.write(f"roscert: error: {one_line(message)}\n")
         raise SystemExit(2)
 
 
@@ -51,10 +58,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except InputError as exc:
-        sys.stderr.write(f"roscert: error: {exc}\n")
+        sys.stderr.write(f"roscert: error: {one_line(str(exc))}\n")
         return 2
     except RoscertError as exc:
-        sys.stderr.write(f"roscert: {type(exc).__name__}: {exc}\n")
+        sys.stderr.write(f"roscert: {type(exc).__name__}: {one_line(str(exc))}\n")
         return 1
     except KeyboardInterrupt:
         sys.stderr.write("roscert: interrupted\n")

@@ -158,8 +158,10 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write("certificate valid: hashes match and the re-run proof gives the same "
                          "numbers\n")
         return 0
-    for fld, why in res.failures:
-        sys.stdout.write(f"INVALID: {fld}: {why}\n")
+    from roscert.cli import one_line
+
+    for fld, why in res.failures:  # field paths come from the file's keys: escape them
+        sys.stdout.write(f"INVALID: {one_line(fld)}: {one_line(why)}\n")
     sys.stderr.write(f"roscert: certificate INVALID ({len(res.failures)} failed check(s), "
-                     f"first: {res.failures[0][0]})\n")
+                     f"first: {one_line(res.failures[0][0])})\n")
     return 1
