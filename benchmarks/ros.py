@@ -22,7 +22,10 @@ Conditions: ``--stress N`` runs N CPU-burning processes throughout (``benchmarks
 ``--busy-hz HZ`` makes rospy busy in this process — a child process publishes
 ``nav_msgs/Odometry`` at HZ to a topic this process subscribes to, so rospy's receive thread
 competes for the GIL; ``--no-realtime`` runs the schedulers ``SCHED_OTHER`` (what an unprivileged
-user gets).
+user gets); ``--switch-interval S`` sets ``sys.setswitchinterval``; ``--tune`` calls
+:func:`roscert.ros.tune_for_timing` (switch interval 0.5 ms or ``S``, ``gc.freeze()``) once
+everything is set up. The header also lists every garbage collection during
+the measurements (count and longest pause per generation).
 
 Other transports add themselves to ``TRANSPORTS`` (name → factory returning a Transport); the DDS
 back end registers ``"dds"`` when ``roscert.ros._dds`` provides ``benchmark_transport()``.
@@ -62,6 +65,7 @@ from roscert.ros import (
     Transport,
     bind,
     odometry_sample,
+    tune_for_timing,
     twist_polar2d,
     vector3_cart2d,
     vector3_polar2d,
@@ -370,6 +374,9 @@ def main() -> int:
                     help=f"comma-separated subset of {','.join(TRANSPORTS)}")
     ap.add_argument("--switch-interval", type=float, default=None,
                     help="sys.setswitchinterval (s) for the run; Python's default is 0.005")
+    ap.add_argument("--tune", action="store_true",
+                    help="roscert.ros.tune_for_timing() once set up (switch interval 0.5 ms unless "
+                         "--switch-interval is given, gc.freeze())")
     ap.add_argument("--busy-child", type=float, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.busy_child is not None:
@@ -389,6 +396,8 @@ def main() -> int:
             busy_got: list[int] = []
             if args.busy_hz:
                 busy, busy_got = start_busy(next(iter(trs.values())), args.busy_hz)
+            if args.tune:
+                tune_for_timing(args.switch_interval or 0.0005)
             t_busy = time.monotonic()
             gcp = GcPauses()
             gc.callbacks.append(gcp)

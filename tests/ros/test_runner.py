@@ -296,3 +296,23 @@ def test_runner_prepares_ahead_and_records_publish_begin() -> None:
         assert prepared < s.requested_ns - 5_000_000  # built when the block was scheduled
         assert s.requested_ns <= s.actual_ns <= s.returned_ns
         assert s.event.time == runner.recorder.clock.to_time(s.actual_ns)
+
+
+def test_tune_for_timing_sets_switch_interval_and_freezes_gc() -> None:
+    import gc
+    import sys
+
+    from roscert.errors import InputError
+    from roscert.ros import tune_for_timing
+
+    old = sys.getswitchinterval()
+    try:
+        tune_for_timing(0.001)
+        assert sys.getswitchinterval() == pytest.approx(0.001)
+        assert gc.get_freeze_count() > 0
+        with pytest.raises(InputError) as err:
+            tune_for_timing(0.0)
+        assert err.value.field == "switch_interval"
+    finally:
+        sys.setswitchinterval(old)
+        gc.unfreeze()

@@ -45,6 +45,7 @@ from roscert.ros._runner import (
     TopicBinding,
     TraceRecorder,
     Transport,
+    tune_for_timing,
 )
 from roscert.ros._simrobot import SimRobot
 
@@ -106,6 +107,7 @@ __all__ = [
     "pose_stamped_cart2d",
     "rational_to_float",
     "read_bag",
+    "tune_for_timing",
     "twist_polar2d",
     "vector3_cart2d",
     "vector3_polar2d",

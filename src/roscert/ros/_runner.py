@@ -38,6 +38,7 @@ exact rational time (``Fraction(ns − epoch_ns, 10⁹)`` seconds of ``CLOCK_MON
 from __future__ import annotations
 
 import ctypes
+import gc
 import heapq
 import itertools
 import logging
@@ -354,6 +355,30 @@ def _enter_realtime() -> str:
         _log.info("scheduler thread stays SCHED_OTHER (SCHED_FIFO refused: %s)", exc)
         return "SCHED_OTHER"
     return "SCHED_FIFO"
+
+
+def tune_for_timing(switch_interval: float = 0.0005, freeze_gc: bool = True) -> None:
+    """Process-wide interpreter settings that shorten the tail of delayed sends; call once after
+    start-up (nodes, transports and subscriptions created). Both are global to the process, so
+    roscert never applies them on its own:
+
+    * ``sys.setswitchinterval(switch_interval)`` (seconds; Python's default is 5 ms): a thread
+      waiting for the GIL forces a hand-over after this long, so a scheduler thread that wakes
+      while rospy's or DDS's receive threads keep re-taking the GIL waits at most about this long
+      (the :class:`Scheduler`'s adaptive margin then covers the wait);
+    * ``gc.freeze()`` after a full collection (when ``freeze_gc``): objects alive at start-up
+      (rospy, Cyclone, numpy, the program) move to a permanent generation, so a later full
+      collection — which holds the GIL — scans only what the run allocated (measured here: the
+      longest pause falls from 25–55 ms to about 3 ms).
+
+    Measured effects: ``docs/ros-mapping.md``, timing section."""
+    if not 0 < switch_interval <= 1:
+        raise InputError(f"switch_interval must be in (0, 1] s, got {switch_interval!r}",
+                         field="switch_interval", allowed="seconds in (0, 1], e.g. 0.0005")
+    sys.setswitchinterval(switch_interval)
+    if freeze_gc:
+        gc.collect()
+        gc.freeze()
 
 
 class _Task:
