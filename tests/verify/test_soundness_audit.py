@@ -38,7 +38,7 @@ from flint import arb, ctx, fmpq
 
 import roscert
 from roscert.agents import QInterval
-from roscert.errors import AssumptionError, InputError, VerificationError
+from roscert.errors import AssumptionError, InputError, SpecError, VerificationError
 from roscert.geometry import Cart2D
 from roscert.robots.icreate import (
     DEFAULT_PARAMS,
@@ -1106,25 +1106,32 @@ def test_two_invocation_cps_is_not_certified_proved() -> None:
 
     cps = _two_invocation_cps(WIDE)
     cart = Robot("MOTOR", position=lambda physics: physics.x, radius=Q(1, 5))
-    cert = CertifiableSystem("f8", cps, (cart,), StaysBelow("MOTOR", Q(3))).certify()
+    try:
+        cert = CertifiableSystem("f8", cps, (cart,), StaysBelow("MOTOR", Q(3))).certify()
+    except SpecError as exc:
+        # since the F8 fix the schedule ends with the creep (FIFO order): the cart never
+        # rests, so there is no rest box and certify refuses
+        assert "no rest instant" in str(exc)
+        return
     assert cert.label != "proved"
 
 
-@pytest.mark.xfail(strict=True, reason="F8 (docs/soundness-audit.md): verify/_cps_reach."
-                   "cps_message_flow orders a device's receives by interval start, not by the "
-                   "sender's send order (FIFO), so the schedule ends with the stop although "
-                   "every execution ends with the creep command")
 def test_cps_schedule_tube_contains_a_checked_execution() -> None:
     from roscert.sim import simulate
     from roscert.verify import cps_schedules
 
     cps = _two_invocation_cps(WIDE)
     schedule = cps_schedules(cps, ["MOTOR"])["MOTOR"]
-    tube = prove_sweep(prove_reach(schedule, samples=[Q(k, 2) for k in range(1, 12)])).claim
     # an execution of the same CPS: the second GO sent at the end of its window
     late = simulate(_two_invocation_cps(QInterval.point(Q(51, 10))), "nominal")
     assert cps.check(late).ok
     assert [e.message.payload for e in late.trace.at("MOTOR")] == [Q(1, 5), Q(0), Q(1, 10)]
-    for t in (Q(6), Q(10), Q(20)):
-        x = late.physics.x(t)
-        assert any(p.covers(t) and p.x.lo <= x <= p.x.hi for p in tube.pieces), (t, x)
+    # fixed (F8): the schedule is in the run's (FIFO) order and ends with the creep, so the
+    # kernel refuses a rest tube instead of proving a false one (the old schedule ended with
+    # the stop and its tube rested below 1.098 m). The tube check runs on a variant that
+    # rests: tests/verify/test_cps_reach_order.py::test_tube_contains_a_checked_late_execution
+    assert [c.linear for c in schedule.commands] == [Q(1, 5), Q(0), Q(1, 10)]
+    for c, e in zip(schedule.commands, late.trace.at("MOTOR"), strict=True):
+        assert c.receive.lo <= e.time <= c.receive.hi
+    with pytest.raises(SpecError, match="no rest instant"):
+        prove_sweep(prove_reach(schedule, samples=[Q(k, 2) for k in range(1, 12)]))
