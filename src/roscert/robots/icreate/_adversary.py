@@ -100,13 +100,11 @@ def adversarial_spread(target: Cart2D[Fraction] | tuple[Any, Any], params: ICrea
     rows = np.arange(n)
     inf = np.full(n, np.inf)
     while True:
-        active = s < t_end - 1e-12
-        if not active.any():
-            break
-        # receive every command whose time has come
+        # receive every command whose time has come — also in a run that has just ended: with
+        # reacTime = 0 the run ends at mt3 itself, and gating this on `active` never recorded it
         while True:
             nxt_k = np.minimum(k + 1, n_cmd - 1)
-            due = active & (k + 1 < n_cmd) & (s >= T[rows, nxt_k] - 1e-12)
+            due = (k + 1 < n_cmd) & (s >= T[rows, nxt_k] - 1e-12)
             if not due.any():
                 break
             k = np.where(due, k + 1, k)
@@ -114,6 +112,9 @@ def adversarial_spread(target: Cart2D[Fraction] | tuple[Any, Any], params: ICrea
             fw = np.where(due, w, fw)
             last = due & (k == n_cmd - 1)
             mt3[last] = np.stack([x, y, th], axis=1)[last]
+        active = s < t_end - 1e-12
+        if not active.any():
+            break
         kk = np.maximum(k, 0)
         started = k >= 0
         tk = T[rows, kk]
