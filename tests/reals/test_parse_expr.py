@@ -63,6 +63,8 @@ def test_real_values(text: str, ref: object) -> None:
     ("1e999999", 0, "too large"),
     ("*3", 0, "expected a number"),
     ("1 + ()", 5, "expected a number"),
+    ("١٢", 0, "unexpected character"),        # non-ASCII digits are not numbers (fmpz crashed)
+    ("1١", 1, "unexpected character"),
 ])
 def test_errors_point_at_the_bad_token(text: str, position: int, fragment: str) -> None:
     with pytest.raises(ParseError) as info:

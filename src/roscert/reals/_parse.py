@@ -34,7 +34,7 @@ _MAX_DECIMAL_EXPONENT: Final = 100000
 
 _TOKEN: Final = re.compile(
     r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_][A-Za-z_0-9]*)"
-    r"|(?P<op>\*\*|[-+*/^(),]))")
+    r"|(?P<op>\*\*|[-+*/^(),]))", re.ASCII)  # \d alone also matches "١٢" (Arabic-Indic digits)
 
 #: name -> (arity, builder); aliases follow the Many Digits problem statements (arctanh, …).
 FUNCTIONS: Final[dict[str, tuple[int, Callable[..., Real]]]] = {
