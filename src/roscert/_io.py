@@ -5,7 +5,9 @@ part of one.
 * :func:`atomic_write_bytes` / :func:`atomic_write_text` — whole contents at once;
 * :func:`atomic_writer` — a context manager yielding a file object to stream into;
 * :func:`atomic_output_path` — for libraries that insist on writing a path themselves (rosbags,
-  mcap): they write a temporary sibling path, which is renamed into place on success.
+  mcap): they write a temporary sibling path, which is renamed into place on success;
+* :func:`output_dir` / :func:`check_output_path` — check (and create) where output goes before
+  the work that produces it, as :class:`~roscert.errors.InputError` naming the option.
 
 All write into the destination's directory (so the final ``os.replace``/``os.rename`` is a rename
 within one file system), ``fsync`` the data before the rename and the directory after it. On any
@@ -23,8 +25,49 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any, Literal, overload
 
+from roscert.errors import InputError
+
 __all__ = ["atomic_output_path", "atomic_write_bytes", "atomic_write_text", "atomic_writer",
-           "fsync_dir"]
+           "check_output_path", "fsync_dir", "output_dir"]
+
+
+def output_dir(directory: str | os.PathLike[str], field: str = "directory") -> Path:
+    """``directory``, created with its parents if missing, once it is known to be a directory
+    this process can write into; otherwise an :class:`InputError` naming ``field`` (the option
+    that gave the path). Call it before long work, so that a bad path fails first, not last."""
+    out = Path(directory)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out} exists and is not a directory", field=field,
+                         allowed="a directory path")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the directory {out}: {exc.strerror or exc}", field=field,
+                         allowed="a directory path that can be created") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write into {out} (permission denied)", field=field,
+                         allowed="a writable directory")
+    return out
+
+
+def check_output_path(path: str | os.PathLike[str], field: str, *,
+                      must_not_exist: bool = False) -> Path:
+    """``path`` if a file (or, for rosbag2, a directory) can be written there: its parent is a
+    writable directory and ``path`` is not a directory (nor existing at all when
+    ``must_not_exist``); otherwise an :class:`InputError` naming ``field``. Nothing is created."""
+    target = Path(path)
+    parent = target.parent
+    if must_not_exist and (target.exists() or target.is_symlink()):
+        raise InputError(f"{target} exists", field=field, allowed="a path that does not exist")
+    if target.is_dir():
+        raise InputError(f"{target} is a directory", field=field, allowed="a file path")
+    if not parent.is_dir():
+        raise InputError(f"the directory {parent} does not exist", field=field,
+                         allowed="a path in an existing directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write into {parent} (permission denied)", field=field,
+                         allowed="a path in a writable directory")
+    return target
 
 
 def fsync_dir(directory: str | os.PathLike[str]) -> None:

@@ -225,7 +225,7 @@ def test_missing_params_file_and_bad_runs(capsys: pytest.CaptureFixture[str]) ->
                                "/nonexistent/p.toml"])
     assert "cannot read" in err and "params" in err
     err = _error_line(capsys, ["simulate", "icreate", "--target", "1,1", "--runs", "0"])
-    assert "--runs" in err and "integer >= 1" in err
+    assert "--runs" in err and "integer 1..10000000" in err
     err = _error_line(capsys, ["simulate", "icreate", "--target", "1,1", "--seed", "-2"])
     assert "--seed" in err
 

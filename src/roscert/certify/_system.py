@@ -616,7 +616,7 @@ def write_pictures(cert: SystemCertificate, system: CertifiableSystem, out_dir: 
                    ) -> list[Path]:
     """The counterexample's (else the witness's) message-sequence diagram (SVG) and the robots'
     world trajectories (PNG) in ``out_dir``; returns the files written."""
-    from roscert._io import atomic_write_bytes
+    from roscert._io import atomic_write_bytes, output_dir
     from roscert.report import Polyline, sequence_svg, trajectory_png
 
     ex = cert.counterexample or cert.witness_execution
@@ -624,7 +624,7 @@ def write_pictures(cert: SystemCertificate, system: CertifiableSystem, out_dir: 
         return []
     kind: Literal["counterexample", "nominal"] = (
         "counterexample" if cert.counterexample is not None else "nominal")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = output_dir(out_dir, "out_dir")
     end = float(max(e.time for e in ex.trace)) + 1.0
     ts = [end * i / 400 for i in range(401)]
     lines = []

@@ -4,7 +4,8 @@ Each command group lives in its own module ``roscert.cli._<name>`` exposing
 ``register(subparsers)``; the module adds its sub-parser and sets ``func`` to a function
 ``(args) -> int``. Heavy imports happen inside those functions so that ``roscert --help`` is fast.
 
-Exit codes: 0 success, 1 a claim failed (e.g. a certificate check), 2 bad input.
+Exit codes: 0 success, 1 a claim failed (e.g. a certificate check), 2 bad input (including a
+file that cannot be read or written: an ``OSError`` is printed as one line naming the file).
 """
 
 from __future__ import annotations
@@ -63,6 +64,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RoscertError as exc:
         sys.stderr.write(f"roscert: {type(exc).__name__}: {one_line(str(exc))}\n")
         return 1
+    except OSError as exc:  # a path the checks could not foresee (disk full, a file vanishing)
+        where = f"{exc.filename}: " if exc.filename else ""
+        sys.stderr.write(f"roscert: error: {one_line(where + str(exc.strerror or exc))}\n")
+        return 2
     except KeyboardInterrupt:
         sys.stderr.write("roscert: interrupted\n")
         return 130

@@ -29,7 +29,7 @@ SIMULATE_ROBOTS: dict[str, str] = {
 def _register(subparsers: Any, command: str, help_text: str, table: dict[str, str],
               kind: str) -> None:
     parser = subparsers.add_parser(command, help=help_text, description=help_text)
-    robots = parser.add_subparsers(dest="robot", metavar="ROBOT",
+    robots = parser.add_subparsers(dest="robot", metavar="ROBOT", required=True,
                                    parser_class=type(parser))
     for name, module in table.items():
         mod = importlib.import_module(module)

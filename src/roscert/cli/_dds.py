@@ -19,6 +19,13 @@ from typing import Any
 
 from roscert.errors import InputError, ParseError
 
+MAX_TIMEOUT = 10**6
+"""Longest ``--timeout`` in seconds (Cyclone DDS durations overflow near 10^10 s)."""
+MAX_RATE = 10_000.0
+"""Highest ``--rate`` in Hz; the lowest is ``1/MAX_TIMEOUT`` (one message per timeout)."""
+MAX_COUNT = 1_000_000
+"""Most messages one ``pub``/``echo`` may send or wait for."""
+
 
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser("dds", help="publish or echo a ROS 2 topic over Cyclone DDS (loopback)")
@@ -33,35 +40,55 @@ def register(subparsers: Any) -> None:
     common.add_argument("--latched", action="store_true",
                         help="transient-local durability (ROS 1 latching)")
     common.add_argument("--timeout", type=float, default=10.0,
-                        help="seconds to wait for peers / messages (default 10)")
+                        help=f"seconds to wait for peers / messages, 0 < T <= {MAX_TIMEOUT} "
+                             "(default 10)")
 
     pub = sub.add_parser("pub", parents=[common], help="publish a message")
     pub.add_argument("data", help="the message as JSON with ROS field names")
-    pub.add_argument("--count", type=int, default=1, help="how many times (default 1)")
-    pub.add_argument("--rate", type=float, default=10.0, help="Hz between repeats (default 10)")
+    pub.add_argument("--count", type=int, default=1,
+                     help=f"how many times, 1..{MAX_COUNT} (default 1)")
+    pub.add_argument("--rate", type=float, default=10.0,
+                     help=f"Hz between repeats, {1 / MAX_TIMEOUT:g}..{MAX_RATE:g} (default 10)")
     pub.add_argument("--wait-subscribers", type=int, default=1, metavar="N",
                      help="wait for N matched readers before the first message (default 1)")
     pub.set_defaults(func=_pub)
 
     echo = sub.add_parser("echo", parents=[common],
                           help="print 'ready', then each received message as a JSON line")
-    echo.add_argument("--count", type=int, default=1, help="stop after this many (default 1)")
+    echo.add_argument("--count", type=int, default=1,
+                      help=f"stop after this many, 1..{MAX_COUNT} (default 1)")
     echo.set_defaults(func=_echo)
 
 
-def _positive(value: float, name: str) -> None:
-    if not value > 0:
-        raise InputError(f"{name} must be > 0, got {value}", field=name, allowed="> 0")
+def _in_range(value: float, name: str, low: float, high: float) -> None:
+    """``low < value <= high`` (``low`` itself when it is > 0), NaN and infinities refused."""
+    if not (low < value <= high or value == low > 0):
+        lo = f"{low:g} <=" if low > 0 else "0 <"
+        raise InputError(f"{name} = {value} is out of range", field=name,
+                         allowed=f"a number {lo} {name} <= {high:.0f}")
+
+
+def _finite_json(text: str) -> Any:
+    """``json.loads`` that refuses NaN, Infinity and numbers too large for a float64 (1e999):
+    a message field must be a number a robot can act on."""
+    def bad(token: str) -> float:
+        raise InputError(f"data holds {token}, which is not a finite number", field="data",
+                         allowed="JSON numbers (finite)")
+
+    def number(token: str) -> float:
+        value = float(token)
+        return value if value not in (float("inf"), float("-inf")) else bad(token)
+
+    return json.loads(text, parse_constant=bad, parse_float=number)
 
 
 def _setup(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    from roscert.cli._args import int_option
     from roscert.ros._dds import dds_topic_name, ensure_loopback_env, open_participant, ros2_qos
     from roscert.ros._dds_types import idl_type
 
-    _positive(args.timeout, "--timeout")
-    if args.count < 1:
-        raise InputError(f"--count must be >= 1, got {args.count}", field="--count",
-                         allowed="integer >= 1")
+    _in_range(args.timeout, "--timeout", 0, MAX_TIMEOUT)
+    int_option(args.count, "--count", 1, MAX_COUNT)
     cls = idl_type(args.type)
     name = dds_topic_name(args.topic)
     ensure_loopback_env()
@@ -76,14 +103,14 @@ def _pub(args: argparse.Namespace) -> int:
     from roscert.ros._dds_types import to_idl
 
     try:
-        data = json.loads(args.data)
+        data = _finite_json(args.data)
     except json.JSONDecodeError as exc:
         raise ParseError(f"data is not JSON: {exc.msg}", position=exc.pos, field="data",
                          allowed="a JSON object with the message's field names") from None
     if not isinstance(data, dict):
         raise InputError("data must be a JSON object", field="data", allowed="a JSON object")
     sample = to_idl(args.type, data)  # validate before touching the network
-    _positive(args.rate, "--rate")
+    _in_range(args.rate, "--rate", 1 / MAX_TIMEOUT, MAX_RATE)
     if args.wait_subscribers < 0:
         raise InputError(f"--wait-subscribers must be >= 0, got {args.wait_subscribers}",
                          field="--wait-subscribers", allowed="integer >= 0")

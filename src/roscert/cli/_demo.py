@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from roscert.errors import InputError
+from roscert.cli._args import check_runs, check_seed
 
 TARGET = (1, 1)
 """The demo's target (metres), the paper's third experiment."""
@@ -43,11 +43,12 @@ def run_demo(args: argparse.Namespace) -> int:
     from roscert.cli._icreate import box_table, campaign_text
     from roscert.robots.icreate import attack_and_report, certify_target
 
-    for name, value, low in (("--runs", args.runs, 1), ("--exact-runs", args.exact_runs, 1),
-                             ("--seed", args.seed, 0)):
-        if value < low:
-            raise InputError(f"{name} must be >= {low}, got {value}", field=name,
-                             allowed=f"integer >= {low}")
+    check_runs(args.runs)
+    check_runs(args.exact_runs, "--exact-runs")
+    check_seed(args.seed)
+    from roscert._io import output_dir
+
+    output_dir(args.out, "--out")  # a bad --out fails now, not after the campaign
     t0 = time.perf_counter()
     say = (lambda _text: None) if args.json else print
     say(f"roscert demo: the iCreate go-to-point program (ROSCoq icreateMoveToLoc) to {TARGET}")

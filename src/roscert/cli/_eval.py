@@ -26,7 +26,11 @@ def register(subparsers: Any) -> None:
         description="Evaluate EXPR (numbers, + - * / ^ **, pi, e, sqrt, exp, log, sin, cos, tan, "
                     "atan, atan2, asin, acos, sinh, cosh, tanh, asinh, atanh, abs, min, max) and "
                     f"print it with N digits after the point, error ≤ 10^-N (N ≤ {MAX_DIGITS}).")
-    p.add_argument("expr", metavar="EXPR", help='e.g. "exp(pi*sqrt(2011))"')
+    # an expression may start with a minus sign ("-pi"): a value, not an unknown option
+    from roscert.cli._icreate import allow_negative_values
+
+    allow_negative_values(p, r"^-[^-]")
+    p.add_argument("expr", metavar="EXPR", help='e.g. "exp(pi*sqrt(2011))" or "-pi/2"')
     p.add_argument("--digits", "-d", type=int, default=30, metavar="N",
                    help=f"digits after the decimal point, 0..{MAX_DIGITS} (default 30)")
     p.add_argument("--json", action="store_true", help="print a JSON object instead")

@@ -26,6 +26,8 @@ MAX_COORDINATE_CHARS = 40
 
 _ALLOWED = (f"X,Y in metres, each a finite decimal or p/q in [-{WORKSPACE_HALF_WIDTH}, "
             f"{WORKSPACE_HALF_WIDTH}], not both 0 (e.g. 1,1 or -1.5,2/3)")
+DEFAULT_MIN_RADIUS = "1/10"
+"""``--min-radius`` default (metres): region targets closer to the start are excluded."""
 _COORDS = ("x", "y", "theta", "xp", "yp", "phi")
 _SYMBOL = {"x": "x (m)", "y": "y (m)", "theta": "θ (rad)", "xp": "X' (m)", "yp": "Y' (m)",
            "phi": "φ (rad)"}
@@ -63,11 +65,12 @@ def parse_target(text: str) -> tuple[Fraction, Fraction]:
     return out[0], out[1]
 
 
-def allow_negative_values(parser: argparse.ArgumentParser) -> None:
-    """Let option values such as ``-1,1`` start with a minus sign (argparse would take them for
-    an option: its own test only accepts ``-1`` or ``-1.5``). Safe because no option of the
-    parser looks like a number."""
-    parser._negative_number_matcher = re.compile(r"^-[\d.]")  # noqa: SLF001
+def allow_negative_values(parser: argparse.ArgumentParser, pattern: str = r"^-[\d.]") -> None:
+    """Let values such as ``-1,1`` (or, with ``pattern``, ``-pi``) start with a minus sign
+    (argparse would take them for an option: its own test only accepts ``-1`` or ``-1.5``).
+    Safe when no option of the parser matches ``pattern``; argparse still tries the parser's own
+    options first."""
+    parser._negative_number_matcher = re.compile(pattern)  # noqa: SLF001
 
 
 def params_from_args(args: argparse.Namespace) -> Any:
@@ -75,6 +78,20 @@ def params_from_args(args: argparse.Namespace) -> Any:
     from roscert.robots.icreate import DEFAULT_PARAMS, load_params
 
     return load_params(args.params) if getattr(args, "params", None) else DEFAULT_PARAMS
+
+
+def certify_with(target: tuple[Fraction, Fraction], params: Any) -> Any:
+    """:func:`roscert.robots.icreate.certify_target`; a CPS that the parameters make ill-formed
+    (a ``SpecError``, e.g. a ``min_gap`` longer than the goal's send time) is bad input."""
+    from roscert.errors import SpecError
+    from roscert.robots.icreate import certify_target
+
+    try:
+        return certify_target(target, params)
+    except SpecError as exc:
+        raise InputError(f"the parameters make the CPS ill-formed: {exc}", field="params",
+                         allowed=exc.allowed or "parameters satisfying the paper's assumptions"
+                         ) from None
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
@@ -102,7 +119,7 @@ def add_certify_arguments(p: argparse.ArgumentParser) -> None:
     what.add_argument("--region", metavar="XMIN,XMAX,YMIN,YMAX",
                       help="every target of this rectangle (metres, each in [-5, 5]): one proved "
                            "bound on |rest - target| by branch-and-bound over sub-boxes")
-    p.add_argument("--min-radius", metavar="R", default="1/10",
+    p.add_argument("--min-radius", metavar="R", default=None,
                    help="with --region: exclude targets closer than R m to the start (nztp; "
                         "default 1/10); boxes touching that disc are reported")
     from roscert.distributed import add_cluster_arguments
@@ -181,7 +198,8 @@ def _run_region(args: argparse.Namespace, params: Any) -> int:
     from roscert.distributed import cluster_target
     from roscert.robots.icreate._region import certify_region
 
-    bounds, radius = _parse_region(args.region, args.min_radius)
+    radius_text = DEFAULT_MIN_RADIUS if args.min_radius is None else args.min_radius
+    bounds, radius = _parse_region(args.region, radius_text)
     xmin, xmax, ymin, ymax = bounds
     cert = certify_region(xmin, xmax, ymin, ymax, params, min_radius=radius,
                           **cluster_target(args))
@@ -201,13 +219,23 @@ def _run_region(args: argparse.Namespace, params: Any) -> int:
 
 
 def run_certify(args: argparse.Namespace) -> int:
-    from roscert.robots.icreate import attack_and_report, certify_target
+    from roscert.robots.icreate import attack_and_report
 
     params = params_from_args(args)
     if args.region is not None:
         return _run_region(args, params)
+    # one target is one proof in this process: the region options would be silently ignored
+    for option, value in (("--min-radius", args.min_radius), ("--workers", args.workers),
+                          ("--scheduler", args.scheduler)):
+        if value is not None:
+            raise InputError(f"{option} only applies to --region", field=option,
+                             allowed="--region XMIN,XMAX,YMIN,YMAX with it, or no " + option)
     target = parse_target(args.target)
-    cert = certify_target(target, params)
+    if args.report:
+        from roscert._io import output_dir
+
+        output_dir(args.report, "--report")  # fail before the proof and the campaign
+    cert = certify_with(target, params)
     page = attack_and_report(args.report, cert)[0] if args.report else None
     if args.json:
         _dump(cert.to_json())
@@ -247,18 +275,15 @@ def add_simulate_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_simulate(args: argparse.Namespace) -> int:
     from roscert._progress import progress
+    from roscert.cli._args import check_runs, check_seed
     from roscert.distributed import cluster_target
-    from roscert.robots.icreate import certify_target, run_campaign
+    from roscert.robots.icreate import run_campaign
 
-    if args.runs < 1:
-        raise InputError(f"--runs must be >= 1, got {args.runs}", field="--runs",
-                         allowed="integer >= 1")
-    if args.seed < 0:
-        raise InputError(f"--seed must be >= 0, got {args.seed}", field="--seed",
-                         allowed="integer >= 0")
+    check_runs(args.runs)
+    check_seed(args.seed)
     params = params_from_args(args)
     target = parse_target(args.target)
-    cert = certify_target(target, params)
+    cert = certify_with(target, params)
     with progress(args.runs, f"simulate icreate ({args.plant}, {args.engine})",
                   json_output=args.json, unit="runs") as bar:
         camp = run_campaign(cert, args.plant, args.runs, seed=args.seed, engine=args.engine,
@@ -309,7 +334,8 @@ def register(subparsers: Any) -> None:
     """``roscert params ROBOT``: print a robot example's default parameters."""
     p = subparsers.add_parser("params", help="print an example's default parameters (TOML) to "
                                              "start a --params file from")
-    robots = p.add_subparsers(dest="robot", metavar="ROBOT", parser_class=type(p))
+    robots = p.add_subparsers(dest="robot", metavar="ROBOT", required=True,
+                              parser_class=type(p))
     ic = robots.add_parser("icreate", help="the iCreate's parameters (every key documented)",
                            description="Print DEFAULT_PARAMS as a commented TOML file that "
                                        "--params reads back (every key required).")

@@ -9,7 +9,7 @@ Then drive it from any ROS tool, e.g.::
 
 or, with ``--dds``, from a ROS 2 node or ``roscert dds pub``::
 
-    roscert dds pub /move_base_simple/goal geometry_msgs/PoseStamped \
+    roscert dds pub /move_base_simple/goal geometry_msgs/PoseStamped \\
         '{"header": {"frame_id": "map"}, "pose": {"position": {"x": 1.0, "y": 1.0}}}'
 """
 
@@ -21,6 +21,13 @@ from fractions import Fraction
 from typing import Any
 
 from roscert.errors import InputError
+
+MAX_DURATION = 10**6
+"""Longest ``--duration`` in seconds (about 11 days; 0 runs until Ctrl-C)."""
+MAX_RATE = Fraction(1000)
+"""Highest driver keep-alive ``--rate`` (Hz); the loop itself polls every 50 ms."""
+MAX_CALIBRATION = Fraction(10)
+"""Largest driver velocity factor ``--calibration`` (a calibration, not a different robot)."""
 
 
 def register(sub: Any) -> None:
@@ -47,20 +54,52 @@ def register(sub: Any) -> None:
                    help="write the roscert trace as JSON Lines, and the odometry beside it "
                         "(FILE.odom.jsonl)")
     p.add_argument("--duration", type=float, default=0.0,
-                   help="stop after this many seconds (0: run until Ctrl-C)")
-    p.add_argument("--rate", default="10", help="driver keep-alive rate, Hz (rational)")
-    p.add_argument("--calibration", default="1", help="driver velocity factor (rational)")
+                   help=f"stop after this many seconds, 0..{MAX_DURATION} (0: run until Ctrl-C)")
+    p.add_argument("--rate", default="10",
+                   help=f"driver keep-alive rate, Hz (rational, 0 < rate <= {MAX_RATE})")
+    p.add_argument("--calibration", default="1",
+                   help=f"driver velocity factor (rational, 0 < factor <= {MAX_CALIBRATION})")
     p.add_argument("--odom-box", metavar="XLO,XHI,YLO,YHI",
                    help="odometry envelope for the runtime monitor (metres)")
     p.set_defaults(func=_run)
 
 
-def _q(text: str, name: str) -> Fraction:
+def _q(text: str, name: str, high: Fraction | None = None) -> Fraction:
+    """``text`` as an exact rational; with ``high``, one in ``(0, high]``."""
     try:
-        return Fraction(text)
+        q = Fraction(text)
     except (ValueError, ZeroDivisionError) as exc:
         raise InputError(f"{name} must be a rational, got {text!r}", field=name,
                          allowed="e.g. 10, 21/20, 1.05") from exc
+    if high is not None and not 0 < q <= high:
+        raise InputError(f"{name} = {text} is out of range", field=name,
+                         allowed=f"a rational 0 < {name} <= {high}")
+    return q
+
+
+def _odom_box(text: str) -> Any:
+    from roscert.agents import QInterval
+    from roscert.ros import OdomBox
+
+    parts = text.split(",")
+    if len(parts) != 4:
+        raise InputError("--odom-box needs 4 numbers", field="--odom-box",
+                         allowed="XLO,XHI,YLO,YHI")
+    xs = [_q(v, "--odom-box") for v in parts]
+    if xs[0] > xs[1] or xs[2] > xs[3]:
+        raise InputError(f"--odom-box {text} is empty", field="--odom-box",
+                         allowed="XLO <= XHI and YLO <= YHI (metres)")
+    return OdomBox(QInterval(xs[0], xs[1]), QInterval(xs[2], xs[3]))
+
+
+def _ros1_transport() -> Any:
+    from roscert.ros import Ros1Transport
+
+    try:
+        return Ros1Transport("roscert_run")
+    except ValueError as exc:  # rosgraph rejects a malformed ROS_MASTER_URI with ValueError
+        raise InputError(f"ROS_MASTER_URI: {exc}", field="ROS_MASTER_URI",
+                         allowed="http://HOST:PORT of a running roscore") from None
 
 
 def _icreate(params_file: str | None) -> Any:
@@ -75,20 +114,28 @@ def _icreate(params_file: str | None) -> Any:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from roscert.agents import QInterval
-    from roscert.ros import LiveLoop, MonitorBounds, OdomBox, Ros1Transport
+    import math
+
+    from roscert._io import check_output_path
+    from roscert.cli._args import check_seed
+    from roscert.ros import LiveLoop, MonitorBounds
     from roscert.ros._bag import RecordingTransport
     from roscert.sim import make_plant
 
+    # Every input is checked before connecting: a bad one fails at once, not after the run.
+    if not (math.isfinite(args.duration) and 0 <= args.duration <= MAX_DURATION):
+        raise InputError(f"--duration = {args.duration} is out of range", field="--duration",
+                         allowed=f"seconds 0..{MAX_DURATION} (0: until Ctrl-C)")
+    check_seed(args.seed)
+    rate, calibration = _q(args.rate, "--rate", MAX_RATE), _q(args.calibration, "--calibration",
+                                                               MAX_CALIBRATION)
+    box = _odom_box(args.odom_box) if args.odom_box else None
+    plant = make_plant(args.plant, seed=args.seed) if args.sim_robot else None
+    if args.trace:
+        check_output_path(args.trace, "--trace")
+    if args.record:
+        check_output_path(args.record, "--record", must_not_exist=True)
     ex = _icreate(args.params)
-    box = None
-    if args.odom_box:
-        parts = args.odom_box.split(",")
-        if len(parts) != 4:
-            raise InputError("--odom-box needs 4 numbers", field="odom-box",
-                             allowed="XLO,XHI,YLO,YHI")
-        xs = [_q(v, "odom-box") for v in parts]
-        box = OdomBox(QInterval(xs[0], xs[1]), QInterval(xs[2], xs[3]))
     dds: Any = None
     transport: Any
     if args.dds:
@@ -96,15 +143,14 @@ def _run(args: argparse.Namespace) -> int:
 
         transport = dds = connect("roscert_run")
     else:
-        transport = Ros1Transport("roscert_run")
+        transport = _ros1_transport()
     if args.record:
         transport = RecordingTransport(transport)
     loop = LiveLoop(transport, ex.agent, target_topic=ex.target_topic,
                     velocity_topic=ex.velocity_topic,
-                    actuator=ex.actuator if args.sim_robot else None,
-                    plant=make_plant(args.plant, seed=args.seed) if args.sim_robot else None,
+                    actuator=ex.actuator if args.sim_robot else None, plant=plant,
                     bounds=MonitorBounds(delivery=ex.delivery, odometry=box),
-                    rate_hz=_q(args.rate, "rate"), calibration=_q(args.calibration, "calibration"))
+                    rate_hz=rate, calibration=calibration)
     print("roscert: running; publish a goal on /move_base_simple/goal", flush=True)
     t_end = time.monotonic() + args.duration if args.duration > 0 else None
     try:

@@ -56,7 +56,8 @@ def register(subparsers: Any) -> None:
     _add_arguments(c)
     p = subparsers.add_parser("trace", help="work with recorded traces (alias: trace check = "
                                             "check-trace)")
-    sub = p.add_subparsers(dest="trace_command", metavar="ACTION", parser_class=type(p))
+    sub = p.add_subparsers(dest="trace_command", metavar="ACTION", required=True,
+                           parser_class=type(p))
     _add_arguments(sub.add_parser("check", help="the same as `roscert check-trace`",
                                   description=__doc__,
                                   formatter_class=argparse.RawDescriptionHelpFormatter))

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from roscert.errors import InputError
+from roscert.cli._args import check_runs, check_seed
 
 
 def _params(args: argparse.Namespace) -> Any:
@@ -31,9 +31,7 @@ def add_certify_arguments(p: argparse.ArgumentParser) -> None:
 def run_certify(args: argparse.Namespace) -> int:
     from roscert.robots.train import certify, write_counterexample_pictures
 
-    if args.campaign < 0:
-        raise InputError(f"--campaign must be >= 0, got {args.campaign}", field="--campaign",
-                         allowed="integer >= 0")
+    check_runs(args.campaign, "--campaign", low=0)
     cert = certify(_params(args), campaign_runs=args.campaign)
     files: list[str] = []
     if cert.counterexample is not None and args.out:
@@ -77,9 +75,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     from roscert._progress import progress
     from roscert.distributed import cluster_target, map_seed_ranges
 
-    if args.runs < 1:
-        raise InputError(f"--runs must be >= 1, got {args.runs}", field="--runs",
-                         allowed="integer >= 1")
+    check_runs(args.runs)
+    check_seed(args.seed)
     params = _params(args)
     t0 = time.perf_counter()
     target = cluster_target(args)

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from roscert.cli._args import check_runs, check_seed
 from roscert.errors import InputError, RoscertError
 
 FILE_SPEC = "FILE.py:NAME"
@@ -87,8 +88,9 @@ def load_system(spec: str) -> Any:
         mspec.loader.exec_module(module)
     except RoscertError as exc:
         raise InputError(f"{path_s}: {exc}", field=exc.field, allowed=exc.allowed) from exc
-    except Exception as exc:  # noqa: BLE001 — the user's file: report it as bad input, one line
-        raise InputError(f"{path_s} failed to load: {type(exc).__name__}: {exc}",
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 — the user's file (even sys.exit()):
+        # bad input, one line
+        raise InputError(f"{path_s} failed to load: {_raised(exc)}",
                          field="system", allowed="a file that runs without error") from exc
     if not hasattr(module, name):
         found = [k for k, v in vars(module).items() if callable(getattr(v, "certify", None))
@@ -102,6 +104,38 @@ def load_system(spec: str) -> Any:
     return obj
 
 
+def _raised(exc: BaseException) -> str:
+    """``Type: message (at file:line)`` of an exception from the user's code: the innermost
+    frame, where their code (or what it called) raised."""
+    import traceback
+
+    frames = traceback.extract_tb(exc.__traceback__)
+    where = f" (at {frames[-1].filename}:{frames[-1].lineno})" if frames else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+def _certify_user(spec: str, system: Any) -> Any:
+    """``system.validate()`` (if any) then ``system.certify()`` for a ``FILE.py:NAME`` object;
+    an error raised by the user's code, or a result that is not a certificate, is bad input
+    (one line naming the file, the exception and where it was raised)."""
+    try:
+        if callable(getattr(system, "validate", None)):
+            system.validate()
+        cert = system.certify()
+    except RoscertError:
+        raise
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 — the user's code
+        raise InputError(f"{spec}: certify() raised {_raised(exc)}", field="system",
+                         allowed="a system whose validate()/certify() return normally") from exc
+    missing = [a for a in ("label", "summary", "to_json") if not hasattr(cert, a)]
+    if missing:
+        raise InputError(f"{spec}: certify() returned a {type(cert).__name__} without "
+                         f"{', '.join(missing)}", field="system",
+                         allowed="a certificate with label, summary() and to_json() "
+                                 "(SystemCertificate)")
+    return cert
+
+
 def _pair_system(args: argparse.Namespace) -> Any:
     from roscert.robots.pair import mutant_system, pair_system
 
@@ -110,6 +144,10 @@ def _pair_system(args: argparse.Namespace) -> Any:
 
 def run_certify(args: argparse.Namespace) -> int:
     spec = args.robot
+    if args.out:
+        from roscert._io import output_dir
+
+        output_dir(args.out, "--out")  # fail before the proof, not after it
     if spec == "pair":
         system = _pair_system(args)
     else:
@@ -118,9 +156,11 @@ def run_certify(args: argparse.Namespace) -> int:
                              allowed="roscert certify pair --mutant")
         system = load_system(spec)
     try:
-        if callable(getattr(system, "validate", None)):
+        if spec == "pair":
             system.validate()
-        cert = system.certify()
+            cert = system.certify()
+        else:
+            cert = _certify_user(spec, system)
     except RoscertError as exc:
         if isinstance(exc, InputError):
             raise
@@ -162,9 +202,8 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     from roscert.sim import make_plant, simulate
 
-    if args.runs < 1:
-        raise InputError(f"--runs must be >= 1, got {args.runs}", field="--runs",
-                         allowed="integer >= 1")
+    check_runs(args.runs)
+    check_seed(args.seed)
     system = _pair_system(args)
     robots = {r.loc: r for r in system.robots}
     rows = []

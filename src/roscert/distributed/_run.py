@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib
+import os
 import time
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
@@ -23,15 +24,20 @@ T = TypeVar("T")
 ProgressHook = Callable[[int], None]
 """Called with the index (in ``chunks``) of each chunk as it finishes (for a progress bar)."""
 
+MAX_LOCAL_WORKERS = max(4, 4 * (os.cpu_count() or 1))
+"""Most worker processes a ``LocalCluster`` may start: beyond a few per core they only add
+start-up time and memory (each is a Python process with numpy loaded)."""
+
 
 def _check_target(scheduler: str | None, workers: int | None) -> None:
     if scheduler is not None and workers is not None:
         raise InputError("give either a scheduler address or a number of local workers, not both",
                          field="--scheduler/--workers", allowed="one of them, or neither")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):
-        raise InputError(f"workers must be an integer >= 1, got {workers!r}", field="--workers",
-                         allowed="integer >= 1")
+                                or not 1 <= workers <= MAX_LOCAL_WORKERS):
+        raise InputError(f"workers must be an integer in 1..{MAX_LOCAL_WORKERS}, got {workers!r}",
+                         field="--workers", allowed=f"integer 1..{MAX_LOCAL_WORKERS} "
+                         f"(4 per core of this machine)")
     if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
         raise InputError(f"scheduler must be an address such as tcp://127.0.0.1:8786, got "
                          f"{scheduler!r}", field="--scheduler", allowed="host:port or tcp://host:port")
@@ -59,9 +65,11 @@ def cluster(scheduler: str | None = None, workers: int | None = None) -> Iterato
     if scheduler is not None:
         try:
             client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise InputError(f"cannot connect to the Dask scheduler at {scheduler!r}: {exc}",
-                             field="--scheduler", allowed="address of a running scheduler") from exc
+        except Exception as exc:  # noqa: BLE001 — a peer that is not a Dask scheduler can make
+            # the handshake fail in any way (a garbage frame length once asked numpy for 3 EiB)
+            raise InputError(f"cannot connect to the Dask scheduler at {scheduler!r}: "
+                             f"{type(exc).__name__}: {exc}", field="--scheduler",
+                             allowed="address of a running scheduler") from exc
         try:
             yield client
         finally:

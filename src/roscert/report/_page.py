@@ -19,7 +19,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from roscert._io import atomic_write_bytes
+from roscert._io import atomic_write_bytes, output_dir
 from roscert.errors import InputError
 from roscert.report._format import esc, fmt_exact, fmt_interval, fmt_number, fmt_value, to_exact
 from roscert.report._model import CampaignSummary, NumberRow, PageData, Picture, Table
@@ -323,12 +323,8 @@ def write_report(directory: str | os.PathLike[str], page_data: PageData) -> Path
     if not isinstance(page_data, PageData):
         raise InputError(f"page_data must be a PageData, got {type(page_data).__name__}",
                          field="page_data", allowed="roscert.report.PageData")
-    out = Path(directory)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{out} exists and is not a directory", field="directory",
-                         allowed="a directory path")
     html_text = render_html(page_data)  # render fully before touching the disk
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(directory, "directory")
     if page_data.certificate is not None:
         atomic_write_bytes(out / "certificate.json",
                            _certificate_text(page_data.certificate).encode("utf-8"))

@@ -186,8 +186,10 @@ class ICreateParams:
                                   field="target", allowed="a non-zero vector (0 < |target|)")
         pb = paper_bounds(Cart2D(tx, ty), self)
         if not pb.theta_err_le_90:
+            hi = pb.big_theta.hi  # exact; float() of a huge one (a 1e400 m/s linspeed) overflows
+            shown = f"≈ {float(hi):.6g}" if abs(hi) < 10**6 else "> 10^6"
             raise AssumptionError(
-                f"ThetaErrLe90 fails: θErrTrans + θErrTurn ≈ {float(pb.big_theta.hi):.6g} rad "
+                f"ThetaErrLe90 fails: θErrTrans + θErrTurn {shown} rad "
                 f"is not <= π/2 (the target is too far or the turn/drive errors too large)",
                 field="target",
                 allowed="targets with θErrTrans + θErrTurn <= π/2")

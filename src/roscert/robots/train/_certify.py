@@ -321,6 +321,7 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
 def write_counterexample_pictures(run: TrainRun, out_dir: Path) -> list[Path]:
     """Write the run's message-sequence diagram (``train-counterexample.svg``) and its position
     plot with walls and alert zones (``train-counterexample.png``) into ``out_dir``."""
+    from roscert._io import output_dir
     from roscert.report import (
         polyline_from_execution,
         position_time_png,
@@ -329,7 +330,7 @@ def write_counterexample_pictures(run: TrainRun, out_dir: Path) -> list[Path]:
     )
 
     p = run.params
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = output_dir(out_dir, "out_dir")
     svg = sequence_svg(run.execution.trace, title=f"train counterexample: {run.events} events, "
                        f"end {float(-run.clearance):.3f} m beyond the wall")
     curve = polyline_from_execution(run.execution, until=run.horizon, kind="counterexample",

@@ -194,6 +194,9 @@ def load_params(path: str | Path) -> TrainParams:
     except OSError as exc:
         raise InputError(f"cannot read {p}: {exc.strerror}", field="--params",
                          allowed="a readable TOML file") from exc
+    except UnicodeDecodeError as exc:  # a binary file
+        raise InputError(f"{p} is not UTF-8 text (byte {exc.start})", field="--params",
+                         allowed="a UTF-8 TOML file") from exc
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
