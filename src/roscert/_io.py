@@ -45,8 +45,8 @@ def output_dir(directory: str | os.PathLike[str], field: str = "directory") -> P
         raise InputError(f"cannot create the directory {out}: {exc.strerror or exc}", field=field,
                          allowed="a directory path that can be created") from None
     if not os.access(out, os.W_OK | os.X_OK):
-        raise InputError(f"cannot write into {out} (permission denied)", field=field,
-                         allowed="a writable directory")
+        raise InputError(f"cannot write into {out} (permissions or a read-only file system)",
+                         field=field, allowed="a writable directory")
     return out
 
 
@@ -65,8 +65,8 @@ def check_output_path(path: str | os.PathLike[str], field: str, *,
         raise InputError(f"the directory {parent} does not exist", field=field,
                          allowed="a path in an existing directory")
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"cannot write into {parent} (permission denied)", field=field,
-                         allowed="a path in a writable directory")
+        raise InputError(f"cannot write into {parent} (permissions or a read-only file system)",
+                         field=field, allowed="a path in a writable directory")
     return target
 
 

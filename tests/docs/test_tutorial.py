@@ -34,6 +34,10 @@ def test_the_tutorial_has_what_it_promises() -> None:
     assert len(lines) < 100                           # "under 100 lines of user code"
     kinds = [info for info, _, _ in bs]
     assert "shell" in kinds and "python ros" in kinds and kinds.count("python") >= 7
+    # every fence is one of the kinds the tests below run: a ```sh or ```console block would
+    # otherwise be shown to readers and silently never executed
+    assert set(kinds) <= {"python", "shell", "python ros"}, kinds
+    assert DOC.read_text().count("```") == 2 * len(bs)
 
 
 def test_python_and_shell_blocks_run_in_order(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
