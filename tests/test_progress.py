@@ -37,3 +37,13 @@ def test_terminal_shows_bar_count_and_eta() -> None:
     text = out.getvalue()
     assert "region proof (done)" in text
     assert "8/8" in text and "boxes" in text and "ETA" in text
+
+
+def test_a_growing_total_is_followed() -> None:
+    # a branch-and-bound learns its total as boxes split
+    out = _Tty()
+    with progress(None, "certify region", stream=out, unit="boxes") as bar:
+        bar.update(3, 8)
+        bar.update(20, 40)
+    assert (bar.completed, bar.total) == (20, 40)
+    assert "20/40" in out.getvalue()

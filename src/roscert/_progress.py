@@ -58,6 +58,14 @@ class Progress:
         if self._bar is not None:
             self._bar.update(self._task, completed=self.completed)
 
+    def update(self, completed: int, total: int | None) -> None:
+        """Set the count and the total outright (for tasks whose total grows as they run, such
+        as a branch-and-bound that splits boxes)."""
+        self.completed = completed
+        self.total = total
+        if self._bar is not None:
+            self._bar.update(self._task, completed=completed, total=total)
+
     def describe(self, description: str) -> None:
         """Change the text in front of the bar (e.g. the sub-task now running)."""
         self.description = description

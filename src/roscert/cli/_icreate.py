@@ -201,8 +201,12 @@ def _run_region(args: argparse.Namespace, params: Any) -> int:
     radius_text = DEFAULT_MIN_RADIUS if args.min_radius is None else args.min_radius
     bounds, radius = _parse_region(args.region, radius_text)
     xmin, xmax, ymin, ymax = bounds
-    cert = certify_region(xmin, xmax, ymin, ymax, params, min_radius=radius,
-                          **cluster_target(args))
+    from roscert._progress import progress
+
+    # the branch-and-bound's total grows as boxes split: the bar follows it
+    with progress(None, "certify region", json_output=args.json, unit="boxes") as bar:
+        cert = certify_region(xmin, xmax, ymin, ymax, params, min_radius=radius,
+                              progress=bar.update, **cluster_target(args))
     if args.json:
         _dump(cert.to_json())
     else:
