@@ -2,8 +2,8 @@ from fractions import Fraction as F
 
 import numpy as np
 import pytest
-from conftest import motor_prec, robot_cps
 
+from conftest import motor_prec, robot_cps
 from roscert.errors import InputError
 from roscert.sim import simulate, unicycle_campaign
 

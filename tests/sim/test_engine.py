@@ -1,8 +1,8 @@
 from fractions import Fraction as F
 
 import pytest
-from conftest import PING, PONG, VELOCITY, Bouncer, ping_pong, robot_cps
 
+from conftest import PING, PONG, VELOCITY, Bouncer, ping_pong, robot_cps
 from roscert.agents import SoftwareAgent
 from roscert.cps import CPSBuilder, DelayBounds, ExternalAgent, ExternalSend, NetworkModel
 from roscert.errors import InputError

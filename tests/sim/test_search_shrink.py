@@ -6,8 +6,8 @@ from __future__ import annotations
 from fractions import Fraction as F
 
 import pytest
-from conftest import PONG, ping_pong, robot_cps
 
+from conftest import PONG, ping_pong, robot_cps
 from roscert.cps import Execution, ExternalSend
 from roscert.errors import InputError
 from roscert.loe import EventKind, mk_imm_mesg
