@@ -628,3 +628,27 @@ def test_cli_run_icreate_dds_sim_robot(domain: int, tmp_path: Path) -> None:
     hw = list(trace.at("MOVABLEBASE"))
     assert [e.cause for e in hw] == [e.ref for e in sw[1:]]
     assert check_event_axioms(trace, Fraction(1, 10**6)) == []
+
+
+def test_run_tunes_for_timing_after_setup_unless_no_tune(
+        domain: int, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    """``roscert run`` applies ``tune_for_timing()`` once, after the loop is set up (docs/ros-mapping.md,
+    timing section); ``--no-tune`` skips it. Recorded, not applied: both settings are global to
+    this test process."""
+    import roscert.ros
+    from roscert.cli import main
+
+    calls: list[bool] = []
+    real_loop = roscert.ros.LiveLoop
+
+    def loop(*args: Any, **kwargs: Any) -> Any:
+        calls.append(False)  # set-up happens before tuning
+        return real_loop(*args, **kwargs)
+
+    monkeypatch.setattr(roscert.ros, "LiveLoop", loop)
+    monkeypatch.setattr(roscert.ros, "tune_for_timing", lambda: calls.append(True))
+    assert main(["run", "icreate", "--dds", "--duration", "0.2"]) == 0
+    assert calls == [False, True]
+    assert main(["run", "icreate", "--dds", "--duration", "0.2", "--no-tune"]) == 0
+    assert calls == [False, True, False]
+    assert "assumptions held" in capsys.readouterr().out

@@ -1,6 +1,7 @@
-"""``roscert run EXAMPLE --ros1|--dds [--sim-robot] [--record FILE] [--trace FILE]``: run a certified
-controller live on ROS 1 (a running ``roscore`` at ``ROS_MASTER_URI``) or on the ROS 2 wire
-(``--dds``: Cyclone DDS on loopback, ``ROS_DOMAIN_ID``), all nodes in this process.
+"""``roscert run EXAMPLE --ros1|--dds [--sim-robot] [--record FILE] [--trace FILE] [--no-tune]``: run
+a certified controller live on ROS 1 (a running ``roscore`` at ``ROS_MASTER_URI``) or on the ROS 2
+wire (``--dds``: Cyclone DDS on loopback, ``ROS_DOMAIN_ID``), all nodes in this process. After
+set-up it applies ``roscert.ros.tune_for_timing()`` (process-wide; ``--no-tune`` skips it).
 
 Then drive it from any ROS tool, e.g.::
 
@@ -61,6 +62,9 @@ def register(sub: Any) -> None:
                    help=f"driver velocity factor (rational, 0 < factor <= {MAX_CALIBRATION})")
     p.add_argument("--odom-box", metavar="XLO,XHI,YLO,YHI",
                    help="odometry envelope for the runtime monitor (metres)")
+    p.add_argument("--no-tune", action="store_true",
+                   help="skip roscert.ros.tune_for_timing() (0.5 ms GIL switch interval, "
+                        "gc.freeze()) after setup; see docs/ros-mapping.md, timing section")
     p.set_defaults(func=_run)
 
 
@@ -95,11 +99,8 @@ def _odom_box(text: str) -> Any:
 def _ros1_transport() -> Any:
     from roscert.ros import Ros1Transport
 
-    try:
-        return Ros1Transport("roscert_run")
-    except ValueError as exc:  # rosgraph rejects a malformed ROS_MASTER_URI with ValueError
-        raise InputError(f"ROS_MASTER_URI: {exc}", field="ROS_MASTER_URI",
-                         allowed="http://HOST:PORT of a running roscore") from None
+    # a malformed ROS_MASTER_URI or no master listening: an InputError from Ros1Transport, at once
+    return Ros1Transport("roscert_run")
 
 
 def _icreate(params_file: str | None) -> Any:
@@ -116,6 +117,7 @@ def _icreate(params_file: str | None) -> Any:
 def _run(args: argparse.Namespace) -> int:
     import math
 
+    import roscert.ros
     from roscert._io import check_output_path
     from roscert.cli._args import check_seed
     from roscert.ros import LiveLoop, MonitorBounds
@@ -151,6 +153,9 @@ def _run(args: argparse.Namespace) -> int:
                     actuator=ex.actuator if args.sim_robot else None, plant=plant,
                     bounds=MonitorBounds(delivery=ex.delivery, odometry=box),
                     rate_hz=rate, calibration=calibration)
+    if not args.no_tune:
+        # after setup: gc.freeze() then covers every start-up object (nodes, subscriptions)
+        roscert.ros.tune_for_timing()
     print("roscert: running; publish a goal on /move_base_simple/goal", flush=True)
     t_end = time.monotonic() + args.duration if args.duration > 0 else None
     try:

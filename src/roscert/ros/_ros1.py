@@ -18,8 +18,11 @@ rospy's connection header.
 
 from __future__ import annotations
 
+import http.client
+import socket
 import threading
 import time
+import xmlrpc.client
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -35,8 +38,9 @@ def _rospy() -> Any:
     try:
         import rospy
     except ImportError as exc:  # pragma: no cover - depends on the machine
-        raise SpecError("rospy is not importable; install Debian's python3-rospy and add "
-                        "/usr/lib/python3/dist-packages via a .pth (see scripts/test)",
+        raise SpecError("rospy is not importable; install Debian's python3-rospy and let this "
+                        "Python import it with the one .pth line of README step 5 (a file in "
+                        "site-packages containing /usr/lib/python3/dist-packages)",
                         field="rospy", allowed="Debian ros_comm 1.15") from exc
     return rospy
 
@@ -98,13 +102,16 @@ class Ros1Transport:
     ``node_name`` is used when this call initialises rospy (``anonymous`` appends a unique suffix); if
     rospy is already initialised in this process, that node is reused. Signal handlers are not
     installed (``disable_signals``) so the caller keeps control of Ctrl-C. ``master_timeout`` (seconds)
-    bounds the wait for ``roscore``.
+    bounds the wait for a ``roscore`` that is starting; with none listening (connection refused)
+    the wait ends after :data:`MASTER_REFUSED_GRACE`. A malformed ``ROS_MASTER_URI`` or a master
+    that does not answer is an :class:`InputError` naming ``ROS_MASTER_URI``.
     """
 
     def __init__(self, node_name: str = "roscert", *, anonymous: bool = False,
                  master_timeout: float = 10.0) -> None:
         rospy = _rospy()
         self._rospy = rospy
+        master_uri()  # a malformed ROS_MASTER_URI is bad input even when the node is up already
         if not rospy.core.is_initialized():
             _wait_for_master(master_timeout)
             rospy.init_node(node_name, anonymous=anonymous, disable_signals=True)
@@ -220,19 +227,78 @@ class Ros1Transport:
         self._rospy.signal_shutdown(reason)
 
 
-def _wait_for_master(timeout: float) -> None:
-    """Poll the master at ``ROS_MASTER_URI`` until it answers; an :class:`InputError` otherwise."""
-    import rosgraph
+MASTER_REFUSED_GRACE = 1.0
+"""Seconds a refused connection to the master is retried. A ``roscore`` started just before answers
+after about 0.5 s here; after this grace nothing is listening, so the wait ends at once instead of
+running out ``master_timeout``."""
 
-    deadline = time.monotonic() + timeout
-    master = rosgraph.Master("/roscert_probe")
+_PROBE_TIMEOUT = 0.5  # seconds per XML-RPC probe: a master that accepted but is slow is retried
+
+
+class _TimeoutTransport(xmlrpc.client.Transport):
+    """XML-RPC over HTTP with a socket timeout (``xmlrpc.client`` has none of its own)."""
+
+    def __init__(self, timeout: float) -> None:
+        super().__init__()
+        self._timeout = timeout
+
+    def make_connection(self, host: Any) -> http.client.HTTPConnection:
+        conn = super().make_connection(host)
+        conn.timeout = self._timeout  # read by connect(), which the request makes after this
+        return conn
+
+
+def master_uri() -> str:
+    """The master's URI by rospy's rule (``ROS_MASTER_URI``, else ``http://localhost:11311``),
+    checked as rospy would (:func:`rosgraph.network.parse_http_host_and_port`, and an HTTP scheme);
+    a malformed one is an :class:`InputError` naming ``ROS_MASTER_URI``."""
+    import rosgraph
+    import rosgraph.network
+
+    uri: str = rosgraph.get_master_uri()
+    try:
+        rosgraph.network.parse_http_host_and_port(uri)
+        # rosgraph accepts any scheme; XML-RPC (the master's protocol) is HTTP only
+        if not uri.lower().startswith(("http://", "https://")):
+            raise ValueError(uri)
+    except ValueError:
+        raise InputError(f"ROS_MASTER_URI: invalid master URI: {uri}", field="ROS_MASTER_URI",
+                         allowed="http://HOST:PORT of a running roscore") from None
+    return uri
+
+
+def _wait_for_master(timeout: float) -> None:
+    """Probe the master's XML-RPC ``getUri`` until it answers, for at most ``timeout`` seconds.
+
+    A refused connection (no process on the port) is retried only for
+    :data:`MASTER_REFUSED_GRACE` seconds, the time a just-started ``roscore`` needs to bind; an
+    unresolvable host fails at once. Other failures (a master that accepted but has not answered
+    yet) are retried up to ``timeout``. Each failure is an :class:`InputError` naming
+    ``ROS_MASTER_URI``."""
+    uri = master_uri()
+    proxy = xmlrpc.client.ServerProxy(uri, transport=_TimeoutTransport(_PROBE_TIMEOUT))
+    allowed = "http://HOST:PORT of a running roscore, e.g. http://127.0.0.1:11311"
+    start = time.monotonic()
     while True:
         try:
-            master.getPid()
-            return
-        except Exception as exc:  # noqa: BLE001 — socket/XML-RPC errors all mean "not up yet"
-            if time.monotonic() >= deadline:
-                raise InputError(f"no ROS master at {rosgraph.get_master_uri()} after {timeout} s",
-                                 field="ROS_MASTER_URI",
-                                 allowed="the URI of a running roscore") from exc
-            time.sleep(0.1)
+            reply: Any = proxy.getUri("/roscert_probe")  # [code, status message, URI]
+            code = reply[0]
+            if code == 1:
+                return
+            why = f"getUri answered code {code}"
+        except ConnectionRefusedError:
+            if time.monotonic() - start >= min(MASTER_REFUSED_GRACE, timeout):
+                raise InputError(f"no ROS master at {uri}: connection refused (is roscore "
+                                 "running, and does ROS_MASTER_URI name its port?)",
+                                 field="ROS_MASTER_URI", allowed=allowed) from None
+            why = "connection refused"
+        except socket.gaierror as exc:
+            raise InputError(f"no ROS master at {uri}: cannot resolve its host ({exc.strerror})",
+                             field="ROS_MASTER_URI", allowed=allowed) from None
+        except (OSError, xmlrpc.client.Error, ValueError, LookupError, TypeError) as exc:
+            # not up yet, not answering, or not a master's reply: retried up to the timeout
+            why = f"{type(exc).__name__}: {exc}"
+        if time.monotonic() - start >= timeout:
+            raise InputError(f"no ROS master at {uri} after {timeout} s ({why})",
+                             field="ROS_MASTER_URI", allowed=allowed)
+        time.sleep(0.05)

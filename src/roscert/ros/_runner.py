@@ -360,7 +360,8 @@ def _enter_realtime() -> str:
 def tune_for_timing(switch_interval: float = 0.0005, freeze_gc: bool = True) -> None:
     """Process-wide interpreter settings that shorten the tail of delayed sends; call once after
     start-up (nodes, transports and subscriptions created). Both are global to the process, so
-    roscert never applies them on its own:
+    the library never applies them on its own; ``roscert run`` does, after set-up (``--no-tune``
+    skips it):
 
     * ``sys.setswitchinterval(switch_interval)`` (seconds; Python's default is 5 ms): a thread
       waiting for the GIL forces a hand-over after this long, so a scheduler thread that wakes
