@@ -90,4 +90,4 @@ def test_master_that_accepts_but_never_answers_is_retried_up_to_the_timeout(port
             _wait_for_master(1.2)
         elapsed = time.monotonic() - t0
     assert info.value.field == "ROS_MASTER_URI" and "after 1.2 s" in str(info.value)
-    assert 1.2 <= elapsed < 5, elapsed
+    assert elapsed >= 1.2 and elapsed < 5, elapsed  # waited the whole timeout, then gave up
