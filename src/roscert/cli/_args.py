@@ -29,3 +29,13 @@ def check_runs(value: int, name: str = "--runs", low: int = 1) -> int:
 def check_seed(value: int, name: str = "--seed") -> int:
     """A campaign seed: an integer >= 0 (run ``i`` uses seed ``value + i``)."""
     return int_option(value, name, 0)
+
+
+def print_json(data: object, *, ensure_ascii: bool = True) -> None:
+    """Print ``data`` as the command's machine-readable output: indented JSON and a newline on
+    stdout (the only thing a ``--json`` command writes there)."""
+    import json
+    import sys
+
+    json.dump(data, sys.stdout, indent=2, ensure_ascii=ensure_ascii)
+    sys.stdout.write("\n")

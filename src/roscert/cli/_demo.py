@@ -10,12 +10,11 @@ and writes the certificate page ``roscert-report/index.html`` (``--out DIR``).
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
-from roscert.cli._args import check_runs, check_seed
+from roscert.cli._args import check_runs, check_seed, print_json
 
 TARGET = (1, 1)
 """The demo's target (metres), the paper's third experiment."""
@@ -66,14 +65,11 @@ def run_demo(args: argparse.Namespace) -> int:
     seconds = time.perf_counter() - t0
     ok = cert.label == "proved" and exact.ok and floats.ok
     if args.json:
-        import json
 
-        json.dump({"target": [str(TARGET[0]), str(TARGET[1])], "label": cert.label, "ok": ok,
-                   "certificate": cert.to_json(),
-                   "campaigns": [exact.to_json(cert), floats.to_json(cert)],
-                   "tightness": tight, "report": str(page), "seconds": round(seconds, 3)},
-                  sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json({"target": [str(TARGET[0]), str(TARGET[1])], "label": cert.label, "ok": ok,
+                    "certificate": cert.to_json(),
+                    "campaigns": [exact.to_json(cert), floats.to_json(cert)],
+                    "tightness": tight, "report": str(page), "seconds": round(seconds, 3)})
         return 0 if ok else 1
     print(f"  exact campaign: {exact.runs} adversarial simulator runs, every one checked by "
           f"CPS.check: {exact.escapes} left the proved boxes [{exact.label}]")

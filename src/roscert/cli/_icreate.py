@@ -11,12 +11,12 @@ negative first coordinate may be written ``--target -1,1``.
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import sys
 from fractions import Fraction
 from typing import Any
 
+from roscert.cli._args import print_json
 from roscert.errors import InputError
 
 WORKSPACE_HALF_WIDTH = Fraction(5)
@@ -99,11 +99,6 @@ def _add_common(p: argparse.ArgumentParser) -> None:
                    help="iCreate parameters (TOML, every key given; start from `roscert params "
                         "icreate`); default: DEFAULT_PARAMS, justified in docs/icreate-bounds.md")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
-
-
-def _dump(data: Any) -> None:
-    json.dump(data, sys.stdout, indent=2)
-    sys.stdout.write("\n")
 
 
 # -- roscert certify icreate -----------------------------------------------------------------------
@@ -208,7 +203,7 @@ def _run_region(args: argparse.Namespace, params: Any) -> int:
         cert = certify_region(xmin, xmax, ymin, ymax, params, min_radius=radius,
                               progress=bar.update, **cluster_target(args))
     if args.json:
-        _dump(cert.to_json())
+        print_json(cert.to_json())
     else:
         d = cert.distance
         print(f"iCreate go to every target of [{bounds[0]}, {bounds[1]}] x [{bounds[2]}, "
@@ -242,7 +237,7 @@ def run_certify(args: argparse.Namespace) -> int:
     cert = certify_with(target, params)
     page = attack_and_report(args.report, cert)[0] if args.report else None
     if args.json:
-        _dump(cert.to_json())
+        print_json(cert.to_json())
         if page is not None:
             sys.stderr.write(f"roscert: wrote {page}\n")
     else:
@@ -296,7 +291,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         data = camp.to_json(cert)
         data["proved_final_box"] = cert.to_json()["final_box"]
         data["certificate_label"] = cert.label
-        _dump(data)
+        print_json(data)
     else:
         print(campaign_text(camp, cert))
     return 0 if camp.ok else 1
@@ -328,7 +323,7 @@ def _run_params(args: argparse.Namespace) -> int:
     from roscert.robots.icreate import DEFAULT_PARAMS, params_json, params_toml
 
     if args.json:
-        _dump(params_json(DEFAULT_PARAMS))
+        print_json(params_json(DEFAULT_PARAMS))
     else:
         sys.stdout.write(params_toml(DEFAULT_PARAMS))
     return 0

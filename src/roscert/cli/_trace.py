@@ -19,9 +19,9 @@ command under its older name.
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from typing import Any
+
+from roscert.cli._args import print_json
 
 
 def _add_arguments(c: argparse.ArgumentParser) -> None:
@@ -92,8 +92,7 @@ def _check(args: argparse.Namespace) -> int:
                             time_tolerance=decode_rational(args.time_tolerance, "--time-tolerance"),
                             source=run.source)
     if args.json:
-        json.dump(res.to_json(), sys.stdout, indent=2, ensure_ascii=False)
-        sys.stdout.write("\n")
+        print_json(res.to_json(), ensure_ascii=False)
     else:
         print(res.text(args.max_report))
     return 0 if res.label == "checked" else 1
@@ -127,9 +126,8 @@ def _axioms_only(args: argparse.Namespace) -> int:
         events = iter_jsonl(p)
     vs = check_event_axioms_stream(events, min_gap, horizon=horizon)
     if args.json:
-        json.dump({"axioms_hold": not vs, "min_gap": args.min_gap,
-                   "violations": [str(v) for v in vs]}, sys.stdout, indent=2, ensure_ascii=False)
-        sys.stdout.write("\n")
+        print_json({"axioms_hold": not vs, "min_gap": args.min_gap,
+                    "violations": [str(v) for v in vs]}, ensure_ascii=False)
         return 1 if vs else 0
     for v in vs[: args.max_report]:
         print(v)

@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
-from roscert.cli._args import check_runs, check_seed
+from roscert.cli._args import check_runs, check_seed, print_json
 
 
 def _params(args: argparse.Namespace) -> Any:
@@ -41,8 +39,7 @@ def run_certify(args: argparse.Namespace) -> int:
         data = cert.to_json()
         if files:
             data["counterexample"]["files"] = files
-        json.dump(data, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(data)
     else:
         print(cert.summary())
         for f in files:
@@ -95,12 +92,11 @@ def run_simulate(args: argparse.Namespace) -> int:
             for i, (r, rep) in enumerate(zip(runs, reports, strict=True))]
     bad = sum(1 for row in rows if not row["checked"] or row["collided"] or not row["TrainSafe"])
     if args.json:
-        json.dump({"plant": args.plant, "runs": [{k: str(v) if hasattr(v, "denominator") and
-                                                  not isinstance(v, bool | int) else v
-                                                  for k, v in row.items()} for row in rows],
-                   "violations": bad,
-                   "runs_per_second": round(len(runs) / dt, 2)}, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json({"plant": args.plant, "runs": [{k: str(v) if hasattr(v, "denominator") and
+                                                   not isinstance(v, bool | int) else v
+                                                   for k, v in row.items()} for row in rows],
+                    "violations": bad,
+                    "runs_per_second": round(len(runs) / dt, 2)})
     else:
         for row in rows:
             print(f"seed {row['seed']:>4}  {row['events']:>4} events  "

@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
-from roscert.cli._args import check_runs, check_seed
+from roscert.cli._args import check_runs, check_seed, print_json
 from roscert.errors import InputError, RoscertError
 
 FILE_SPEC = "FILE.py:NAME"
@@ -179,8 +178,7 @@ def run_certify(args: argparse.Namespace) -> int:
         data = cert.to_json()
         if files:
             data["files"] = files
-        json.dump(data, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json(data)
     else:
         print(cert.summary())
         for f in files:
@@ -223,9 +221,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     dt = time.perf_counter() - t0
     bad = sum(1 for r in rows if not r["checked"] or r["violated"])
     if args.json:
-        json.dump({"system": system.name, "plant": args.plant, "runs": rows, "violations": bad,
-                   "runs_per_second": round(len(rows) / dt, 2)}, sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print_json({"system": system.name, "plant": args.plant, "runs": rows, "violations": bad,
+                    "runs_per_second": round(len(rows) / dt, 2)})
     else:
         for r in rows:
             lo, _ = (Fraction(v) for v in r["min_margin_m"])
