@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import flint
 import mpmath
 import pytest
 
@@ -54,5 +55,13 @@ def test_eval_subprocess_many_digits() -> None:
                           capture_output=True, text=True, timeout=60, check=True)
     out = proc.stdout.strip()
     assert out.startswith("3.14159265358979323846") and len(out) == 20002
-    with mpmath.workdps(20030):
-        assert abs(mpmath.mpf(out) - mpmath.pi) <= mpmath.mpf(10) ** -20000
+    # Parsed by flint, not mpmath: without gmpy2, mpmath's str->int hits CPython's 4,300-digit limit.
+    digits = flint.fmpz(out.replace(".", ""))
+    ctx = flint.ctx
+    old = ctx.prec
+    ctx.prec = 67_000  # > 20,000 * log2(10) + margin
+    try:
+        err = abs(flint.arb(digits) / flint.arb(10) ** 20000 - flint.arb.pi())
+        assert err < flint.arb(10) ** -20000
+    finally:
+        ctx.prec = old
