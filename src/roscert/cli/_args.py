@@ -3,6 +3,8 @@ one message format, naming the option and the allowed range, for every command."
 
 from __future__ import annotations
 
+from typing import Any, Protocol
+
 from roscert.errors import InputError
 
 MAX_RUNS = 10_000_000
@@ -39,3 +41,30 @@ def print_json(data: object, *, ensure_ascii: bool = True) -> None:
 
     json.dump(data, sys.stdout, indent=2, ensure_ascii=ensure_ascii)
     sys.stdout.write("\n")
+
+
+class _Certificate(Protocol):
+    """What ``roscert certify`` prints: every robot's certificate (and ``docs/tutorial.md``'s)."""
+
+    def summary(self) -> str: ...
+
+    def to_json(self) -> dict[str, Any]: ...
+
+
+def print_certificate(cert: _Certificate, files: list[str], *, as_json: bool,
+                      files_under: tuple[str, ...] = ()) -> None:
+    """Print a ``roscert certify`` result: with ``as_json`` the certificate's ``to_json()`` (the
+    written picture ``files``, if any, added as ``"files"`` in the object reached by the keys
+    ``files_under``), else its ``summary()`` and one ``wrote FILE`` line per picture."""
+    if as_json:
+        data = cert.to_json()
+        if files:
+            place = data
+            for key in files_under:
+                place = place[key]
+            place["files"] = files
+        print_json(data)
+    else:
+        print(cert.summary())
+        for f in files:
+            print(f"  wrote {f}")

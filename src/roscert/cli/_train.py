@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from roscert.cli._args import check_runs, check_seed, print_json
+from roscert.cli._args import check_runs, check_seed, print_certificate, print_json
 
 
 def _params(args: argparse.Namespace) -> Any:
@@ -35,15 +35,7 @@ def run_certify(args: argparse.Namespace) -> int:
     if cert.counterexample is not None and args.out:
         files = [str(f) for f in write_counterexample_pictures(cert.counterexample.run,
                                                                 Path(args.out))]
-    if args.json:
-        data = cert.to_json()
-        if files:
-            data["counterexample"]["files"] = files
-        print_json(data)
-    else:
-        print(cert.summary())
-        for f in files:
-            print(f"  wrote {f}")
+    print_certificate(cert, files, as_json=args.json, files_under=("counterexample",))
     return 0 if cert.verdict == "proved" else 1
 
 

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from roscert.cli._args import check_runs, check_seed, print_json
+from roscert.cli._args import check_runs, check_seed, print_certificate, print_json
 from roscert.errors import InputError, RoscertError
 
 FILE_SPEC = "FILE.py:NAME"
@@ -174,15 +174,7 @@ def run_certify(args: argparse.Namespace) -> int:
 
         if isinstance(system, CertifiableSystem) and isinstance(cert, SystemCertificate):
             files = [str(f) for f in write_pictures(cert, system, Path(args.out))]
-    if args.json:
-        data = cert.to_json()
-        if files:
-            data["files"] = files
-        print_json(data)
-    else:
-        print(cert.summary())
-        for f in files:
-            print(f"  wrote {f}")
+    print_certificate(cert, files, as_json=args.json)
     return 0 if cert.label == "proved" else 1
 
 
