@@ -9,15 +9,22 @@ Review notes
   points, plus ±1 wherever a critical angle ``k·π/2`` *may* lie inside. "May" is decided with the
   integer range ``ceil(u.lower) … floor(w.upper)`` of the scaled end points, so an undecidable
   comparison only ever widens the result (sound), never narrows it.
+* :func:`rational` admits only exact inputs (``int``/``Fraction``, never a float or a bool) into
+  a proof; :func:`rational_bounds` gives the exact ends of a ball or of an exact point.
 """
 
 from __future__ import annotations
 
 from fractions import Fraction
+from typing import Any
 
 from flint import arb, fmpq
 
-__all__ = ["ball", "exact_q", "floor_upper", "lower_q", "upper_q", "trig_range"]
+from roscert._checks import exact_rational
+from roscert.errors import SpecError
+
+__all__ = ["ball", "exact_q", "floor_upper", "lower_q", "rational", "rational_bounds", "upper_q",
+           "trig_range"]
 
 
 def ball(q: Fraction | int) -> arb:
@@ -45,6 +52,21 @@ def upper_q(x: arb) -> Fraction:
     if not x.is_finite():
         raise ArithmeticError(f"non-finite ball {x}")
     return exact_q(x.upper())
+
+
+def rational(value: Any, name: str) -> Fraction:
+    """``value`` as a Fraction if it is an ``int`` or a ``Fraction``; otherwise a
+    :class:`~roscert.errors.SpecError` naming the field ``name``."""
+    return exact_rational(value, name, SpecError)
+
+
+def rational_bounds(value: Any, name: str) -> tuple[Fraction, Fraction]:
+    """Exact rationals ``(lo, hi)`` with ``lo ≤ value ≤ hi``: the ends of an arb ball, or
+    ``(q, q)`` for an exact rational ``q`` (else a SpecError naming ``name``)."""
+    if isinstance(value, arb):
+        return lower_q(value), upper_q(value)
+    q = rational(value, name)
+    return q, q
 
 
 def _int_of(x: arb) -> int:

@@ -44,7 +44,15 @@ from flint import arb, ctx
 
 from roscert.agents import QInterval, VelocityEnvelope
 from roscert.errors import SpecError
-from roscert.verify._kernel._balls import ball, floor_upper, lower_q, trig_range, upper_q
+from roscert.verify._kernel._balls import (
+    ball,
+    floor_upper,
+    lower_q,
+    rational,
+    rational_bounds,
+    trig_range,
+    upper_q,
+)
 from roscert.verify._kernel._proved import _KERNEL_TOKEN, Proved, Witness
 from roscert.verify._kernel._tube import changes_to_envelope
 
@@ -52,13 +60,6 @@ __all__ = ["PoseBox", "UnicycleReach", "UnicycleSchedule", "VelocityCommand", "p
 
 Q = Fraction
 _ROUND = 10**12   # position bounds are rounded outward to 1e-12 m
-
-
-def _q(value: Any, name: str) -> Fraction:
-    if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
-        raise SpecError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
-                        field=name, allowed="int or fractions.Fraction")
-    return Fraction(value)
 
 
 @dataclass(frozen=True)
@@ -76,7 +77,7 @@ class VelocityCommand:
 
     def __post_init__(self) -> None:
         for name in ("linear", "angular", "eps_linear", "eps_angular"):
-            object.__setattr__(self, name, _q(getattr(self, name), f"command.{name}"))
+            object.__setattr__(self, name, rational(getattr(self, name), f"command.{name}"))
         if self.eps_linear < 0 or self.eps_angular < 0:
             raise SpecError("command accuracies must be >= 0", field="command.eps",
                             allowed="rationals >= 0 (motorPrec is ℚ≥0)")
@@ -100,7 +101,7 @@ class UnicycleSchedule:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "commands", tuple(self.commands))
-        object.__setattr__(self, "reaction_time", _q(self.reaction_time, "reaction_time"))
+        object.__setattr__(self, "reaction_time", rational(self.reaction_time, "reaction_time"))
         if self.reaction_time < 0:
             raise SpecError("reaction_time must be >= 0", field="reaction_time",
                             allowed="rational >= 0 (seconds)")
@@ -113,7 +114,7 @@ class UnicycleSchedule:
                 raise SpecError(f"command {k} may be received before command {k - 1}",
                                 field=f"commands[{k}].receive", allowed="intervals in order")
         if self.reference is not None:
-            rx, ry = (_q(c, "reference") for c in self.reference)
+            rx, ry = (rational(c, "reference") for c in self.reference)
             if rx == 0 == ry:
                 raise SpecError("the reference direction is the zero vector", field="reference",
                                 allowed="a non-zero vector (nztp)")
@@ -186,7 +187,7 @@ class UnicycleReach:
                 continue
             for coord, val, iv in zip(("x", "y", "theta"), pose, (box.x, box.y, box.theta),
                                       strict=True):
-                lo, hi = _bounds_of(val)
+                lo, hi = rational_bounds(val, "witness pose")
                 if hi < iv.lo or lo > iv.hi:
                     out.append(f"{name}.{coord} = [{_dec(lo)}, {_dec(hi)}] is outside "
                                f"the proved [{_dec(iv.lo)}, {_dec(iv.hi)}]")
@@ -198,13 +199,6 @@ def _dec(q: Fraction) -> str:
     n = round(q * 10**6)
     sign, n = ("-" if n < 0 else ""), abs(n)
     return f"{sign}{n // 10**6}.{n % 10**6:06d}"
-
-
-def _bounds_of(val: Any) -> tuple[Fraction, Fraction]:
-    if isinstance(val, arb):
-        return lower_q(val), upper_q(val)
-    q = _q(val, "witness pose")
-    return q, q
 
 
 def _out_lo(q: Fraction) -> Fraction:
@@ -582,8 +576,8 @@ def prove_reach(schedule: UnicycleSchedule, *, events: Mapping[str, int] | None 
         if name == "rest":
             raise SpecError("'rest' is reserved for the rest instant", field="events",
                             allowed="another name")
-    tolerance = _q(tolerance, "tolerance")
-    extra = [_q(t, "samples") for t in samples]
+    tolerance = rational(tolerance, "tolerance")
+    extra = [rational(t, "samples") for t in samples]
     if tolerance <= 0 or budget < 0:
         raise SpecError("tolerance must be > 0 and budget >= 0", field="tolerance",
                         allowed="tolerance > 0 metres, budget >= 0")

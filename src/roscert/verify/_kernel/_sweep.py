@@ -37,7 +37,14 @@ from flint import arb, ctx
 
 from roscert.agents import QInterval
 from roscert.errors import SpecError, VerificationError
-from roscert.verify._kernel._balls import ball, lower_q, trig_range, upper_q
+from roscert.verify._kernel._balls import (
+    ball,
+    lower_q,
+    rational,
+    rational_bounds,
+    trig_range,
+    upper_q,
+)
 from roscert.verify._kernel._proved import _KERNEL_TOKEN, Proved, Witness
 from roscert.verify._kernel._reach import UnicycleReach
 
@@ -45,13 +52,6 @@ __all__ = ["Placement", "Separation", "SweptPiece", "SweptTube", "prove_sweep",
            "separation_bound"]
 
 Q = Fraction
-
-
-def _q(value: Any, name: str) -> Fraction:
-    if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
-        raise SpecError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
-                        field=name, allowed="int or fractions.Fraction")
-    return Fraction(value)
 
 
 @dataclass(frozen=True)
@@ -68,7 +68,7 @@ class Placement:
 
     def __post_init__(self) -> None:
         for name in ("x", "y", "cos", "sin"):
-            object.__setattr__(self, name, _q(getattr(self, name), f"placement.{name}"))
+            object.__setattr__(self, name, rational(getattr(self, name), f"placement.{name}"))
         if self.cos * self.cos + self.sin * self.sin != 1:
             raise SpecError(f"placement rotation ({self.cos}, {self.sin}) is not a unit vector",
                             field="placement.cos/sin", allowed="rationals with cos² + sin² = 1")
@@ -137,20 +137,13 @@ class SweptTube:
                     continue
                 inside = True
                 for val, iv in ((pose[0], p.x), (pose[1], p.y)):
-                    lo, hi = _bounds(val)
+                    lo, hi = rational_bounds(val, "witness pose")
                     if hi < iv.lo or lo > iv.hi:
                         inside = False
                 ok = ok or inside
             if not ok:
                 out.append(f"pose at {name} is outside the swept tube")
         return out
-
-
-def _bounds(val: Any) -> tuple[Fraction, Fraction]:
-    if isinstance(val, arb):
-        return lower_q(val), upper_q(val)
-    q = _q(val, "witness pose")
-    return q, q
 
 
 def _prod_range(v: tuple[arb, arb], f_lo: arb, f_hi: arb) -> tuple[Fraction, Fraction]:
@@ -236,8 +229,8 @@ class Separation:
             pb = witness.poses.get("b@" + name[2:])
             if pb is None:
                 continue
-            dx = [_bounds(pa[0]), _bounds(pb[0])]
-            dy = [_bounds(pa[1]), _bounds(pb[1])]
+            dx = [rational_bounds(p[0], "witness pose") for p in (pa, pb)]
+            dy = [rational_bounds(p[1], "witness pose") for p in (pa, pb)]
             gx = max(Q(0), dx[0][0] - dx[1][1], dx[1][0] - dx[0][1])
             gy = max(Q(0), dy[0][0] - dy[1][1], dy[1][0] - dy[0][1])
             ux = max(dx[0][1] - dx[1][0], dx[1][1] - dx[0][0])
