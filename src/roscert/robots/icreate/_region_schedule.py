@@ -8,7 +8,8 @@ box (so its outputs contain every target's outputs; a branch it cannot decide ra
 each delay ball is narrowed to the rationals with denominator ``delRes`` inside it (``tapprox``
 returns ``R2ZApprox(·)/delRes``, spec §2.4), giving an interval of delays. Receive times are then
 the kernel's hull over those delay intervals (:func:`~roscert.verify.receive_intervals`),
-``motorPrec`` and ``reacTime`` exactly as in :func:`~roscert.robots.icreate.schedule_for`.
+``motorPrec`` and ``reacTime`` by the same ``commands_schedule`` as
+:func:`~roscert.robots.icreate.schedule_for`.
 """
 
 from __future__ import annotations
@@ -22,7 +23,8 @@ from roscert.agents import QInterval
 from roscert.geometry import Cart2D, Polar2D
 from roscert.robots.icreate._params import ICreateParams
 from roscert.robots.icreate._program import robot_pure_program
-from roscert.verify import BoxField, UnicycleSchedule, VelocityCommand, receive_intervals
+from roscert.robots.icreate._schedule import commands_schedule
+from roscert.verify import BoxField, UnicycleSchedule
 
 __all__ = ["PREC", "schedule_for_box"]
 
@@ -61,13 +63,6 @@ def schedule_for_box(x: tuple[Fraction, Fraction], y: tuple[Fraction, Fraction],
         if not (isinstance(d, Fraction) or (isinstance(d, arb) and d.is_finite())):
             raise ArithmeticError(f"delay {d!r} is neither a rational nor a finite ball")
         out.append((_grid_interval(d, p.del_res), c))
-    ivs = receive_intervals([d for d, _ in out], p.proc_time, p.send_time_acc,
-                            p.expected_deliv_delay - p.deliv_delay_var,
-                            p.expected_deliv_delay + p.deliv_delay_var)
-    vcs = []
-    for iv, (_, c) in zip(ivs, out, strict=True):
-        ev, ew = p.eps(c)
-        vcs.append(VelocityCommand(iv, c.rad, c.theta, ev, ew))
     centre = ((x[0] + x[1]) / 2, (y[0] + y[1]) / 2)
-    return out, UnicycleSchedule(tuple(vcs), p.reac_time, reference=centre)
+    return out, commands_schedule(out, p, centre)
 
