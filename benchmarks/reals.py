@@ -338,6 +338,12 @@ def _summary(res: list[DigitsResult], hot: list[HotResult]) -> list[str]:
                      f"{statistics.median(rf):.2f}; mpmath/roscert median "
                      f"{statistics.median(rm):.1f} (mpmath/flint median "
                      f"{statistics.median(r.mpmath / r.flint for r in rs):.1f})")
+        # the excess over raw arb is a per-approx constant (DAG building with its 53-bit
+        # enclosures, the precision switch, the radius check, the Fraction): it decides the
+        # ratio only where the arb work itself is a few µs
+        extra = sorted((r.roscert - r.flint) * 1e6 for r in rs)
+        lines.append(f"{n} digits: roscert − flint per problem min {extra[0]:.1f} µs, median "
+                     f"{statistics.median(extra):.1f} µs, max {extra[-1]:.1f} µs")
     for h in hot:
         lines.append(f"{h.what}: roscert {h.roscert * 1e6:.1f} µs median, raw arb "
                      f"{h.flint * 1e6:.1f} µs (×{h.roscert / h.flint:.2f})")

@@ -35,6 +35,8 @@ __all__ = [
 def approx(x: Operand, eps: int | Fraction) -> Fraction:
     """A rational ``q`` with ``|x − q| ≤ eps`` (CoRN ``approximate``; ``eps`` a positive
     rational).  Exact values are returned unchanged; see :meth:`Real.approx`."""
+    if type(x) is Real:
+        return x.approx(eps)
     return coerce(x, "x").approx(eps)
 
 

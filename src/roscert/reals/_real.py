@@ -29,6 +29,7 @@ Design notes (why):
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Callable
 from fractions import Fraction
 from typing import Any, Final, NoReturn, TypeAlias, cast
@@ -814,40 +815,16 @@ def polar_angle_ball(y: Arb, x: Arb) -> Arb:
 
 # -- operations -------------------------------------------------------------------------------
 
-def _add(a: Arb, b: Arb) -> Arb:
-    return a + b
-
-
-def _sub(a: Arb, b: Arb) -> Arb:
-    return a - b
-
-
-def _mul(a: Arb, b: Arb) -> Arb:
-    return a * b
-
-
-def _div(a: Arb, b: Arb) -> Arb:
-    return a / b
-
-
-def _neg(a: Arb) -> Arb:
-    return -a
-
-
-def _abs(a: Arb) -> Arb:
-    return abs(a)
-
-
-def _min(a: Arb, b: Arb) -> Arb:
-    return a.min(b)
-
-
-def _max(a: Arb, b: Arb) -> Arb:
-    return a.max(b)
-
-
-def _pow(a: Arb, b: Arb) -> Arb:
-    return a ** b
+# C-level callables, no Python frame per node and pass (the fixed cost of an approx).
+_add: Final[Callable[[Arb, Arb], Arb]] = operator.add
+_sub: Final[Callable[[Arb, Arb], Arb]] = operator.sub
+_mul: Final[Callable[[Arb, Arb], Arb]] = operator.mul
+_div: Final[Callable[[Arb, Arb], Arb]] = operator.truediv
+_neg: Final[Callable[[Arb], Arb]] = operator.neg
+_abs: Final[Callable[[Arb], Arb]] = operator.abs
+_min: Final[Callable[[Arb, Arb], Arb]] = arb.min
+_max: Final[Callable[[Arb, Arb], Arb]] = arb.max
+_pow: Final[Callable[[Arb, Arb], Arb]] = operator.pow
 
 
 def _q_of(v: object, field: str) -> Fraction | None:
