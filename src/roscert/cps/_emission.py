@@ -21,7 +21,7 @@ from typing import Any, Protocol, runtime_checkable
 
 from roscert._checks import exact_rational
 from roscert.errors import SpecError
-from roscert.loe import Message
+from roscert.loe import Message, in_interval, interval_empty
 from roscert.physics import PiecewisePolynomial
 
 Q = Fraction
@@ -43,7 +43,7 @@ class SendWindow:
     def __post_init__(self) -> None:
         object.__setattr__(self, "lo", exact_rational(self.lo, "window.lo", SpecError))
         object.__setattr__(self, "hi", exact_rational(self.hi, "window.hi", SpecError))
-        if self.hi < self.lo or (self.hi == self.lo and (self.lo_open or self.hi_open)):
+        if interval_empty(self.lo, self.hi, self.lo_open, self.hi_open):
             raise SpecError(f"empty send window {self}", field="window",
                             allowed="lo < hi, or lo == hi with both ends closed")
 
@@ -53,9 +53,7 @@ class SendWindow:
         return m if isinstance(m, Message) else m(t)
 
     def contains(self, t: Fraction) -> bool:
-        above = t > self.lo if self.lo_open else t >= self.lo
-        under = t < self.hi if self.hi_open else t <= self.hi
-        return above and under
+        return in_interval(t, self.lo, self.hi, self.lo_open, self.hi_open)
 
     def __str__(self) -> str:
         return f"{'(' if self.lo_open else '['}{self.lo}, {self.hi}{')' if self.hi_open else ']'}"

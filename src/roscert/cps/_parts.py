@@ -12,7 +12,7 @@ from roscert._checks import exact_rational
 from roscert.agents import DeviceSpec, QInterval, SoftwareAgent
 from roscert.cps._emission import SensorEmission
 from roscert.errors import SpecError
-from roscert.loe import DelayBounds, Event, Loc, Message, Topic, Violation
+from roscert.loe import DelayBounds, Event, Loc, Message, Topic, Violation, interval_empty
 
 
 def _identity(physics: Any) -> Any:
@@ -126,7 +126,7 @@ def _check_link_delay(b: DelayBounds[Any], name: str) -> None:
     if b.lo < 0 or (b.lo == 0 and not b.lo_open):
         raise SpecError(f"delivery delay lower bound {b.lo} allows a zero delay",
                         field=f"{name}.lo", allowed="lo > 0, or lo = 0 with lo_open=True")
-    if b.hi == b.lo and (b.lo_open or b.hi_open):
+    if interval_empty(b.lo, b.hi, b.lo_open, b.hi_open):
         raise SpecError(f"empty delay range lo={b.lo}, hi={b.hi}", field=f"{name}.hi",
                         allowed=f"> {b.lo}")
 

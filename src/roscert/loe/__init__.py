@@ -21,6 +21,7 @@ from roscert.loe._core import (
     mk_delayed_mesg,
     mk_imm_mesg,
 )
+from roscert.loe._intervals import in_interval, interval_empty
 from roscert.loe._jsonl import (
     SCHEMA_VERSION,
     PayloadCodec,
@@ -91,6 +92,8 @@ __all__ = [
     "filter_payloads_upto_index",
     "filter_payloads_upto_time",
     "holds_upto_next_event",
+    "in_interval",
+    "interval_empty",
     "iter_jsonl",
     "iter_jsonl_lines",
     "iter_trace_by_time",

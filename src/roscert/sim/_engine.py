@@ -46,7 +46,16 @@ from typing import Any, TypeVar
 from roscert.agents import EnvelopePhase, SoftwareAgent
 from roscert.cps import CPS, DeviceAgent, Execution, ExternalAgent, SendWindow, SensorEmission
 from roscert.errors import InputError, SpecError
-from roscert.loe import Event, EventKind, EventRef, Loc, Message, Trace
+from roscert.loe import (
+    Event,
+    EventKind,
+    EventRef,
+    Loc,
+    Message,
+    Trace,
+    in_interval,
+    interval_empty,
+)
 from roscert.physics import PiecewisePolynomial
 from roscert.sim._plants import Plant, make_plant
 
@@ -280,7 +289,7 @@ class Simulator:
             if self._L != L0:
                 now *= self._L // L0
             lo, hi, lo_open, hi_open = self._link(src, r)
-            if dt < lo or dt > hi or (lo_open and dt == lo) or (hi_open and dt == hi):
+            if not in_interval(dt, lo, hi, lo_open, hi_open):
                 raise SpecError(f"plant {self.plant.name} chose delay {d} outside {b}",
                                 field="plant", allowed=str(b))
             fl = _InFlight(e, now + dt, now + hi, hi_open)
@@ -489,14 +498,12 @@ class Simulator:
             if c > lo or (c == lo and c_open):
                 lo, lo_open = c, c_open
         hi, hi_open = w.hi, w.hi_open
-        if hi < lo or (hi == lo and (lo_open or hi_open)):
+        if interval_empty(lo, hi, lo_open, hi_open):
             raise InfeasibleRun(f"sensor {loc!r}: send {n} must be in {w} but not before "
                                 f"{earliest} (minGap) or at/before {after}", field=f"{loc}",
                                 allowed=f"a window reaching past {max(earliest, after)}")
         t = self.plant.choose_time("emission", (loc, n), lo, hi, lo_open, hi_open)
-        ok_lo = t > lo if lo_open else t >= lo
-        ok_hi = t < hi if hi_open else t <= hi
-        if not (ok_lo and ok_hi):
+        if not in_interval(t, lo, hi, lo_open, hi_open):
             raise SpecError(f"plant {self.plant.name} chose send time {t} outside the window "
                             f"of sensor {loc!r}", field="plant", allowed=str(w))
         self._token += 1

@@ -26,6 +26,7 @@ from typing import Protocol
 
 from roscert.agents import EnvelopePhase
 from roscert.errors import InputError, SpecError
+from roscert.loe import in_interval
 from roscert.physics import PiecewisePolynomial
 
 Q = Fraction
@@ -269,9 +270,7 @@ class Choice:
     hi_open: bool
 
     def admits(self, t: Fraction) -> bool:
-        above = t > self.lo if self.lo_open else t >= self.lo
-        under = t < self.hi if self.hi_open else t <= self.hi
-        return above and under
+        return in_interval(t, self.lo, self.hi, self.lo_open, self.hi_open)
 
 
 @dataclass

@@ -41,6 +41,7 @@ from typing import Literal
 
 from roscert.agents import EnvelopePhase, QInterval, VelocityEnvelope
 from roscert.errors import AssumptionError, InputError
+from roscert.loe import interval_empty
 
 MotorPolicy = Literal["spacing", "ignore_repeats", "restart"]
 MOTOR_POLICIES: tuple[MotorPolicy, ...] = ("spacing", "ignore_repeats", "restart")
@@ -59,7 +60,7 @@ class Delay:
     hi_open: bool
 
     def __post_init__(self) -> None:
-        if self.lo < 0 or self.hi < self.lo or (self.hi == self.lo and (self.lo_open or self.hi_open)):
+        if self.lo < 0 or interval_empty(self.lo, self.hi, self.lo_open, self.hi_open):
             raise InputError(f"delay {self.name!r}: empty or negative interval "
                              f"{self.render()}", field=self.name,
                              allowed="0 <= lo <= hi, non-empty")
