@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, fields
 from fractions import Fraction
 from typing import Any
 
+from roscert._checks import exact_rational
 from roscert.errors import AssumptionError, InputError
 from roscert.geometry import Cart2D, Polar2D
 
@@ -17,13 +18,6 @@ Q = Fraction
 MotorPrec = Callable[[Polar2D[Fraction]], Polar2D[Fraction]]
 """ROSCoq ``motorPrec : Polar2D ℚ → Polar2D ℚ≥0``: the actuation accuracy for a whole velocity
 command; ``rad`` is ``ε_v`` (m/s), ``theta`` is ``ε_ω`` (rad/s)."""
-
-
-def _q(value: Any, name: str) -> Fraction:
-    if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
-        raise InputError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
-                         field=name, allowed="int or fractions.Fraction")
-    return Fraction(value)
 
 
 @dataclass(frozen=True)
@@ -45,7 +39,7 @@ class AffineMotorPrec:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            v = _q(getattr(self, f.name), f"motor_prec.{f.name}")
+            v = exact_rational(getattr(self, f.name), f"motor_prec.{f.name}")
             if v < 0:
                 raise InputError(f"motor_prec.{f.name} must be >= 0, got {v}",
                                  field=f"motor_prec.{f.name}", allowed="rational >= 0")
@@ -56,14 +50,14 @@ class AffineMotorPrec:
         """Wheel speeds ``v ∓ ω·b/2`` (``b`` = ``wheel_base``, metres), each within ``rho·|speed|``:
         ``|δv| ≤ rho·(|v| + |ω|·b/2)`` and ``|δω| ≤ (2·rho/b)·(|v| + |ω|·b/2)`` (exact for pure
         turns and pure drives, the only commands the go-to-point program sends)."""
-        b, r = _q(wheel_base, "wheel_base"), _q(rho, "rho")
+        b, r = exact_rational(wheel_base, "wheel_base"), exact_rational(rho, "rho")
         if b <= 0:
             raise InputError(f"wheel_base must be > 0, got {b}", field="wheel_base",
                              allowed="metres > 0")
         return cls(r, r * b / 2, 2 * r / b, r)
 
     def __call__(self, cmd: Polar2D[Fraction]) -> Polar2D[Fraction]:
-        v, w = abs(_q(cmd.rad, "cmd.rad")), abs(_q(cmd.theta, "cmd.theta"))
+        v, w = abs(exact_rational(cmd.rad, "cmd.rad")), abs(exact_rational(cmd.theta, "cmd.theta"))
         return Polar2D(self.lin_per_lin * v + self.lin_per_ang * w,
                        self.ang_per_lin * v + self.ang_per_ang * w)
 
@@ -77,13 +71,13 @@ class TableMotorPrec:
     table: Mapping[tuple[Fraction, Fraction], tuple[Fraction, Fraction]]
 
     def __call__(self, cmd: Polar2D[Fraction]) -> Polar2D[Fraction]:
-        key = (_q(cmd.rad, "cmd.rad"), _q(cmd.theta, "cmd.theta"))
+        key = (exact_rational(cmd.rad, "cmd.rad"), exact_rational(cmd.theta, "cmd.theta"))
         if key not in self.table:
             raise AssumptionError(f"motorPrec is not known for the command {key}",
                                   field="motor_prec",
                                   allowed=", ".join(str(k) for k in self.table))
         ev, ew = self.table[key]
-        return Polar2D(_q(ev, "motor_prec"), _q(ew, "motor_prec"))
+        return Polar2D(exact_rational(ev, "motor_prec"), exact_rational(ew, "motor_prec"))
 
 
 def default_motor_prec() -> AffineMotorPrec:
@@ -132,7 +126,7 @@ class ICreateParams:
     def __post_init__(self) -> None:
         for name in ("rotspeed", "linspeed", "del_eps", "delay", "reac_time", "proc_time",
                      "send_time_acc", "expected_deliv_delay", "deliv_delay_var", "min_gap"):
-            object.__setattr__(self, name, _q(getattr(self, name), name))
+            object.__setattr__(self, name, exact_rational(getattr(self, name), name))
         if isinstance(self.del_res, bool) or not isinstance(self.del_res, int) or self.del_res <= 0:
             raise InputError(f"del_res must be a positive integer, got {self.del_res!r}",
                              field="del_res", allowed="integer >= 1 (delRes : ℤ>0)")
@@ -169,7 +163,8 @@ class ICreateParams:
     def eps(self, cmd: Polar2D[Fraction]) -> tuple[Fraction, Fraction]:
         """``(ε_v(cmd), ε_ω(cmd))``, checked to be exact rationals ≥ 0 (``ℚ≥0``)."""
         p = self.motor_prec(cmd)
-        ev, ew = _q(p.rad, "motor_prec.rad"), _q(p.theta, "motor_prec.theta")
+        ev = exact_rational(p.rad, "motor_prec.rad")
+        ew = exact_rational(p.theta, "motor_prec.theta")
         if ev < 0 or ew < 0:
             raise AssumptionError(f"motorPrec({cmd.rad}, {cmd.theta}) = ({ev}, {ew}) is negative",
                                   field="motor_prec", allowed="values in ℚ≥0")
@@ -180,7 +175,7 @@ class ICreateParams:
         (``θErrTrans + θErrTurn ≤ π/2``), the latter decided rigorously on arb balls."""
         from roscert.robots.icreate._bounds import paper_bounds
 
-        tx, ty = _q(target.x, "target.x"), _q(target.y, "target.y")
+        tx, ty = exact_rational(target.x, "target.x"), exact_rational(target.y, "target.y")
         if tx == 0 and ty == 0:
             raise AssumptionError("nztp fails: the target is the robot's start (0, 0)",
                                   field="target", allowed="a non-zero vector (0 < |target|)")
