@@ -25,7 +25,9 @@ def register(subparsers: Any) -> None:
         "eval", help="evaluate a real expression to N certified decimal digits",
         description="Evaluate EXPR (numbers, + - * / ^ **, pi, e, sqrt, exp, log, sin, cos, tan, "
                     "atan, atan2, asin, acos, sinh, cosh, tanh, asinh, atanh, abs, min, max) and "
-                    f"print it with N digits after the point, error ≤ 10^-N (N ≤ {MAX_DIGITS}).")
+                    f"print it with N digits after the point, error ≤ 10^-N (N ≤ {MAX_DIGITS}). "
+                    "atan2(y, x) is ROSCoq's polar angle in [-pi, pi]: atan2(0, 0) = pi/2, "
+                    "atan2(0, x<0) = pi. Angles are in radians.")
     # an expression may start with a minus sign ("-pi"): a value, not an unknown option
     from roscert.cli._icreate import allow_negative_values
 
