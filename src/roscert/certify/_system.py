@@ -22,12 +22,16 @@ The pipeline of :meth:`CertifiableSystem.certify`:
 
 from __future__ import annotations
 
-import hashlib
+import dataclasses
+import functools
+import sys
+import sysconfig
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
+from types import ModuleType
 from typing import Any, Literal, Protocol
 
 from flint import arb, fmpq
@@ -51,6 +55,7 @@ from roscert.verify import (
     SweptTube,
     UnicycleSchedule,
     Witness,
+    binding,
     cps_message_flow,
     cps_schedules,
     prove_reach,
@@ -61,6 +66,78 @@ from roscert.verify import (
 
 Q = Fraction
 SCHEMA = "roscert.system-certificate/1"
+
+
+_PLATFORM = tuple(str(Path(sysconfig.get_paths()[k]).resolve()) for k in
+                  ("stdlib", "platstdlib", "purelib", "platlib"))
+
+
+def _counted(module: ModuleType) -> bool:
+    """roscert's own modules and files outside the Python installation name a system's code."""
+    name = module.__name__
+    if name == "roscert" or name.startswith("roscert."):
+        return True
+    path = getattr(module, "__file__", None)
+    if not path or not str(path).endswith(".py"):
+        return False
+    return not str(Path(path).resolve()).startswith(_PLATFORM)
+
+
+def _collect(obj: Any, out: dict[str, ModuleType], seen: set[int], depth: int) -> None:
+    """Add to ``out`` the modules defining ``obj`` (a function's module, else its type's) and,
+    recursively, the callables, dataclass fields and container items it holds."""
+    if obj is None or depth > 6 or id(obj) in seen:
+        return
+    seen.add(id(obj))
+    if isinstance(obj, (str, bytes, int, float, Fraction, fmpq, arb)):
+        return
+    if isinstance(obj, functools.partial):
+        _collect(obj.func, out, seen, depth + 1)
+        for a in (*obj.args, *obj.keywords.values()):
+            _collect(a, out, seen, depth + 1)
+        return
+    if isinstance(obj, (tuple, list, set, frozenset)):
+        for item in obj:
+            _collect(item, out, seen, depth + 1)
+        return
+    if isinstance(obj, Mapping):
+        for item in obj.values():
+            _collect(item, out, seen, depth + 1)
+        return
+    owner = obj if isinstance(obj, type) or callable(obj) and hasattr(obj, "__code__") else None
+    name = getattr(owner if owner is not None else type(obj), "__module__", None)
+    module = sys.modules.get(name) if isinstance(name, str) else None
+    if module is not None and _counted(module):
+        out.setdefault(module.__name__, module)
+    for inner in (getattr(obj, "__func__", None), getattr(obj, "__self__", None)):
+        if inner is not None and not isinstance(inner, ModuleType):  # a bound method's parts
+            _collect(inner, out, seen, depth + 1)
+    for cell in getattr(obj, "__closure__", None) or ():  # what a lambda or closure captured
+        _collect(cell.cell_contents, out, seen, depth + 1)
+    _collect(getattr(obj, "__defaults__", None), out, seen, depth + 1)
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        for f in dataclasses.fields(obj):
+            _collect(getattr(obj, f.name), out, seen, depth + 1)
+    elif hasattr(obj, "__dict__") and not isinstance(obj, (type, ModuleType)) and \
+            not hasattr(obj, "__code__"):
+        for item in vars(obj).values():
+            _collect(item, out, seen, depth + 1)
+
+
+def _canonical(value: Any, name: str) -> Any:
+    """``value`` as canonical JSON: rationals ``"p/q"``, strings, booleans, lists and objects
+    with string keys; anything else is a :class:`~roscert.errors.SpecError` (its text would not
+    name the same value twice)."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, (int, Fraction)):
+        return q_str(value)
+    if isinstance(value, (list, tuple)):
+        return [_canonical(v, f"{name}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, Mapping):
+        return {str(k): _canonical(v, f"{name}.{k}") for k, v in value.items()}
+    raise SpecError(f"{name} is a {type(value).__name__}, not a JSON value", field=name,
+                    allowed="rationals, strings, booleans, lists and objects of them")
 
 
 def _q(value: Any, name: str) -> Fraction:
@@ -279,15 +356,21 @@ class SystemCertificate:
     counterexample_margin: tuple[Fraction, Fraction] | None = None
     shrink_steps: int = 0
     reason: str = ""
-    program_sha256: str = ""
+    binding: dict[str, Any] = field(default_factory=dict)
+    origin: dict[str, Any] | None = None
     seconds: dict[str, float] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
-        """JSON-ready data (exact rationals as ``p/q``)."""
+        """JSON-ready data (exact rationals as ``p/q``). ``binding``
+        (:func:`roscert.verify.binding`) and ``origin`` (how ``roscert check-cert`` rebuilds the
+        system: ``{"kind": "pair", "mutant": …}`` or ``{"kind": "file", "path", "name",
+        "sha256"}``) are top-level fields."""
         out: dict[str, Any] = {"schema": SCHEMA, "system": self.system,
                                "property": self.property, "label": self.label,
-                               "program_sha256": self.program_sha256,
+                               **self.binding,
                                "seconds": {k: round(v, 4) for k, v in self.seconds.items()}}
+        if self.origin is not None:
+            out["origin"] = dict(self.origin)
         if self.conflicts:
             out["conflicts"] = list(self.conflicts)
         if self.reason:
@@ -375,14 +458,20 @@ class CertifiableSystem:
       :class:`Robot` s; ``property`` — a :class:`Property` (:class:`StaysBelow`,
       :class:`KeepApart`, or your own with the same methods);
     * ``sample_step`` — time index of the proved tubes (seconds; smaller: tighter, slower);
-    * ``source`` — files whose sha256 names the program in the certificate (optional)."""
+    * ``params`` — the values the system is built from, as JSON (strings, rationals ``"p/q"``;
+      optional): with ``sample_step``, the robots and the property they form the certificate's
+      ``params``.
+
+    The certificate's program and specs are found in the CPS itself (:meth:`source_modules`):
+    the modules defining the handlers run, and those defining the devices, network, physical
+    model, robots and property."""
 
     name: str
     cps: CPS
     robots: tuple[Robot, ...]
     property: Property
     sample_step: Fraction = Q(1, 4)
-    source: tuple[str, ...] = ()
+    params: Mapping[str, Any] | None = None
 
     def _robots(self) -> dict[Loc, Robot]:
         return {r.loc: r for r in self.robots}
@@ -463,8 +552,9 @@ class CertifiableSystem:
                 shrink_budget: int = 40) -> SystemCertificate:
         """Validate, prove, witness, and (if the proof fails) refute (module doc)."""
         t_all = time.perf_counter()
+        program, specs = self.source_modules()
         cert = SystemCertificate(self.name, self.property.describe(), "unknown",
-                                 program_sha256=self._sha256())
+                                 binding=binding(program, specs, self.params_json()))
         v = self.validate()
         cert.seconds["validate"] = time.perf_counter() - t_all
         if v.conflicts:
@@ -515,11 +605,36 @@ class CertifiableSystem:
         cert.seconds["total"] = time.perf_counter() - t_all
         return cert
 
-    def _sha256(self) -> str:
-        h = hashlib.sha256()
-        for f in self.source:
-            h.update(Path(f).read_bytes())
-        return h.hexdigest() if self.source else ""
+    def params_json(self) -> dict[str, Any]:
+        """The certificate's ``params``: ``sample_step``, each robot's placement and radius, the
+        property (its description) and :attr:`params` (canonical JSON, rationals ``"p/q"``)."""
+        return {"sample_step": q_str(self.sample_step),
+                "robots": {str(r.loc): {"radius": q_str(r.radius),
+                                        "placement": _canonical(dataclasses.asdict(r.placement),
+                                                                "placement")}
+                           for r in self.robots},
+                "property": self.property.describe(),
+                "system": _canonical(dict(self.params or {}), "params")}
+
+    def source_modules(self) -> tuple[list[ModuleType], list[ModuleType]]:
+        """The modules that define this system, found from the objects it runs: the program
+        (every software agent's handler and the functions and callables in it) and the specs
+        (devices with their views, the external agents, the network and physical models, the
+        robots and the property). Only roscert's modules and files outside the Python
+        installation count (the standard library and installed packages are the platform)."""
+        prog: dict[str, ModuleType] = {}
+        specs: dict[str, ModuleType] = {}
+        from roscert.agents import SoftwareAgent
+
+        for agent in self.cps.agents.values():
+            if isinstance(agent, SoftwareAgent):
+                _collect(agent.handler, prog, set(), 0)
+            else:
+                _collect(agent, specs, set(), 0)
+        for obj in (self.cps.network, self.cps.physics, self.cps.physics_check, self.property,
+                    *self.robots):
+            _collect(obj, specs, set(), 0)
+        return list(prog.values()), list(specs.values())
 
     def _witness(self, schedules: Mapping[Loc, UnicycleSchedule], robots: Mapping[Loc, Robot],
                  pp: PropertyProof) -> tuple[Witness | None, Execution | None, str | None]:

@@ -13,6 +13,7 @@ the file and the field, exit code 2; a proved result exits 0, anything else 1.
 from __future__ import annotations
 
 import argparse
+import importlib.machinery
 import importlib.util
 import sys
 import time
@@ -66,18 +67,34 @@ def add_certify_arguments(p: argparse.ArgumentParser) -> None:
                    help="pair only: the coordinator that does not wait (refuted)")
 
 
-def load_system(spec: str) -> Any:
+class _PinnedLoader(importlib.machinery.SourceFileLoader):
+    """Runs exactly the bytes it was given for the file (no second read, no cached bytecode):
+    what was hashed is what runs."""
+
+    def __init__(self, fullname: str, path: str, source: bytes) -> None:
+        super().__init__(fullname, path)
+        self._source = source
+
+    def get_data(self, path: str) -> bytes:
+        if path == self.path:
+            return self._source
+        raise OSError(f"{path}: only the pinned source is loaded")
+
+    def path_stats(self, path: str) -> Any:
+        raise OSError("no bytecode cache for a pinned source")
+
+
+def load_system(spec: str, *, source: bytes | None = None) -> Any:
     """The object named by ``FILE.py:NAME`` (module doc); :class:`InputError` naming the file
-    and what is wrong otherwise."""
-    path_s, sep, name = spec.rpartition(":")
-    if not sep or not path_s.endswith(".py") or not name.isidentifier():
-        raise InputError(f"{spec!r} is not FILE.py:NAME", field="system",
-                         allowed="path/to/file.py:IDENTIFIER")
-    path = Path(path_s)
-    if not path.is_file():
-        raise InputError(f"no such file {path_s!r}", field="system", allowed="an existing .py file")
+    and what is wrong otherwise. ``source`` — the file's bytes as already read and hashed
+    (``roscert check-cert``, :func:`origin`): exactly these are run."""
+    path, name = _parse_spec(spec)
+    path_s = spec.rpartition(":")[0]
     mod_name = f"roscert_user_{abs(hash(path.resolve()))}"
-    mspec = importlib.util.spec_from_file_location(mod_name, path)
+    if source is None:
+        source = _read(path)
+    mspec = importlib.util.spec_from_file_location(
+        mod_name, path, loader=_PinnedLoader(mod_name, str(path), source))
     if mspec is None or mspec.loader is None:
         raise InputError(f"cannot load {path_s!r} as a Python module", field="system",
                          allowed="a Python source file")
@@ -101,6 +118,38 @@ def load_system(spec: str) -> Any:
         raise InputError(f"{path_s}:{name} is a {type(obj).__name__} without certify()",
                          field="system", allowed="an object with certify() (CertifiableSystem)")
     return obj
+
+
+def _parse_spec(spec: str) -> tuple[Path, str]:
+    path_s, sep, name = spec.rpartition(":")
+    if not sep or not path_s.endswith(".py") or not name.isidentifier():
+        raise InputError(f"{spec!r} is not FILE.py:NAME", field="system",
+                         allowed="path/to/file.py:IDENTIFIER")
+    path = Path(path_s)
+    if not path.is_file():
+        raise InputError(f"no such file {path_s!r}", field="system", allowed="an existing .py file")
+    return path, name
+
+
+def _read(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror})", field="system",
+                         allowed="a readable .py file") from None
+
+
+def origin(spec: str) -> tuple[dict[str, Any], bytes]:
+    """A certificate's ``origin`` for ``FILE.py:NAME`` — the file's absolute path, ``NAME`` and
+    the sha256 of its bytes (``roscert check-cert`` re-imports only that file, only if it still
+    hashes to that) — and those bytes, to load with :func:`load_system`."""
+    from roscert.verify import files_sha256
+
+    rel, name = _parse_spec(spec)
+    path = rel.resolve()
+    data = _read(path)
+    return ({"kind": "file", "path": str(path), "name": name,
+             "sha256": files_sha256([path], contents=[data])}, data)
 
 
 def _raised(exc: BaseException) -> str:
@@ -153,7 +202,8 @@ def run_certify(args: argparse.Namespace) -> int:
         if args.mutant:
             raise InputError("--mutant is for the pair example", field="--mutant",
                              allowed="roscert certify pair --mutant")
-        system = load_system(spec)
+        where, source = origin(spec)
+        system = load_system(spec, source=source)
     try:
         if spec == "pair":
             system.validate()
@@ -168,9 +218,12 @@ def run_certify(args: argparse.Namespace) -> int:
         if isinstance(exc, SpecError):
             raise InputError(f"{spec}: {exc}", field=exc.field, allowed=exc.allowed) from exc
         raise
+    from roscert.certify import CertifiableSystem, SystemCertificate, write_pictures
+
+    if isinstance(cert, SystemCertificate):  # how roscert check-cert rebuilds the system
+        cert.origin = {"kind": "pair", "mutant": bool(args.mutant)} if spec == "pair" else where
     files: list[str] = []
     if args.out:
-        from roscert.certify import CertifiableSystem, SystemCertificate, write_pictures
 
         if isinstance(system, CertifiableSystem) and isinstance(cert, SystemCertificate):
             files = [str(f) for f in write_pictures(cert, system, Path(args.out))]

@@ -29,9 +29,11 @@
   ``accDelDelay``, ``EOReliableDelivery``, ``eventAxioms``) with :class:`Finding` s naming the
   events and the excess, gathered in a :class:`RunCheck`; :func:`q_decimal` prints rationals.
 * Certificate formatting: :func:`q_str` (``"p/q"``), :func:`interval_json` (outward decimals);
-  provenance fields of every certificate: :func:`source_sha256` (``program_sha256``),
-  :func:`json_sha256` (``params_sha256``), :func:`library_versions` (``versions``),
-  :func:`utc_now` (``created``).
+  provenance fields of every certificate: :func:`binding` (the bound items: ``roscert_version``,
+  ``program_sha256``, ``specs_sha256``, ``params_sha256`` with the module lists and ``params``;
+  built from :func:`modules_sha256` / :func:`files_sha256`, :func:`module_label` and
+  :func:`json_sha256`), :func:`source_sha256` (one module), :func:`library_versions`
+  (``versions``), :func:`utc_now` (``created``).
 """
 
 from roscert.verify._boxfield import BoxField
@@ -79,7 +81,16 @@ from roscert.verify._kernel._sweep import (
 from roscert.verify._kernel._target import TargetError, prove_target_error
 from roscert.verify._kernel._timing import receive_intervals
 from roscert.verify._kernel._tube import changes_to_envelope
-from roscert.verify._provenance import json_sha256, library_versions, source_sha256, utc_now
+from roscert.verify._provenance import (
+    binding,
+    files_sha256,
+    json_sha256,
+    library_versions,
+    module_label,
+    modules_sha256,
+    source_sha256,
+    utc_now,
+)
 from roscert.verify._region import Mapper, Outcome, RegionBox, Search, branch_and_bound
 from roscert.verify._train_invariant import TrainAutomaton
 from roscert.verify._train_reach import (
@@ -92,6 +103,10 @@ from roscert.verify._train_reach import (
 )
 
 __all__ = [
+    "binding",
+    "files_sha256",
+    "module_label",
+    "modules_sha256",
     "json_sha256",
     "library_versions",
     "source_sha256",

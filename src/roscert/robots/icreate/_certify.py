@@ -13,7 +13,7 @@ from typing import Any
 from roscert.agents import QInterval
 from roscert.errors import InputError
 from roscert.geometry import Cart2D, Polar2D
-from roscert.robots.icreate import _program
+from roscert.robots.icreate import _params, _program, _schedule, _specs
 from roscert.robots.icreate._bounds import PaperBounds, PaperBox, paper_bounds
 from roscert.robots.icreate._params import AffineMotorPrec, ICreateParams, TableMotorPrec
 from roscert.robots.icreate._schedule import schedule_for
@@ -23,6 +23,7 @@ from roscert.verify import (
     Proved,
     UnicycleReach,
     Witness,
+    binding,
     interval_json,
     json_sha256,
     library_versions,
@@ -46,6 +47,12 @@ PROPERTY = ("for every behaviour HwAgent, SwSemantics and accDelDelay allow, the
 
 EVENTS = {"mt1": 1, "mt2": 2, "mt3": 3}
 """Instants named as in the paper: ``mt_n`` = the robot's receipt of command ``n``."""
+
+
+SPEC_MODULES = (_params, _specs, _schedule)
+"""The modules a target certificate's ``specs_sha256`` names: the hypotheses of spec §2.5
+(``ICreateParams``), ``HwAgent``/network model/CPS (``_specs``) and the instantiation that maps
+them to the kernel's input (``_schedule``)."""
 
 
 def program_sha256() -> str:
@@ -134,7 +141,9 @@ class ICreateCertificate:
     * ``paper_box`` / ``paper`` — the paper's closed forms at ``mt3`` (labelled ``paper``: not
       roscert's proof);
     * ``proof`` — the kernel's :class:`~roscert.verify.Proved` result;
-    * ``program_sha256`` — of the program's source file; ``params_sha256`` — of the parameters;
+    * ``binding`` — :func:`roscert.verify.binding` of the program, the specs
+      (:data:`SPEC_MODULES`) and the parameters (``program_sha256``, ``specs_sha256``,
+      ``params_sha256``, ``roscert_version``);
     * ``seconds`` — wall time of the certification; ``created`` — when it was made (UTC,
       ISO 8601).
     """
@@ -149,14 +158,21 @@ class ICreateCertificate:
     paper_box: PaperBox
     paper: PaperBounds
     proof: Proved[UnicycleReach]
-    program_sha256: str
-    params_sha256: str
+    binding: dict[str, Any]
     seconds: float
     created: str = field(default_factory=utc_now)
 
     @property
     def label(self) -> str:
         return self.proof.label
+
+    @property
+    def program_sha256(self) -> str:
+        return str(self.binding["program_sha256"])
+
+    @property
+    def params_sha256(self) -> str:
+        return str(self.binding["params_sha256"])
 
     @property
     def witness(self) -> Witness | None:
@@ -174,22 +190,17 @@ class ICreateCertificate:
             out["exact"] = {k: [q_str(v.lo), q_str(v.hi)] for k, v in coords.items()}
             return out
 
-        from roscert import __version__
-
         claim = self.proof.claim
         w = self.witness
         return {
             "schema": SCHEMA,
-            "roscert_version": __version__,
             "created": self.created,
             "versions": dict(library_versions()),
             "cps": "icreateMoveToLoc",
             "target": [q_str(self.target.x), q_str(self.target.y)],
             "label": self.label,
             "property": PROPERTY,
-            "program_sha256": self.program_sha256,
-            "params_sha256": self.params_sha256,
-            "params": params_json(self.params),
+            **self.binding,
             "assumptions": ["motorPrec0", "delayLargeEnough", "nztp", "ThetaErrLe90",
                             "speedTransErrTrans", "HwAgent", "SwSemantics",
                             "EOReliableDelivery with accDelDelay"],
@@ -246,5 +257,5 @@ def certify_target(target: Cart2D[Fraction] | tuple[Any, Any], params: ICreatePa
     boxes = proof.claim.boxes
     return ICreateCertificate(
         tgt, params, tuple(cmds), tuple(c.receive for c in schedule.commands), boxes["rest"],
-        boxes["mt3"], {k: boxes[k] for k in EVENTS}, pb.box, pb, proof, program_sha256(),
-        params_sha256(params), time.perf_counter() - start)
+        boxes["mt3"], {k: boxes[k] for k in EVENTS}, pb.box, pb, proof,
+        binding([_program], SPEC_MODULES, params_json(params)), time.perf_counter() - start)

@@ -26,11 +26,10 @@ from typing import Any
 from roscert.agents import QInterval
 from roscert.errors import BranchUndecided, InputError, RoscertError
 from roscert.geometry import Cart2D
+from roscert.robots.icreate import _params, _program, _region_schedule, _specs
 from roscert.robots.icreate._certify import (
     WitnessProvider,
     params_json,
-    params_sha256,
-    program_sha256,
     sim_witness,
 )
 from roscert.robots.icreate._params import ICreateParams
@@ -41,6 +40,7 @@ from roscert.verify import (
     RegionBox,
     Search,
     TargetError,
+    binding,
     branch_and_bound,
     interval_json,
     prove_reach,
@@ -57,6 +57,10 @@ MIN_RADIUS = Q(1, 10)
 
 TOLERANCE = Q(1, 100)
 """Default refinement tolerance (metres): worst sub-box bound vs the bound at its centre."""
+
+SPEC_MODULES = (_params, _specs, _region_schedule)
+"""The modules a region certificate's ``specs_sha256`` names (as the target certificate's, with
+the box instantiation ``_region_schedule`` for ``_schedule``)."""
 
 Progress = Callable[[int, int], None]
 """``progress(done, total)``: sub-box evaluations finished and scheduled so far (the total grows
@@ -147,7 +151,11 @@ class ICreateRegionCertificate:
     * ``proofs`` — every proved sub-box; ``excluded`` — sub-boxes touching ``|t| < min_radius``
       (reported, not certified); ``failures`` — sub-boxes left unproved, with the reason;
     * ``status`` — why the refinement stopped (``converged``: worst within ``tolerance`` of the
-      reference; ``min_width``; ``budget``); ``evaluations``, ``rounds``, ``seconds``.
+      reference; ``min_width``; ``budget``); ``evaluations``, ``rounds``, ``seconds``;
+    * ``search`` — the settings that determine the refinement (``splits``, ``budget``,
+      ``batch``: with ``tolerance`` and ``min_radius``, what ``roscert check-cert`` re-runs);
+    * ``binding`` — :func:`roscert.verify.binding` of the program, the specs
+      (:data:`SPEC_MODULES`) and the parameters.
     """
 
     region: tuple[QInterval, QInterval]
@@ -165,9 +173,17 @@ class ICreateRegionCertificate:
     tolerance: Fraction
     evaluations: int
     rounds: int
-    program_sha256: str
-    params_sha256: str
+    search: dict[str, int]
+    binding: dict[str, Any]
     seconds: float
+
+    @property
+    def program_sha256(self) -> str:
+        return str(self.binding["program_sha256"])
+
+    @property
+    def params_sha256(self) -> str:
+        return str(self.binding["params_sha256"])
 
     @property
     def label(self) -> str:
@@ -217,9 +233,7 @@ class ICreateRegionCertificate:
             "region": {"x": [q_str(x.lo), q_str(x.hi)], "y": [q_str(y.lo), q_str(y.hi)]},
             "min_radius": q_str(self.min_radius),
             "label": self.label,
-            "program_sha256": self.program_sha256,
-            "params_sha256": self.params_sha256,
-            "params": params_json(self.params),
+            **self.binding,
             "assumptions": ["motorPrec0", "delayLargeEnough", "nztp (|t| >= min_radius)",
                             "speedTransErrTrans", "HwAgent", "SwSemantics",
                             "EOReliableDelivery with accDelDelay"],
@@ -247,7 +261,8 @@ class ICreateRegionCertificate:
                          "within_radius": q_str(self.excluded_radius()),
                          "boxes": [{**_box_json(b), "reason": r} for b, r in self.excluded]},
             "failures": [{**_box_json(b), "reason": r} for b, r in self.failures],
-            "refinement": {"status": self.status, "tolerance_m": q_str(self.tolerance)},
+            "refinement": {"status": self.status, "tolerance_m": q_str(self.tolerance),
+                           **self.search},
             "witness": None if w is None else {
                 "source": w.source, "ok": w.ok,
                 "target": None if self.worst is None else [
@@ -329,7 +344,7 @@ def certify_region(xmin: Fraction | int, xmax: Fraction | int, ymin: Fraction | 
             task, initial, tolerance=tol, budget=budget, batch=batch, min_width=min_width,
             run=mapper, on_progress=progress)
     return _certificate(search, params, (QInterval(x0, x1), QInterval(y0, y1)), r, tol,
-                        witness, start)
+                        witness, start, {"splits": splits, "budget": budget, "batch": batch})
 
 
 def _half_open(cell: tuple[tuple[Fraction, Fraction], ...], top: tuple[Fraction, Fraction]
@@ -341,7 +356,8 @@ def _half_open(cell: tuple[tuple[Fraction, Fraction], ...], top: tuple[Fraction,
 
 def _certificate(search: Search[BoxResult], params: ICreateParams,
                  region: tuple[QInterval, QInterval], radius: Fraction, tol: Fraction,
-                 witness: WitnessProvider | None, start: float) -> ICreateRegionCertificate:
+                 witness: WitnessProvider | None, start: float, settings: dict[str, int]
+                 ) -> ICreateRegionCertificate:
     proofs = [(b, o.payload) for b, o in search.of_kind("proved") if o.payload is not None]
     excluded = [(b, o.reason) for b, o in search.of_kind("excluded")]
     failures = [(b, o.reason) for b, o in search.leaves if o.kind in ("failed", "split")]
@@ -369,7 +385,8 @@ def _certificate(search: Search[BoxResult], params: ICreateParams,
     return ICreateRegionCertificate(
         region, radius, params, distance, xp_err, yp_err, worst, ref, tuple(proofs),
         tuple(excluded), tuple(failures), search.status, tol, search.evaluations, search.rounds,
-        program_sha256(), params_sha256(params), time.perf_counter() - start)
+        settings, binding([_program], SPEC_MODULES, params_json(params)),
+        time.perf_counter() - start)
 
 
 __all__ = ["MIN_RADIUS", "SCHEMA", "TOLERANCE", "BoxResult", "ICreateRegionCertificate", "Progress", "certify_region",

@@ -179,7 +179,7 @@ def pair_system(params: ICreateParams = DEFAULT_PARAMS, *, wait: Fraction | None
     """The certifiable two-robot system: :func:`pair_cps`, both robots (radius
     :data:`RADIUS`, placements :data:`PLACEMENT_A`/:data:`PLACEMENT_B`) and
     ``KeepApart(A, B, clearance)``."""
-    import roscert.robots.pair._system as me
+    from roscert.robots.icreate import params_json
 
     name = "pair" if wait is None else f"pair(wait={wait})"
     return CertifiableSystem(
@@ -187,7 +187,8 @@ def pair_system(params: ICreateParams = DEFAULT_PARAMS, *, wait: Fraction | None
         (Robot(BASE_A, _position_a, PLACEMENT_A, RADIUS),
          Robot(BASE_B, _position_b, PLACEMENT_B, RADIUS)),
         KeepApart(BASE_A, BASE_B, clearance), sample_step,
-        source=(me.__file__,))
+        params={"icreate": params_json(params),
+                "wait": "certified_wait" if wait is None else wait})
 
 
 def mutant_system(params: ICreateParams = DEFAULT_PARAMS) -> CertifiableSystem:

@@ -23,7 +23,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any, Literal
 
-from roscert.robots.train import _program
+from roscert.robots.train import _params, _program, _specs
 from roscert.robots.train._params import TrainParams
 from roscert.robots.train._runs import (
     Counterexample,
@@ -41,6 +41,7 @@ from roscert.verify import (
     SmtAnswer,
     TrainAutomaton,
     Witness,
+    binding,
     json_sha256,
     library_versions,
     prove_invariant,
@@ -53,6 +54,12 @@ Verdict = Literal["proved", "refuted", "vacuous", "unknown"]
 Q = Fraction
 
 SCHEMA = "roscert.train-certificate/2"
+
+
+SPEC_MODULES = (_params, _specs)
+"""The modules a train certificate's ``specs_sha256`` names: the devices ``ProximitySensor``,
+``SlowMotorQ``, the network and the CPS (``_specs``) and the safety model the proof reasons about
+(``TrainParams.safety_model``, ``_params``)."""
 
 
 def program_sha256() -> str:
@@ -84,7 +91,10 @@ class TrainCertificate:
     computation; ``proof`` — the kernel's result (``None`` if the SMT rule refused);
     ``answers`` — every solver answer (tagged); ``witness`` — the witness run;
     ``campaign``/``counterexample`` — the tested / refuting runs; ``seconds`` — phase →
-    nanoseconds."""
+    nanoseconds; ``settings`` — the arguments of :func:`certify` that shape the result
+    (``campaign_runs``, ``seed``, ``cross_check``, ``shrink_budget``: what ``roscert check-cert``
+    re-runs with); ``binding`` — :func:`roscert.verify.binding` of the program, the specs
+    (:data:`SPEC_MODULES`) and the parameters."""
 
     params: TrainParams
     verdict: Verdict
@@ -95,13 +105,21 @@ class TrainCertificate:
     campaign: SearchCampaign | None = None
     counterexample: Counterexample | None = None
     seconds: dict[str, int] = field(default_factory=dict)
-    program_sha256: str = field(default_factory=program_sha256)
-    params_sha256: str = ""
+    settings: dict[str, Any] = field(default_factory=dict)
+    binding: dict[str, Any] = field(default_factory=dict)
     created: str = field(default_factory=utc_now)
 
     def __post_init__(self) -> None:
-        if not self.params_sha256:
-            self.params_sha256 = params_sha256(self.params)
+        if not self.binding:
+            self.binding = binding([_program], SPEC_MODULES, self.params.to_dict())
+
+    @property
+    def program_sha256(self) -> str:
+        return str(self.binding["program_sha256"])
+
+    @property
+    def params_sha256(self) -> str:
+        return str(self.binding["params_sha256"])
 
     @property
     def witness_ok(self) -> bool:
@@ -121,21 +139,17 @@ class TrainCertificate:
 
     def to_json(self) -> dict[str, Any]:
         """The certificate as JSON-ready data (rationals as ``p/q`` strings)."""
-        from roscert import __version__
-
         e = self.excursion
         pr = self.proof
         out: dict[str, Any] = {
             "schema": SCHEMA,
-            "roscert_version": __version__,
             "created": self.created,
             "versions": dict(library_versions()),
             "robot": "train",
             "verdict": self.verdict,
             "property": property_text(self.params),
-            "program_sha256": self.program_sha256,
-            "params_sha256": self.params_sha256,
-            "params": self.params.to_dict(),
+            **self.binding,
+            "settings": dict(self.settings),
             "assumptions": {
                 "controller_timing": self.params.controller_timing,
                 "controller_delay": self.params.controller_delay().render(),
@@ -276,7 +290,9 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
     model = params.safety_model()
     exc = worst_case_excursion(model)
     ns["reachability"] = time.perf_counter_ns() - t0
-    cert = TrainCertificate(params, "unknown", exc, seconds=ns)
+    cert = TrainCertificate(params, "unknown", exc, seconds=ns, settings={
+        "campaign_runs": campaign_runs, "seed": seed, "cross_check": cross_check,
+        "shrink_budget": shrink_budget})
     # checked: a witness that the specs admit a moving, alerting train
     t0 = time.perf_counter_ns()
     try:
