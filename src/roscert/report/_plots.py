@@ -50,6 +50,17 @@ def _new_figure(width: int, height: int, dpi: int) -> Any:
     return fig
 
 
+def _legend_below(fig: Any, ax: Any) -> int:
+    """Draw ``ax``'s legend below the axes (so it never hides a curve, e.g. near a wall), three
+    entries a row; the number of legend rows (the caller leaves that much bottom margin)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return 0
+    fig.legend(handles, labels, loc="lower center", ncol=min(3, len(labels)), fontsize=8,
+               frameon=False)
+    return (len(labels) + 2) // 3
+
+
 def _png(fig: Any, dpi: int) -> bytes:
     buf = io.BytesIO()
     # no bbox_inches="tight": the image keeps exactly the requested pixel size
@@ -159,13 +170,9 @@ def trajectory_png(trajectories: Sequence[Polyline] = (), boxes: Sequence[PlotBo
         else:
             ax.set_aspect("equal", adjustable="datalim")
             ax.set_title("whole run", fontsize=10)
-    handles, labels = axes[0].get_legend_handles_labels()
-    if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=min(3, len(labels)), fontsize=8,
-                   frameon=False)
+    rows = _legend_below(fig, axes[0])
     if title:
         fig.suptitle(_mpl(title), fontsize=12)
-    rows = (len(labels) + 2) // 3 if handles else 0
     fig.subplots_adjust(left=0.07, right=0.98, top=0.88 if title else 0.93,
                         bottom=min(0.12 + 0.045 * rows * (520 / height), 0.5), wspace=0.25)
     return _png(fig, dpi)
@@ -206,13 +213,9 @@ def position_time_png(series: Sequence[Polyline], *, walls: Sequence[Number] = (
     ax.set_xlabel("t (s)")
     ax.set_ylabel(_mpl(ylabel))
     ax.grid(True, lw=0.4, alpha=0.5)
-    handles, labels = ax.get_legend_handles_labels()
-    if handles:  # below the axes, so it never hides the curve near a wall
-        fig.legend(handles, labels, loc="lower center", ncol=min(3, len(labels)), fontsize=8,
-                   frameon=False)
+    rows = _legend_below(fig, ax)
     if title:
         ax.set_title(_mpl(title), fontsize=12)
-    rows = (len(labels) + 2) // 3 if handles else 0
     fig.subplots_adjust(left=0.08, right=0.98, top=0.9 if title else 0.95,
                         bottom=min(0.13 + 0.05 * rows * (420 / height), 0.5))
     return _png(fig, dpi)
