@@ -772,10 +772,31 @@ def _expr_str(n: Real, depth: int) -> str:
     return s if len(s) <= _SINGLE_LINE_LIMIT else s[: _SINGLE_LINE_LIMIT - 1] + "…"
 
 
+#: Rationals of at most this many bits (numerator and denominator) are shown exactly in messages.
+_EXACT_TEXT_BITS: Final = 160
+
+
 def _q_text(q: Fraction) -> str:
-    """``str(q)`` for messages; by its size when huge (str() of a >4300-digit int raises)."""
-    bits = max(abs(q.numerator).bit_length(), q.denominator.bit_length())
-    return str(q) if bits <= 4096 else f"<rational of {bits} bits>"
+    """``str(q)`` for messages when short (up to 48 digits each side); otherwise 10 significant
+    digits, truncated toward zero, and the size (a one-line error, and str() of a
+    >4,300-digit int raises)."""
+    num, den = q.numerator, q.denominator
+    bits = max(abs(num).bit_length(), den.bit_length())
+    if bits <= _EXACT_TEXT_BITS:
+        return str(q)
+    n = abs(num)
+
+    def lead(e: int) -> int:  # ⌊|q| · 10^(9−e)⌋, in integers
+        return n * 10 ** (9 - e) // den if e <= 9 else n // (den * 10 ** (e - 9))
+
+    e10 = (n.bit_length() - den.bit_length()) * 30103 // 100000  # ≈ log10|q|, off by ≤ 1
+    m = lead(e10)
+    while m >= 10 ** 10 or m < 10 ** 9:  # q ≠ 0 (a zero is short): one or two steps
+        e10 += 1 if m >= 10 ** 10 else -1
+        m = lead(e10)
+    digits = str(m)
+    sign = "-" if num < 0 else ""
+    return f"{sign}{digits[0]}.{digits[1:]}e{e10:+d} (a rational of {bits} bits)"
 
 
 def _expr_str_rec(n: Real, depth: int) -> str:
