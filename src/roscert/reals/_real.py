@@ -787,7 +787,8 @@ def _q_text(q: Fraction) -> str:
     n = abs(num)
 
     def lead(e: int) -> int:  # ⌊|q| · 10^(9−e)⌋, in integers
-        return n * 10 ** (9 - e) // den if e <= 9 else n // (den * 10 ** (e - 9))
+        k = 9 - e
+        return n * int(10 ** k) // den if k >= 0 else n // (den * int(10 ** -k))
 
     e10 = (n.bit_length() - den.bit_length()) * 30103 // 100000  # ≈ log10|q|, off by ≤ 1
     m = lead(e10)
