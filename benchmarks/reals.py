@@ -199,6 +199,67 @@ def many_digits(digit_counts: list[int], repeat: int) -> list[DigitsResult]:
     return out
 
 
+# -- the floor of any Python layer over arb ---------------------------------------------------
+
+class _Node:
+    __slots__ = ("fn", "a", "ball")
+
+
+def _c02_floor(n: int) -> Callable[[], Fraction]:
+    """The least Python a guaranteed ``approx(sqrt(e/pi), 10^-n)`` needs on arb, inlined: two
+    slot objects holding their 53-bit enclosures (the precision prediction's input), one pass at
+    the predicted precision (precision set and restored), the radius check, the midpoint as a
+    Fraction (no gcd).  No calls, no checks, no error handling: what roscert's per-approx cost
+    is measured against."""
+    t = (10 ** n - 1).bit_length()  # least t with 2^-t ≤ 10^-n
+    lim = arb((1, -(t + 1)))
+    e53, pi53 = arb.const_e(), arb.pi()
+
+    def floor() -> Fraction:
+        d = _Node()
+        d.fn, d.ball = arb.__truediv__, e53 / pi53
+        s = _Node()
+        s.fn, s.a, s.ball = arb.sqrt, d, d.ball.sqrt()
+        m, ex = s.ball.rad().man_exp()
+        ctx.prec = 53 + int(ex) + m.bit_length() + t + 17
+        b = (arb.const_e() / arb.pi()).sqrt()
+        ctx.prec = 53
+        assert b.rad() <= lim
+        m, ex = b.mid().man_exp()
+        f: Any = object.__new__(Fraction)
+        f._numerator, f._denominator = int(m), 1 << -int(ex)
+        return f  # type: ignore[no-any-return]
+
+    return floor
+
+
+def python_floor(digit_counts: list[int], repeat: int) -> list[str]:
+    """C02, the problem with the least arb work, at each digit count: roscert, the inlined
+    floor of :func:`_c02_floor` and raw flint, interleaved (best-of CPU time)."""
+    lines = []
+    for n in digit_counts:
+        eps_q = Fraction(1, 10 ** n)
+        floor = _c02_floor(n)
+        assert abs(floor() - rr.approx(rr.sqrt(rr.e / rr.pi), eps_q)) <= 2 * eps_q
+        with ctx.workprec(4 * n + 64):
+            eps_arb = (arb(10) ** (-n)).lower()
+        p = _oracle_prec(lambda: (arb.const_e() / arb.pi()).sqrt(), eps_arb)
+
+        def flint_once(p: int = p) -> Any:
+            with ctx.workprec(p):
+                return (arb.const_e() / arb.pi()).sqrt()
+
+        def ours(eps_q: Fraction = eps_q) -> Fraction:
+            return rr.approx(rr.sqrt(rr.e / rr.pi), eps_q)
+
+        t_ours, t_floor, t_flint = _time_best([ours, floor, flint_once], repeat)
+        lines.append(f"C02 at {n} digits, the floor of any Python layer over arb (inlined, no "
+                     f"calls or checks): {t_floor * 1e6:.1f} µs = {t_floor / t_flint:.2f}× flint "
+                     f"({t_flint * 1e6:.1f} µs); roscert {t_ours * 1e6:.1f} µs = "
+                     f"{t_ours / t_floor:.2f}× the floor")
+    return lines
+
+
 # -- robot hot path ---------------------------------------------------------------------------
 
 _E7 = Fraction(1, 10 ** 7)
@@ -379,6 +440,7 @@ def run(digit_counts: list[int] | None = None, repeat: int = 5, calls: int = 200
     row against flint and one against mpmath (ms), then the hot-path rows (µs)."""
     res = many_digits(digit_counts or [1000, 10000], repeat)
     hot, hot_notes = hot_path(calls) if calls > 0 else ([], [])
+    hot_notes = python_floor(digit_counts or [1000, 10000], repeat) + hot_notes
     rows = []
     for r in res:
         fig = f"{r.name} {r.text}, {r.digits} digits"
@@ -405,6 +467,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     res = many_digits(args.digits, args.repeat)
     hot, hot_notes = hot_path(args.calls) if args.calls > 0 else ([], [])
+    hot_notes = python_floor(args.digits, args.repeat) + hot_notes
     report = "\n".join([text_report(res, hot), *hot_notes])
     print(report)
     if args.markdown:
