@@ -170,3 +170,18 @@ def test_delay_bounds_validation() -> None:
     assert ei.value.field == "hi"
     with pytest.raises(InputError):
         DelayBounds(0.5, None)  # type: ignore[arg-type]
+
+
+def test_repeated_index_links_to_the_first_event_in_both_checkers() -> None:
+    # A repeated local index (flagged by the event axioms' indexDistinct) must not make the two
+    # delivery checkers disagree: both resolve ctrl#0's cause sensor#0 to the first such event.
+    evs = build_events(1)
+    first = at(evs, "sensor", 0)
+    twin = dataclasses.replace(first, time=first.time + F(1, 10),
+                               message=mk_imm_mesg(PSENSOR, not first.message.payload))
+    evs = [first, twin] + [e for e in evs if e is not first]
+    whole = check_reliable_delivery(Trace(evs), TOPIC_INFO, acc_del_delay)
+    streamed = check_reliable_delivery_stream(iter_trace_by_time(Trace(evs)), TOPIC_INFO,
+                                              acc_del_delay)
+    assert sorted(map(str, whole)) == sorted(map(str, streamed))
+    assert not any(v.axiom == "recvSend" for v in streamed)  # paired with the first, valid send

@@ -209,8 +209,9 @@ class ReliableDeliveryChecker:
         tn, td = e.time.as_integer_ratio()
         if tn * self._max_d > self._max_n * td:
             self._max_n, self._max_d = tn, td
-        # keep_first=False: with a repeated index, a link names the latest event so far.
-        if self._resolve is None and self._window.add(key, e, tn, td, keep_first=False):
+        # keep_first: with a repeated index, a link names the first event (as Trace.get, which
+        # the whole-trace check resolves links with, and the axiom checker).
+        if self._resolve is None and self._window.add(key, e, tn, td, keep_first=True):
             self._window.evict(Fraction(self._max_n, self._max_d))
         if e.kind is EventKind.SEND:
             if key in self._delivered_early:
