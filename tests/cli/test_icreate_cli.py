@@ -145,9 +145,9 @@ def test_params_kinds(tmp_path: Path) -> None:
 
 TARGETS = [
     ("nan,1", "--target X", "finite"), ("1,inf", "--target Y", "finite"),
-    ("-Infinity,1", "--target X", "finite"), ("abc,1", "--target X", "not a number"),
-    ("1/0,1", "--target X", "not a number"), ("1", "--target", "two numbers"),
-    ("1,2,3", "--target", "two numbers"), (",", "--target X", "not a number"),
+    ("-Infinity,1", "--target X", "finite"), ("abc,1", "--target X", "not a rational number"),
+    ("1/0,1", "--target X", "not a rational number"), ("1", "--target", "two numbers"),
+    ("1,2,3", "--target", "two numbers"), (",", "--target X", "not a rational number"),
     ("5.01,0", "--target X", "outside the workspace"), ("0,-6", "--target Y", "workspace"),
     ("1e400,0", "--target X", "outside the workspace"), ("0,0", "--target", "nztp"),
     ("0.0,-0/3", "--target", "start"), ("1" * 41 + ",1", "--target X", "characters"),

@@ -16,6 +16,7 @@ import sys
 from fractions import Fraction
 from typing import Any
 
+from roscert._checks import parse_rational
 from roscert.cli._args import print_json
 from roscert.errors import InputError
 
@@ -50,11 +51,7 @@ def parse_target(text: str) -> tuple[Fraction, Fraction]:
         if low in ("nan", "inf", "infinity"):
             raise InputError(f"{name} = {s!r} is not a finite number", field=name,
                              allowed=_ALLOWED)
-        try:
-            q = Fraction(s)
-        except (ValueError, ZeroDivisionError):
-            raise InputError(f"{name} = {s!r} is not a number", field=name,
-                             allowed=_ALLOWED) from None
+        q = parse_rational(s, name, _ALLOWED)
         if abs(q) > WORKSPACE_HALF_WIDTH:
             raise InputError(f"{name} = {s} m is outside the workspace", field=name,
                              allowed=_ALLOWED)

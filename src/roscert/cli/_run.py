@@ -21,6 +21,7 @@ import time
 from fractions import Fraction
 from typing import Any
 
+from roscert._checks import parse_rational
 from roscert.errors import InputError
 
 MAX_DURATION = 10**6
@@ -70,11 +71,7 @@ def register(sub: Any) -> None:
 
 def _q(text: str, name: str, high: Fraction | None = None) -> Fraction:
     """``text`` as an exact rational; with ``high``, one in ``(0, high]``."""
-    try:
-        q = Fraction(text)
-    except (ValueError, ZeroDivisionError) as exc:
-        raise InputError(f"{name} must be a rational, got {text!r}", field=name,
-                         allowed="e.g. 10, 21/20, 1.05") from exc
+    q = parse_rational(text, name, "a rational, e.g. 10, 21/20, 1.05")
     if high is not None and not 0 < q <= high:
         raise InputError(f"{name} = {text} is out of range", field=name,
                          allowed=f"a rational 0 < {name} <= {high}")

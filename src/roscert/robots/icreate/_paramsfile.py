@@ -11,13 +11,13 @@ refused, because ``0.1`` in binary is not 1/10.
 
 from __future__ import annotations
 
-import re
 import tomllib
 from collections.abc import Mapping
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
+from roscert._checks import parse_rational
 from roscert.errors import InputError
 from roscert.robots.icreate._params import (
     DEFAULT_PARAMS,
@@ -60,9 +60,6 @@ MOTOR_PREC_KEYS: dict[str, dict[str, str]] = {
 _RATIONAL = "an integer or a string such as \"1/2\" or \"0.005\" (exact; no TOML floats)"
 
 
-_EXPONENT = re.compile(r"[eE][+-]?([0-9_]+)$")
-
-
 def _rational(value: Any, name: str) -> Fraction:
     if isinstance(value, bool):
         raise InputError(f"{name} must be a rational, got the boolean {value!r}", field=name,
@@ -74,18 +71,7 @@ def _rational(value: Any, name: str) -> Fraction:
                          f"(e.g. \"{value!r}\") so that it is read exactly", field=name,
                          allowed=_RATIONAL)
     if isinstance(value, str):
-        text = value.strip()
-        exp = _EXPONENT.search(text)
-        digits = exp.group(1).replace("_", "").lstrip("0") if exp is not None else ""
-        if len(digits) > 4 or (digits and int(digits) > 1000):  # Fraction("1e99999999") hangs
-            raise InputError(f"{name} = {value!r}: decimal exponent beyond ±1000", field=name,
-                             allowed=_RATIONAL)
-        try:
-            q = Fraction(text)
-        except (ValueError, ZeroDivisionError):
-            raise InputError(f"{name} = {value!r} is not a rational number", field=name,
-                             allowed=_RATIONAL) from None
-        return q
+        return parse_rational(value, name, _RATIONAL)
     raise InputError(f"{name} must be a rational, got {type(value).__name__} {value!r}",
                      field=name, allowed=_RATIONAL)
 

@@ -6,13 +6,13 @@ strings such as ``"1/2"`` or ``"0.25"`` (read exactly), never floats.
 
 from __future__ import annotations
 
-import re
 import tomllib
 from dataclasses import asdict, dataclass, fields, replace
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, Literal
 
+from roscert._checks import parse_rational
 from roscert.errors import InputError
 from roscert.verify import MOTOR_POLICIES, Delay, MotorPolicy, TrainSafetyModel
 
@@ -141,9 +141,6 @@ class TrainParams:
         return {k: str(v) for k, v in asdict(self).items()}
 
 
-_EXPONENT = re.compile(r"[eE][+-]?([0-9_]+)\s*$")
-
-
 def _parse_field(name: str, raw: Any) -> Any:
     if name in ("controller_timing", "motor_policy"):
         if not isinstance(raw, str):
@@ -157,16 +154,7 @@ def _parse_field(name: str, raw: Any) -> Any:
     if isinstance(raw, int):
         return Fraction(raw)
     if isinstance(raw, str):
-        exp = _EXPONENT.search(raw.strip())
-        digits = exp.group(1).replace("_", "").lstrip("0") if exp is not None else ""
-        if len(digits) > 4 or (digits and int(digits) > 1000):  # Fraction("1e99999999") hangs
-            raise InputError(f"{name} = {raw!r}: decimal exponent beyond ±1000", field=name,
-                             allowed="integer or 'p/q' string with |exponent| <= 1000")
-        try:
-            return Fraction(raw.strip())
-        except (ValueError, ZeroDivisionError) as exc:
-            raise InputError(f"{name} = {raw!r} is not a rational", field=name,
-                             allowed="integer or 'p/q' string") from exc
+        return parse_rational(raw, name, "integer or 'p/q' string")
     raise InputError(f"{name} = {raw!r} has the wrong type", field=name,
                      allowed="integer or 'p/q' string")
 
