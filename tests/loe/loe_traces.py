@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 from fractions import Fraction as F
+
+from hypothesis import strategies as st
 
 from roscert.agents import PureHandler, SoftwareAgent
 from roscert.loe import (
@@ -64,3 +67,42 @@ def build_events(alerts: int = 2) -> list[Event]:
 
 def ref(loc: str, i: int) -> EventRef:
     return EventRef(loc, i)
+
+
+Mutation = tuple[int, str, F, tuple[str, int]]
+
+
+def mutations(*kinds: str) -> st.SearchStrategy[list[Mutation]]:
+    """One to three edits of :func:`build_events`'s 12 events, each ``(which event, kind, a
+    rational, a reference)``; ``kinds`` among ``time`` (a new time), ``cause`` (a new link),
+    ``start`` (a send's start index), ``index`` (a new local index), ``payload`` (a motor
+    command's payload) and ``drop`` (delete the event)."""
+    return st.lists(st.tuples(
+        st.integers(0, 11),
+        st.sampled_from(kinds),
+        st.fractions(min_value=0, max_value=25, max_denominator=20),
+        st.tuples(st.sampled_from(["sensor", "ctrl", "motor"]), st.integers(0, 6)),
+    ), min_size=1, max_size=3)
+
+
+def mutated_events(edits: list[Mutation]) -> list[Event]:
+    """:func:`build_events` with ``edits`` (from :func:`mutations`) applied in order."""
+    evs = build_events()
+    for which, what, q, (loc, idx) in edits:
+        e = evs[which % len(evs)]
+        if what == "time":
+            new = dataclasses.replace(e, time=q)
+        elif what == "cause":
+            new = dataclasses.replace(e, cause=EventRef(loc, idx))
+        elif what == "start":
+            new = dataclasses.replace(e, start_index=idx) if e.is_send else e
+        elif what == "index":
+            new = dataclasses.replace(e, index=idx)
+        elif what == "payload":
+            new = dataclasses.replace(e, message=mk_imm_mesg(e.message.topic, q)
+                                      if e.message.topic is MOTOR else e.message)
+        else:
+            evs = [x for x in evs if x is not e] or evs
+            continue
+        evs = [new if x is e else x for x in evs]
+    return evs

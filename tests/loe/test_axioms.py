@@ -5,8 +5,7 @@ from fractions import Fraction as F
 
 import pytest
 from hypothesis import given, settings
-from hypothesis import strategies as st
-from loe_traces import build_events
+from loe_traces import Mutation, build_events, mutated_events, mutations
 
 from roscert.errors import InputError
 from roscert.loe import (
@@ -137,33 +136,10 @@ def test_caused_by_is_happened_before(trace: Trace) -> None:
         caused_by(trace, s0, EventRef("nowhere", 0))
 
 
-_MUTATION = st.tuples(
-    st.integers(0, 11),                                   # which event
-    st.sampled_from(["time", "cause", "start", "drop", "index"]),
-    st.fractions(min_value=0, max_value=25, max_denominator=20),
-    st.tuples(st.sampled_from(["sensor", "ctrl", "motor"]), st.integers(0, 6)),
-)
-
-
 @settings(max_examples=150, deadline=None)
-@given(st.lists(_MUTATION, min_size=1, max_size=3))
-def test_stream_and_trace_checkers_agree(mutations: list) -> None:  # type: ignore[type-arg]
-    evs = build_events()
-    for which, what, q, (loc, idx) in mutations:
-        e = evs[which % len(evs)]
-        if what == "time":
-            new = dataclasses.replace(e, time=q)
-        elif what == "cause":
-            new = dataclasses.replace(e, cause=EventRef(loc, idx))
-        elif what == "start":
-            new = dataclasses.replace(e, start_index=idx) if e.is_send else e
-        elif what == "index":
-            new = dataclasses.replace(e, index=idx)
-        else:
-            evs = [x for x in evs if x is not e] or evs
-            continue
-        evs = [new if x is e else x for x in evs]
-    tr = Trace(evs)
+@given(mutations("time", "cause", "start", "drop", "index"))
+def test_stream_and_trace_checkers_agree(edits: list[Mutation]) -> None:
+    tr = Trace(mutated_events(edits))
     whole = names(check_event_axioms(tr, GAP))
     streamed = names(check_event_axioms_stream(iter_trace_by_time(tr), GAP))
     assert (whole == set()) == (streamed == set())

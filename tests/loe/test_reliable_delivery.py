@@ -6,7 +6,16 @@ from fractions import Fraction as F
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from loe_traces import MOTOR, PSENSOR, TOPIC_INFO, acc_del_delay, build_events
+from loe_traces import (
+    MOTOR,
+    PSENSOR,
+    TOPIC_INFO,
+    Mutation,
+    acc_del_delay,
+    build_events,
+    mutated_events,
+    mutations,
+)
 
 from roscert.errors import InputError
 from roscert.loe import (
@@ -109,32 +118,10 @@ def test_unknown_location_is_input_error() -> None:
     assert ei.value.field == "topic_info"
 
 
-_MUTATION = st.tuples(
-    st.integers(0, 11),
-    st.sampled_from(["time", "cause", "drop", "payload"]),
-    st.fractions(min_value=0, max_value=25, max_denominator=20),
-    st.tuples(st.sampled_from(["sensor", "ctrl", "motor"]), st.integers(0, 6)),
-)
-
-
 @settings(max_examples=150, deadline=None)
-@given(st.lists(_MUTATION, min_size=1, max_size=3))
-def test_stream_and_trace_checkers_agree(mutations: list) -> None:  # type: ignore[type-arg]
-    evs = build_events()
-    for which, what, q, (loc, idx) in mutations:
-        e = evs[which % len(evs)]
-        if what == "time":
-            new = dataclasses.replace(e, time=q)
-        elif what == "cause":
-            new = dataclasses.replace(e, cause=EventRef(loc, idx))
-        elif what == "payload":
-            new = dataclasses.replace(e, message=mk_imm_mesg(e.message.topic, q)
-                                      if e.message.topic is MOTOR else e.message)
-        else:
-            evs = [x for x in evs if x is not e] or evs
-            continue
-        evs = [new if x is e else x for x in evs]
-    tr = Trace(evs)
+@given(mutations("time", "cause", "drop", "payload"))
+def test_stream_and_trace_checkers_agree(edits: list[Mutation]) -> None:
+    tr = Trace(mutated_events(edits))
     whole = check_reliable_delivery(tr, TOPIC_INFO, acc_del_delay)
     streamed = check_reliable_delivery_stream(iter_trace_by_time(tr), TOPIC_INFO, acc_del_delay)
     assert sorted(map(str, whole)) == sorted(map(str, streamed))
