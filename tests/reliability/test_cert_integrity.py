@@ -12,7 +12,7 @@ from typing import Any
 
 import pytest
 
-import roscert.robots.icreate as icreate
+import roscert.integrity as integrity
 from roscert.cli import main
 from roscert.robots.icreate import certify_target, params_sha256
 from roscert.robots.icreate._check_run import params_from_json
@@ -21,6 +21,21 @@ from roscert.robots.icreate._check_run import params_from_json
 @pytest.fixture(scope="module")
 def cert() -> dict[str, Any]:
     return certify_target((Fraction(1), Fraction(1))).to_json()
+
+
+def edit_installed(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, module: str) -> None:
+    """As if the installed ``module`` had been edited: check-cert reads an edited copy."""
+    real = integrity.label_path
+    edited = tmp_path / "edited.py"
+
+    def fake(label: str) -> Path | None:
+        p = real(label)
+        if label != module or p is None:
+            return p
+        edited.write_bytes(p.read_bytes() + b"# edited\n")
+        return edited
+
+    monkeypatch.setattr(integrity, "label_path", fake)
 
 
 def _check(tmp_path: Path, data: Any, capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
@@ -34,7 +49,9 @@ def _check(tmp_path: Path, data: Any, capsys: pytest.CaptureFixture[str]) -> tup
 def test_a_fresh_certificate_is_valid(tmp_path: Path, cert: dict[str, Any],
                                       capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = _check(tmp_path, cert, capsys)
-    assert (code, err) == (0, "") and out.startswith("certificate valid")
+    assert (code, err) == (0, "")
+    assert out == ("certificate checked (icreate target): program, specs, parameters and roscert "
+                   "version match, and the re-run gives the recorded results; label proved\n")
 
 
 def _tampered(cert: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
@@ -52,6 +69,7 @@ def _tampered(cert: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
 
 @pytest.mark.parametrize("path,value,reason", [
     ("program_sha256", "0" * 64, "program_sha256: the program source changed"),
+    ("specs_sha256", "0" * 64, "specs_sha256: the specs' source changed"),
     ("roscert_version", "0.0.9", "roscert_version: issued by roscert '0.0.9'"),
     ("params.rotspeed", "1/3", "params_sha256: the parameters do not hash"),
     ("assumptions.5", "HwAgent without reacTime", "assumptions[5]"),
@@ -81,16 +99,22 @@ def test_consistently_rehashed_params_still_fail_on_the_numbers(
     assert "params_sha256" not in fields and {"commands", "final_box"} <= fields, out
 
 
-def test_a_changed_installed_program_invalidates(tmp_path: Path, cert: dict[str, Any],
-                                                 capsys: pytest.CaptureFixture[str],
-                                                 monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(icreate, "program_sha256", lambda: "f" * 64)  # the handler was edited
+@pytest.mark.parametrize("module,field", [
+    ("roscert.robots.icreate._program", "program_sha256"),
+    ("roscert.robots.icreate._specs", "specs_sha256"),
+])
+def test_a_changed_installed_source_invalidates(tmp_path: Path, cert: dict[str, Any],
+                                                capsys: pytest.CaptureFixture[str],
+                                                monkeypatch: pytest.MonkeyPatch, module: str,
+                                                field: str) -> None:
+    edit_installed(monkeypatch, tmp_path, module)  # the handler / a spec was edited
     code, out, _ = _check(tmp_path, cert, capsys)
-    assert code == 1 and "INVALID: program_sha256" in out
+    assert code == 1 and f"INVALID: {field}: " in out and "changed since" in out, out
 
 
 @pytest.mark.parametrize("text,field", [
     ("not json", "not JSON"), ('{"schema": "x"}', "schema"), ("[1, 2]", "schema"),
+    ('{"schema": NaN}', "not JSON"), ("[" * 100000, "not JSON"),
 ])
 def test_a_non_certificate_is_bad_input(tmp_path: Path, text: str, field: str,
                                         capsys: pytest.CaptureFixture[str]) -> None:
@@ -100,6 +124,20 @@ def test_a_non_certificate_is_bad_input(tmp_path: Path, text: str, field: str,
 
 def test_malformed_fields_are_bad_input(tmp_path: Path, cert: dict[str, Any],
                                         capsys: pytest.CaptureFixture[str]) -> None:
-    for path, value in (("params.rotspeed", "fast"), ("target", "1,1"), ("params", [])):
-        code, _, err = _check(tmp_path, _tampered(cert, path, value), capsys)
-        assert code == 2 and err.startswith("roscert: error:"), (path, err)
+    for path, value in (("params.rotspeed", "fast"), ("target", "1,1"), ("params", []),
+                        ("final_box", "a box"), ("final_box.exact.x", "1"),
+                        ("final_box.exact.x.0", "low"), ("final_box.exact", ["1", "2"]),
+                        ("program_modules", "roscert"), ("program_modules.0", "../x.py"),
+                        ("specs_sha256", "abc"), ("roscert_version", 1),
+                        ("commands.0.linear", 0)):
+        code, out, err = _check(tmp_path, _tampered(cert, path, value), capsys)
+        assert code == 2 and err.startswith("roscert: error:") and out == "", (path, err)
+        assert len(err.splitlines()) == 1, err
+    c = copy.deepcopy(cert)
+    del c["final_box"]["exact"]
+    code, _, err = _check(tmp_path, c, capsys)
+    assert code == 2 and "final_box.exact: missing" in err, err
+    c = copy.deepcopy(cert)
+    c["final_box"]["exact"]["x"] = ["1"]
+    code, _, err = _check(tmp_path, c, capsys)
+    assert code == 2 and "final_box.exact.x" in err, err
