@@ -4,53 +4,20 @@ sends in handler order), not by where their receive intervals start (soundness a
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any
 
 import pytest
+from verify_cart import GO, NETWORK, SPEED, WIDE, CartModel, cart_cps, controller, motor
 
-from roscert.agents import PureHandler, QInterval, SoftwareAgent
-from roscert.cps import (
-    CPSBuilder,
-    DelayBounds,
-    DeviceAgent,
-    ExternalAgent,
-    ExternalSend,
-    NetworkModel,
-)
+from roscert.agents import QInterval
+from roscert.cps import CPS, CPSBuilder, ExternalAgent, ExternalSend
 from roscert.errors import VerificationError
 from roscert.loe import Topic, mk_imm_mesg
-from roscert.physics import VelocityActuator
 from roscert.sim import simulate
 from roscert.verify import cps_message_flow, cps_schedules, prove_reach, prove_sweep
 
 Q = Fraction
-SPEED, GO, GO2 = Topic("SPEED", Q), Topic("GO", Q), Topic("GO2", Q)
-
-
-@dataclass(frozen=True)
-class _Cart:
-    v: Any
-
-    @property
-    def x(self) -> Any:
-        return self.v.integral(0)
-
-
-class _CartModel:
-    def initial_signals(self) -> dict[str, Fraction]:
-        return {"v": Q(0)}
-
-    def assemble(self, signals: Any) -> _Cart:
-        return _Cart(signals["v"])
-
-
-def _motor() -> DeviceAgent:
-    spec = VelocityActuator(SPEED, ("v",), components=lambda c: (c,), reac_time=Q(1, 5),
-                            motor_prec=lambda c: (abs(c) / 20,), initial_cmd=Q(0))
-    return DeviceAgent(spec, subscribes=(SPEED,), view=lambda cart: {"v": cart.v},
-                       drives={"v": "v"})
+GO2 = Topic("GO2", Q)
 
 
 def _program(d: Fraction) -> list[tuple[Fraction, Fraction]]:
@@ -61,18 +28,8 @@ def _program(d: Fraction) -> list[tuple[Fraction, Fraction]]:
     return [(Q(0), Q(1, 10)), (Q(10), Q(0))]
 
 
-def _cps(second_go: QInterval) -> Any:
-    controller = SoftwareAgent(PureHandler(GO, SPEED, _program), None, (GO,), (SPEED,),
-                               proc_time=Q(1, 1000), timing_acc=Q(1, 100))
-    user = ExternalAgent((ExternalSend.at(Q(1, 10), mk_imm_mesg(GO, Q(1))),
-                          ExternalSend(second_go, mk_imm_mesg(GO, Q(1, 2)))))
-    return (CPSBuilder().add_topic(GO, SPEED).add_agent("USER", user)
-            .add_agent("CONTROLLER", controller).add_agent("MOTOR", _motor())
-            .network(NetworkModel(DelayBounds(Q(1, 1000), Q(1, 100)), min_gap=Q(1, 10**6)))
-            .physics(_CartModel()).build())
-
-
-WIDE = QInterval(Q(1, 5), Q(51, 10))
+def _cps(second_go: QInterval) -> CPS:
+    return cart_cps(_program, second_go)
 
 
 def test_commands_follow_the_senders_send_order() -> None:
@@ -110,16 +67,11 @@ def test_two_senders_with_overlapping_windows_are_refused() -> None:
     def other(d: Fraction) -> list[tuple[Fraction, Fraction]]:
         return [(Q(0), Q(0))]
 
-    c1 = SoftwareAgent(PureHandler(GO, SPEED, _program), None, (GO,), (SPEED,),
-                       proc_time=Q(1, 1000), timing_acc=Q(1, 100))
-    c2 = SoftwareAgent(PureHandler(GO2, SPEED, other), None, (GO2,), (SPEED,),
-                       proc_time=Q(1, 1000), timing_acc=Q(1, 100))
     user = ExternalAgent((ExternalSend.at(Q(1, 10), mk_imm_mesg(GO, Q(1))),
                           ExternalSend(QInterval(Q(1, 5), Q(6)), mk_imm_mesg(GO2, Q(1)))))
     cps = (CPSBuilder().add_topic(GO, GO2, SPEED).add_agent("USER", user)
-           .add_agent("C1", c1).add_agent("C2", c2).add_agent("MOTOR", _motor())
-           .network(NetworkModel(DelayBounds(Q(1, 1000), Q(1, 100)), min_gap=Q(1, 10**6)))
-           .physics(_CartModel()).build())
+           .add_agent("C1", controller(_program)).add_agent("C2", controller(other, GO2))
+           .add_agent("MOTOR", motor()).network(NETWORK).physics(CartModel()).build())
     with pytest.raises(VerificationError, match="MOTOR.*either order"):
         cps_schedules(cps, ["MOTOR"])
 

@@ -35,6 +35,7 @@ from typing import Any
 
 import pytest
 from flint import arb, ctx, fmpq
+from verify_cart import WIDE, cart_cps
 
 import roscert
 from roscert.agents import QInterval
@@ -1043,60 +1044,15 @@ def upper_q_of(x: arb) -> Fraction:
 # -- F8: a device's commands from one sender across handler invocations -----------------------
 
 
-@dataclass(frozen=True)
-class _Cart:
-    v: Any
-
-    @property
-    def x(self) -> Any:
-        return self.v.integral(0)
-
-
-class _CartModel:
-    def initial_signals(self) -> dict[str, Fraction]:
-        return {"v": Q(0)}
-
-    def assemble(self, signals: Any) -> _Cart:
-        return _Cart(signals["v"])
-
-
-def _two_invocation_cps(second_go: Any) -> Any:
+def _two_invocation_cps(second_go: QInterval) -> Any:
     """A cart whose controller gets ``GO 1`` (drive 0.2 m/s, stop 5 s later) at t = 0.1 s and
     ``GO 1/2`` (creep at 0.1 m/s, no stop) at a time in ``second_go``. ``SwSemantics`` forbids
     the controller to take ``GO 1/2`` before it has sent its stop, and FIFO delivers the stop
     first, so in every execution the cart ends up creeping."""
-    from roscert.agents import PureHandler, SoftwareAgent
-    from roscert.cps import (
-        CPSBuilder,
-        DelayBounds,
-        DeviceAgent,
-        ExternalAgent,
-        ExternalSend,
-        NetworkModel,
-    )
-    from roscert.loe import Topic, mk_imm_mesg
-    from roscert.physics import VelocityActuator
-
-    speed, go = Topic("SPEED", Q), Topic("GO", Q)
-    motor = VelocityActuator(speed, ("v",), components=lambda c: (c,), reac_time=Q(1, 5),
-                             motor_prec=lambda c: (abs(c) / 20,), initial_cmd=Q(0))
-
     def program(d: Fraction) -> list[tuple[Fraction, Fraction]]:
         return [(Q(0), Q(1, 5)), (Q(5), Q(0))] if d == 1 else [(Q(0), Q(1, 10))]
 
-    controller = SoftwareAgent(PureHandler(go, speed, program), None, (go,), (speed,),
-                               proc_time=Q(1, 1000), timing_acc=Q(1, 100))
-    user = ExternalAgent((ExternalSend.at(Q(1, 10), mk_imm_mesg(go, Q(1))),
-                          ExternalSend(second_go, mk_imm_mesg(go, Q(1, 2)))))
-    return (CPSBuilder().add_topic(go, speed).add_agent("USER", user)
-            .add_agent("CONTROLLER", controller)
-            .add_agent("MOTOR", DeviceAgent(motor, subscribes=(speed,),
-                                            view=lambda cart: {"v": cart.v}, drives={"v": "v"}))
-            .network(NetworkModel(DelayBounds(Q(1, 1000), Q(1, 100)), min_gap=Q(1, 10**6)))
-            .physics(_CartModel()).build())
-
-
-WIDE = QInterval(Q(1, 5), Q(51, 10))
+    return cart_cps(program, second_go)
 
 
 def test_two_invocation_cps_is_not_certified_proved() -> None:
