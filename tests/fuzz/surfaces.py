@@ -167,6 +167,20 @@ def _tmp(name: str) -> Path:
     return _TMP / f"{os.getpid()}-{threading.get_ident()}-{name}"
 
 
+def _sometimes_mutated(draw: Any, text: str, one_in: int) -> str:
+    """``text``, or (about one time in ``one_in``) its UTF-8 bytes mutated by :func:`_mutate`."""
+    if draw(st.integers(0, one_in - 1)) == 0:
+        text = _mutate(text.encode(), draw(_OPS)).decode("utf-8", "replace")
+    return text
+
+
+def _load_text(text: str, name: str, load: Callable[[Path], object]) -> None:
+    """Feed ``text`` to a file loader: written to the scratch file ``name``, then ``load``ed."""
+    p = _tmp(name)
+    p.write_text(text, encoding="utf-8")
+    load(p)
+
+
 # JSON values of every shape, including the awkward ones
 _json_scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**30, 10**30),
                           st.floats(allow_nan=False, allow_infinity=False), st.text(max_size=12),
@@ -388,17 +402,13 @@ def _params_toml(draw: st.DrawFn) -> str:
         base = {k: v for k, v in base.items() if draw(st.booleans())}
     table = "[train]\n" if draw(st.booleans()) else ""
     text = table + "".join(f"{json.dumps(k)} = {_toml_value(v)}\n" for k, v in base.items())
-    if draw(st.integers(0, 5)) == 0:
-        text = _mutate(text.encode(), draw(_OPS)).decode("utf-8", "replace")
-    return text
+    return _sometimes_mutated(draw, text, 6)
 
 
 def _run_params(text: str) -> None:
     from roscert.robots.train import load_params
 
-    p = _tmp("params.toml")
-    p.write_text(text, encoding="utf-8")
-    load_params(p)
+    _load_text(text, "params.toml", load_params)
 
 
 PARAMS = Surface("params", _params_toml(), _run_params, lambda s: s.encode(), lambda b: b.decode(),
@@ -710,18 +720,13 @@ def _icreate_params(draw: st.DrawFn) -> str:
             lines[i] = f"{key}= {val}"
         elif draw(st.booleans()):
             del lines[i]
-    text = "\n".join(lines) + "\n"
-    if draw(st.integers(0, 4)) == 0:
-        text = _mutate(text.encode(), draw(_OPS)).decode("utf-8", "replace")
-    return text
+    return _sometimes_mutated(draw, "\n".join(lines) + "\n", 5)
 
 
 def _run_icreate_params(text: str) -> None:
     from roscert.robots.icreate import load_params
 
-    p = _tmp("icreate.toml")
-    p.write_text(text, encoding="utf-8")
-    load_params(p)
+    _load_text(text, "icreate.toml", load_params)
 
 
 ICREATE_PARAMS = Surface("icreate_params", _icreate_params(), _run_icreate_params,
