@@ -128,10 +128,12 @@ def label_path(label: str) -> Path | None:
     return Path(label)
 
 
-def _check_binding(data: Mapping[str, Any], res: CertCheck) -> None:
+def _check_binding(data: Mapping[str, Any], res: CertCheck) -> list[str]:
+    """Step 1; returns the re-derived source hashes (program, specs)."""
     from roscert import __version__
     from roscert.verify import files_sha256, json_sha256
 
+    derived: list[str] = []
     version = _get(data, "roscert_version", str, "the version string roscert wrote")
     if version != __version__:
         res.failures.append(("roscert_version", f"issued by roscert {_short(version)}, this is "
@@ -142,6 +144,7 @@ def _check_binding(data: Mapping[str, Any], res: CertCheck) -> None:
         if not _HEX64.fullmatch(digest):
             raise _bad(f"{part}_sha256", f"{_short(digest)} is not a sha256", "64 hex digits")
         paths: list[Path] = []
+        derived.append("")
         for i, lab in enumerate(labels):
             where = f"{part}_modules[{i}]"
             if not isinstance(lab, str) or not (lab.startswith("roscert") or
@@ -159,6 +162,7 @@ def _check_binding(data: Mapping[str, Any], res: CertCheck) -> None:
             except OSError as exc:
                 res.failures.append((f"{part}_modules", f"cannot read a source: {exc.strerror}"))
                 continue
+            derived[-1] = fresh
             if fresh != digest:
                 res.failures.append((f"{part}_sha256", f"{what} changed since the certificate "
                                      f"was issued (sha256 of {part}_modules is {fresh[:12]}…, "
@@ -168,6 +172,7 @@ def _check_binding(data: Mapping[str, Any], res: CertCheck) -> None:
     if json_sha256(params) != digest:
         res.failures.append(("params_sha256", "the parameters do not hash to params_sha256 "
                                               "(edited after the certificate was issued)"))
+    return derived
 
 
 # -- step 2: the kinds --------------------------------------------------------------------------
@@ -418,13 +423,11 @@ def _compare(path: str, got: Any, want: Any, out: list[tuple[str, str]]) -> None
 _CACHE: dict[str, dict[str, Any]] = {}
 
 
-def _key(kind: str, data: Mapping[str, Any], inputs: Any) -> str:
-    """What determines a re-run: the kind, its inputs and the bound items (re-derived hashes
-    held, so equal hashes mean equal sources)."""
-    return json.dumps([kind, repr(inputs), [data.get(k) for k in (*HASHED_FIELDS,
-                                                                  "program_modules",
-                                                                  "specs_modules")]],
-                      sort_keys=True, default=str)
+def _key(kind: str, data: Mapping[str, Any], inputs: Any, derived: list[str]) -> str:
+    """What determines a re-run in this process: the kind, its inputs and the sources as
+    re-derived now (their hashes and module lists)."""
+    return json.dumps([kind, repr(inputs), derived, data.get("program_modules"),
+                       data.get("specs_modules")], sort_keys=True, default=str)
 
 
 def check_certificate(data: Any) -> CertCheck:
@@ -434,7 +437,7 @@ def check_certificate(data: Any) -> CertCheck:
     k = KINDS[kind]
     res = CertCheck(k.name)
     inputs = k.inputs(data)
-    _check_binding(data, res)
+    derived = _check_binding(data, res)
     lab = data.get(k.label)
     res.label = lab if isinstance(lab, str) else ""
     if k.runs_user_code:
@@ -445,7 +448,7 @@ def check_certificate(data: Any) -> CertCheck:
                                                "not run"))
             return res
         inputs = (*inputs, source)
-    key = _key(kind, data, inputs)
+    key = _key(kind, data, inputs, derived)
     fresh = _CACHE.get(key)
     if fresh is None:
         try:
