@@ -53,8 +53,8 @@ def register(sub: Any) -> None:
                    help="bag: *.bag, *.mcap, or a rosbag2 directory (with the trace on "
                         "/roscert/trace, so `roscert check-trace FILE` can read it)")
     p.add_argument("--trace", metavar="FILE",
-                   help="write the roscert trace as JSON Lines, and the odometry beside it "
-                        "(FILE.odom.jsonl)")
+                   help="stream the roscert trace to FILE as JSON Lines, and the odometry beside "
+                        "it (FILE.odom.jsonl), crash-safely as the run goes")
     p.add_argument("--duration", type=float, default=0.0,
                    help=f"stop after this many seconds, 0..{MAX_DURATION} (0: run until Ctrl-C)")
     p.add_argument("--rate", default="10",
@@ -149,7 +149,7 @@ def _run(args: argparse.Namespace) -> int:
                     velocity_topic=ex.velocity_topic,
                     actuator=ex.actuator if args.sim_robot else None, plant=plant,
                     bounds=MonitorBounds(delivery=ex.delivery, odometry=box),
-                    rate_hz=rate, calibration=calibration)
+                    rate_hz=rate, calibration=calibration, trace_file=args.trace)
     if not args.no_tune:
         # after setup: gc.freeze() then covers every start-up object (nodes, subscriptions)
         roscert.ros.tune_for_timing()
@@ -165,14 +165,13 @@ def _run(args: argparse.Namespace) -> int:
         loop.close()
         if dds is not None:
             dds.close()  # deleting the writers waits for the final zero Twist to be acknowledged
-    trace = loop.trace()
+    trace = loop.trace()  # read back from the file the loop streamed it to
     if args.trace:
         from roscert.loe import write_jsonl
-        from roscert.ros import odometry_path, write_odometry_jsonl
 
+        # the streamed file (and its odometry beside it) survive a crash; a finished run's trace
+        # is rewritten in time order, atomically
         write_jsonl(trace, args.trace)
-        if loop.odometry:
-            write_odometry_jsonl(loop.odometry, odometry_path(args.trace))
     if args.record:
         from roscert.ros import trace_bag_messages, wall_epoch_ns, write_bag
 
@@ -182,7 +181,7 @@ def _run(args: argparse.Namespace) -> int:
     v = loop.verdict()
     print(f"roscert: {len(trace)} events; monitor: "
           f"{'assumptions held' if v.valid else 'CERTIFICATE VOID: ' + str(v.first)}")
-    if loop.odometry:
-        s = loop.odometry[-1][1]
+    if loop.last_odometry is not None:
+        s = loop.last_odometry[1]
         print(f"roscert: final odometry x = {float(s.x):.4f} m, y = {float(s.y):.4f} m")
     return 0 if v.valid else 1

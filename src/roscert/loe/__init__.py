@@ -46,7 +46,13 @@ from roscert.loe._network import (
     valid_recv_mesg,
     valid_send_mesg,
 )
-from roscert.loe._stream import JsonlTraceWriter, RecoveredTrace, recover_jsonl
+from roscert.loe._stream import (
+    JsonlAppender,
+    JsonlTraceWriter,
+    RecoveredTrace,
+    complete_lines,
+    recover_jsonl,
+)
 from roscert.loe._utils import (
     SwNode,
     filter_payloads_upto_index,
@@ -67,6 +73,7 @@ __all__ = [
     "EventAxiomChecker",
     "EventKind",
     "EventRef",
+    "JsonlAppender",
     "JsonlTraceWriter",
     "Header",
     "Loc",
@@ -108,6 +115,7 @@ __all__ = [
     "prev_processed_events",
     "proc_out_msgs",
     "read_jsonl",
+    "complete_lines",
     "recover_jsonl",
     "register_payload_codec",
     "valid_recv_mesg",

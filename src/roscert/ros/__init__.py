@@ -11,11 +11,14 @@ from typing import TYPE_CHECKING, Any
 from roscert.ros._bag import BagMessage, RecordingTransport, bag_format, read_bag, write_bag
 from roscert.ros._bag_trace import (
     TRACE_TOPIC,
+    OdometryWriter,
     RecordedRun,
+    RecoveredOdometry,
     bag_run,
     odometry_path,
     read_odometry_jsonl,
     read_run,
+    recover_odometry_jsonl,
     trace_bag_messages,
     wall_epoch_ns,
     write_odometry_jsonl,
@@ -33,7 +36,7 @@ from roscert.ros._convert import (
     vector3_polar2d,
 )
 from roscert.ros._driver import DriverAdapter, Heartbeat
-from roscert.ros._loop import LiveLoop, LoopNames, RosExample
+from roscert.ros._loop import SENDS_KEPT, LiveLoop, LoopNames, RosExample
 from roscert.ros._monitor import Breach, MonitorBounds, MonitorVerdict, OdomBox, RuntimeMonitor
 from roscert.ros._ros1 import Ros1Transport
 from roscert.ros._runner import (
@@ -63,12 +66,16 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'roscert.ros' has no attribute {name!r}")
 
 __all__ = [
+    "SENDS_KEPT",
     "TRACE_TOPIC",
+    "OdometryWriter",
     "RecordedRun",
+    "RecoveredOdometry",
     "bag_run",
     "odometry_path",
     "read_odometry_jsonl",
     "read_run",
+    "recover_odometry_jsonl",
     "trace_bag_messages",
     "wall_epoch_ns",
     "write_odometry_jsonl",

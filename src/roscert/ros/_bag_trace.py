@@ -38,7 +38,9 @@ from typing import Any
 from roscert._io import atomic_writer
 from roscert.errors import InputError
 from roscert.loe import (
+    JsonlAppender,
     Trace,
+    complete_lines,
     decode_rational,
     encode_rational,
     event_to_json,
@@ -161,6 +163,17 @@ def odometry_path(trace_path: str | os.PathLike[str]) -> Path:
 
 
 _ODOM_KEYS = ("time", "x", "y", "theta", "v", "omega")
+_ODOM_HEADER = json.dumps({"format": _ODOM_FORMAT, "version": _ODOM_VERSION},
+                          separators=(",", ":")) + "\n"
+
+
+def odometry_to_json(record: OdomRecord) -> dict[str, Any]:
+    """The JSON object of one odometry line (module notes) for ``(t, sample)``."""
+    t, s = record
+    vals = (t, s.x, s.y, s.theta, s.v, s.omega)
+    obj: dict[str, Any] = {k: encode_rational(v) for k, v in zip(_ODOM_KEYS, vals, strict=True)}
+    obj["stamp_ns"] = s.stamp_ns
+    return obj
 
 
 def write_odometry_jsonl(odometry: Iterable[OdomRecord], path: str | os.PathLike[str]) -> int:
@@ -169,15 +182,59 @@ def write_odometry_jsonl(odometry: Iterable[OdomRecord], path: str | os.PathLike
     dumps = json.JSONEncoder(separators=(",", ":")).encode
     n = 0
     with atomic_writer(path) as f:
-        f.write(dumps({"format": _ODOM_FORMAT, "version": _ODOM_VERSION}) + "\n")
-        for t, s in odometry:
-            vals = (t, s.x, s.y, s.theta, s.v, s.omega)
-            obj: dict[str, Any] = {k: encode_rational(v) for k, v in zip(_ODOM_KEYS, vals,
-                                                                          strict=True)}
-            obj["stamp_ns"] = s.stamp_ns
-            f.write(dumps(obj) + "\n")
+        f.write(_ODOM_HEADER)
+        for rec in odometry:
+            f.write(dumps(odometry_to_json(rec)) + "\n")
             n += 1
     return n
+
+
+class OdometryWriter(JsonlAppender):
+    """Append odometry samples to an odometry file as they arrive, crash-safely: the file format
+    of :func:`write_odometry_jsonl`, written like a live trace (:class:`~roscert.loe.
+    JsonlTraceWriter`: one flushed line per sample by default, a torn tail cut off on resume;
+    ``replace`` starts an existing file afresh, ``background`` writes on the writer's own
+    thread). Read it back with :func:`read_odometry_jsonl`, or after a crash with
+    :func:`recover_odometry_jsonl`."""
+
+    def __init__(self, path: str | os.PathLike[str], *, flush_every: int = 1,
+                 fsync_every: int | None = None, replace: bool = False,
+                 background: bool = False) -> None:
+        super().__init__(path, header_line=_ODOM_HEADER, encode=odometry_to_json,
+                         recover=recover_odometry_jsonl, flush_every=flush_every,
+                         fsync_every=fsync_every, replace=replace, background=background)
+
+    def on_sample(self, t: Fraction, sample: OdomSample) -> None:
+        """Append the sample received at event time ``t`` (seconds)."""
+        self.append((t, sample))
+
+
+@dataclass(frozen=True)
+class RecoveredOdometry:
+    """What :func:`recover_odometry_jsonl` found: the ``odometry`` of every complete line (file
+    order), their number ``samples``, ``complete_bytes`` (the file's length up to its last
+    complete line) and ``torn_bytes`` (a final line cut short by a crash; 0 if none)."""
+
+    odometry: tuple[OdomRecord, ...]
+    samples: int
+    complete_bytes: int
+    torn_bytes: int
+
+
+def recover_odometry_jsonl(path: str | os.PathLike[str]) -> RecoveredOdometry:
+    """Read an odometry file that may have been cut short by a crash: every complete line is
+    parsed as strictly as :func:`read_odometry_jsonl` does; only an unterminated last line is set
+    aside (:attr:`RecoveredOdometry.torn_bytes`)."""
+    data, torn = complete_lines(path, _ODOM_HEADER, "odometry")
+    if not data:
+        return RecoveredOdometry((), 0, 0, torn)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 (byte {exc.start})", field="odometry",
+                         allowed="an odometry file (roscert run --trace)") from None
+    recs = tuple(_odom_lines(text.splitlines(), str(Path(path))))
+    return RecoveredOdometry(recs, len(recs), len(data), torn)
 
 
 def read_odometry_jsonl(path: str | os.PathLike[str]) -> list[OdomRecord]:

@@ -6,21 +6,39 @@ writes velocity commands (``VELOCITY``, ``Polar2D``; ``/icreate_vel`` as ``geome
 the Java shim's layout); ``MOVABLEBASE`` is the driver adapter (records each command receive) in
 front of the robot (``/cmd_vel`` Twist, ``/odom`` Odometry); the user at ``EXTERNALCMD`` is any ROS
 tool. All nodes share one :class:`TraceRecorder`, so the run is one :class:`~roscert.loe.Trace`.
+
+A live run may last hours, so its memory is bounded: the trace events and the odometry samples go
+to disk as they happen — crash-safe JSON Lines (:class:`~roscert.loe.JsonlTraceWriter`,
+:class:`~roscert.ros.OdometryWriter`; one flushed line each, written by the writers' own threads
+so the controller's scheduler thread does no I/O) — to ``trace_file`` and ``odometry_file``
+(default: a temporary directory kept while the loop object lives). In memory stay only the
+windows the recorder and the monitor match events in (``horizon`` seconds), the last
+:data:`SENDS_KEPT` send records, the last odometry sample and counters. :meth:`LiveLoop.trace`
+and :attr:`LiveLoop.odometry` read the files back (for the end-of-run outputs).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import os
+import tempfile
+import threading
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from fractions import Fraction
+from pathlib import Path
 from typing import Any
 
 from roscert.agents import QInterval, SoftwareAgent
 from roscert.errors import SpecError
-from roscert.loe import EventRef, Topic, Trace
+from roscert.loe import Event, EventRef, JsonlTraceWriter, Topic, Trace, recover_jsonl
 from roscert.physics import VelocityActuator
+from roscert.ros._bag_trace import (
+    OdometryWriter,
+    OdomRecord,
+    odometry_path,
+    recover_odometry_jsonl,
+)
 from roscert.ros._convert import (
-    OdomSample,
     bind,
     odometry_sample,
     pose_stamped_cart2d,
@@ -34,11 +52,16 @@ from roscert.ros._runner import (
     NodeRunner,
     ReceiveInfo,
     RosData,
+    SendKey,
     TraceRecorder,
     Transport,
 )
 from roscert.ros._simrobot import ODOM, SimRobot
 from roscert.sim import Plant
+
+SENDS_KEPT = 1024
+"""How many :class:`~roscert.ros.NodeRunner` send records a :class:`LiveLoop` keeps
+(``runner.sends``; ``runner.send_count`` counts all, ``runner.add_send_listener`` sees all)."""
 
 
 @dataclass(frozen=True)
@@ -57,6 +80,12 @@ class LiveLoop:
     adapter, optionally a :class:`SimRobot` (``actuator`` + ``plant``), and a runtime monitor
     (``bounds``). ``resolution`` is the grid ``1/resolution`` incoming floats are rounded to (so a
     rational command like 1/10 is received as 1/10 again, and payloads match across the wire).
+
+    ``trace_file`` / ``odometry_file`` — where the run is streamed (module docstring; an existing
+    file is started afresh; ``odometry_file`` defaults to :func:`~roscert.ros.odometry_path`
+    ``(trace_file)``, and is removed at :meth:`close` if no sample came); ``horizon`` — seconds
+    of event time the recorder and the monitor remember per event (for linking receives to sends
+    and matching delivery delays; at least the delivery bound).
     """
 
     def __init__(self, transport: Transport, agent: SoftwareAgent[Any], *,
@@ -65,13 +94,31 @@ class LiveLoop:
                  bounds: MonitorBounds | None = None, names: LoopNames = LoopNames(),
                  rate_hz: Fraction | int = 10, calibration: Fraction | int = 1,
                  timeout: Fraction | None = Fraction(1, 2), resolution: int | None = 10**6,
-                 on_event: Callable[[Any], None] | None = None) -> None:
+                 on_event: Callable[[Any], None] | None = None,
+                 trace_file: str | os.PathLike[str] | None = None,
+                 odometry_file: str | os.PathLike[str] | None = None,
+                 horizon: Fraction | int = 10) -> None:
         if (actuator is None) != (plant is None):
             raise SpecError("a simulated robot needs both actuator and plant",
                             field="plant", allowed="both or neither")
         self.transport = transport
         self.clock = Clock(transport.now_ns)
-        self.recorder = TraceRecorder(self.clock)
+        self._spool: tempfile.TemporaryDirectory[str] | None = None
+        if trace_file is None:
+            self._spool = tempfile.TemporaryDirectory(prefix="roscert-run-")
+            trace_file = Path(self._spool.name) / "run.jsonl"
+        self.trace_file = Path(trace_file)
+        self.odometry_file = (Path(odometry_file) if odometry_file is not None
+                              else odometry_path(self.trace_file))
+        self._files_lock = threading.Lock()
+        self._files_open = True
+        self._trace_w = JsonlTraceWriter(self.trace_file, replace=True, background=True)
+        self._odom_w = OdometryWriter(self.odometry_file, replace=True, background=True)
+        self.odometry_count = 0
+        self._last_odom: OdomRecord | None = None
+        self.recorder = TraceRecorder(self.clock, retain=False, horizon=horizon,
+                                      replay=self._stored_events)
+        self.recorder.add_listener(self._write_event, linked=True)
         goal_b = bind(target_topic, names.goal, pose_stamped_cart2d(resolution))
         vel_b = bind(velocity_topic, names.velocity, vector3_polar2d(resolution))
         hb_b = bind(HEARTBEAT, names.heartbeat, heartbeat_codec())
@@ -84,7 +131,7 @@ class LiveLoop:
         self._closing = False
         self._inbox_reported = False
         self.monitor = RuntimeMonitor(b, agents={"SWNODE": agent}, stop=self.driver.stop,
-                                      arrival=self._arrival)
+                                      arrival=self._arrival, horizon=horizon)
         self.recorder.add_listener(self.monitor.on_event)
         # any fail-safe stop (controller lost, handler failure, bad command) voids the run too
         self.driver.add_stop_listener(self._on_driver_stop)
@@ -92,12 +139,42 @@ class LiveLoop:
                                odom=names.odom) if actuator is not None and plant is not None
                       else None)
         self._odom_b = bind(ODOM, names.odom, odometry_sample())
-        self.odometry: list[tuple[Fraction, OdomSample]] = []
         transport.subscribe(self._odom_b, self._on_odom)
         self.runner = NodeRunner(agent, transport, [goal_b, vel_b], loc="SWNODE",
-                                 recorder=self.recorder, on_failure=self._on_failure)
+                                 recorder=self.recorder, on_failure=self._on_failure,
+                                 sends_kept=SENDS_KEPT)
         self.heartbeat = Heartbeat(self.runner, hb_b)
         self.runner.wait_for_subscribers(velocity_topic, 1, 10.0)
+
+    # -- streaming -------------------------------------------------------------------------------
+
+    def _write_event(self, ev: Event, key: SendKey | None) -> None:
+        with self._files_lock:  # events recorded after close() (late deliveries) are dropped
+            if self._files_open:
+                self._trace_w.write(ev)
+
+    def _stored_events(self) -> Iterator[Event]:
+        self._trace_w.flush(sync=False)
+        return iter(recover_jsonl(self.trace_file).trace)
+
+    @property
+    def odometry(self) -> list[OdomRecord]:
+        """Every odometry sample ``(t, sample)`` received so far (arrival order), read back from
+        :attr:`odometry_file`."""
+        if self.odometry_count == 0:
+            return []
+        self._odom_w.flush(sync=False)
+        return list(recover_odometry_jsonl(self.odometry_file).odometry)
+
+    @property
+    def last_odometry(self) -> OdomRecord | None:
+        """The latest odometry sample ``(t, sample)``, or ``None``."""
+        return self._last_odom
+
+    def retained(self) -> int:
+        """How many per-event objects the loop holds in memory (recorder, monitor, send
+        records): bounded by the event rate times ``horizon``, not by the run's length."""
+        return self.recorder.retained() + self.monitor.retained() + len(self.runner.sends)
 
     def _arrival(self, ref: EventRef) -> Fraction | None:
         info = self.recorder.receive_info(ref)
@@ -119,13 +196,18 @@ class LiveLoop:
     def _on_odom(self, data: RosData, info: ReceiveInfo) -> None:
         s = self._odom_b.from_ros(data)
         t = self.clock.to_time(info.arrival_ns)
-        self.odometry.append((t, s))
+        with self._files_lock:
+            if self._files_open:
+                self._odom_w.on_sample(t, s)
+                self._last_odom = (t, s)
+                self.odometry_count += 1
         self.monitor.on_odometry(t, s)
 
     def poll(self) -> None:
         """Let the monitor look for overdue deliveries, including a message waiting in the
         controller's inbox beyond the delivery bound (call periodically)."""
         now = self.transport.now_ns()
+        self.recorder.release_held(self.clock.to_time(max(now, self.clock.epoch_ns)))
         self.monitor.poll(self.clock.to_time(max(now, self.clock.epoch_ns)))
         d = self.monitor.bounds.delivery
         oldest = self.runner.oldest_waiting_ns()
@@ -139,18 +221,30 @@ class LiveLoop:
                                   f"{float(d.hi) * 1e3:.3f} ms")
 
     def trace(self) -> Trace:
+        """The run's trace so far, read back from :attr:`trace_file` (plus receives still waiting
+        for their send to be recorded)."""
         return self.recorder.trace()
 
     def verdict(self) -> MonitorVerdict:
         return self.monitor.verdict()
 
     def close(self) -> None:
-        """Stop the controller, send zero velocity, stop the robot simulation."""
+        """Stop the controller, send zero velocity, stop the robot simulation; then write the
+        last events and close the files (an odometry file without samples is removed).
+        Idempotent; :meth:`trace` and :attr:`odometry` still read the files afterwards."""
         self._closing = True
         self.runner.close()
         self.driver.close()
         if self.robot is not None:
             self.robot.close()
+        self.recorder.release_held()
+        with self._files_lock:
+            was_open, self._files_open = self._files_open, False
+        if was_open:
+            self._trace_w.close()
+            self._odom_w.close()
+            if self.odometry_count == 0:
+                self.odometry_file.unlink(missing_ok=True)
 
 
 @dataclass(frozen=True)

@@ -29,13 +29,25 @@ the driver lost the controller): the run is then no longer the certified one eit
 
 On the first breach the monitor logs which assumption broke, calls ``stop`` (normally
 :meth:`DriverAdapter.stop`, which publishes a zero ``Twist``) and the verdict becomes void. Later
-breaches are still collected.
+breaches are still collected (the first :data:`MAX_BREACHES` kept, the rest counted).
+
+**Bounded memory.** A live run may last hours, so the monitor keeps per-send and per-receive data
+only for ``horizon`` seconds of event time (default 10 s, never less than ``delivery.hi``): a
+send's time and wire key (to match its receives), the wire keys received (to tell a duplicate),
+receives waiting for their send. That loses no verdict: a receive of a send forgotten by then is
+known to be one (its sequence number is at most the highest forgotten one of that publisher and
+topic) and was delivered more than ``horizon`` ≥ ``delivery.hi`` after it — an ``accDelDelay``
+breach; a watched send still undelivered when forgotten is reported as :meth:`RuntimeMonitor.poll`
+would; a duplicate of a message received more than ``horizon`` earlier is reported as
+out-of-order (both are ``EOReliableDelivery``); a receive still waiting for its send after
+``horizon`` counts as unchecked (an outside peer's).
 """
 
 from __future__ import annotations
 
 import logging
 import threading
+from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
@@ -48,6 +60,10 @@ from roscert.ros._convert import OdomSample
 from roscert.ros._runner import SendKey
 
 _log = logging.getLogger("roscert.ros.monitor")
+
+MAX_BREACHES = 1000
+"""How many breaches a :class:`RuntimeMonitor` keeps (later ones are counted in
+:attr:`MonitorVerdict.dropped_breaches`): a void run must not grow memory either."""
 
 
 class OdomEnvelope(Protocol):
@@ -115,7 +131,8 @@ class MonitorVerdict:
     """The monitor's result for one run: ``valid`` is ``False`` once any assumption broke (the
     certificate does not apply to this run); ``breaches`` lists them in order; counters say how much
     was checked (``checked_receives``, ``checked_sends``, ``checked_odometry``) and how many receives
-    could not be (``unchecked_receives``: no recorded send)."""
+    could not be (``unchecked_receives``: no recorded send); ``dropped_breaches`` counts breaches
+    after the first :data:`MAX_BREACHES`, which are not kept."""
 
     valid: bool
     breaches: tuple[Breach, ...]
@@ -123,6 +140,7 @@ class MonitorVerdict:
     checked_sends: int
     checked_odometry: int
     unchecked_receives: int
+    dropped_breaches: int = 0
 
     @property
     def first(self) -> Breach | None:
@@ -132,12 +150,23 @@ class MonitorVerdict:
 class RuntimeMonitor:
     """Check events and odometry against ``bounds`` (module docstring). ``agents`` maps each
     monitored software agent's location to its :class:`SoftwareAgent` (for ``procTime`` and
-    ``timingAcc``); ``stop(reason)`` is called once, on the first breach."""
+    ``timingAcc``); ``stop(reason)`` is called once, on the first breach; ``horizon`` (seconds of
+    event time) bounds what is remembered (module docstring, *Bounded memory*)."""
 
     def __init__(self, bounds: MonitorBounds, *, agents: Mapping[Loc, SoftwareAgent[Any]] = {},
                  stop: Callable[[str], None] | None = None,
-                 arrival: Callable[[EventRef], Fraction | None] | None = None) -> None:
+                 arrival: Callable[[EventRef], Fraction | None] | None = None,
+                 horizon: Fraction | int = 10) -> None:
+        if isinstance(horizon, bool) or not isinstance(horizon, (int, Fraction)) or horizon <= 0:
+            raise InputError(f"horizon must be a rational > 0, got {horizon!r}", field="horizon",
+                             allowed="seconds > 0 (exact rational)")
         self.bounds = bounds
+        self.horizon = max(Fraction(horizon), bounds.delivery.hi if bounds.delivery else 0)
+        self._sent_log: deque[tuple[Fraction, EventRef, SendKey | None]] = deque()
+        self._recv_log: deque[tuple[Fraction, tuple[Loc, SendKey]]] = deque()
+        self._await_log: deque[tuple[Fraction, SendKey]] = deque()
+        self._forgotten: dict[tuple[str, str], int] = {}  # (sender, topic) -> highest seq forgotten
+        self._n_dropped = 0
         self._arrival = arrival  # receive -> its arrival time before queueing (seconds)
         self._received: set[tuple[Loc, SendKey]] = set()
         self._last_seq: dict[tuple[Loc, str, str], int] = {}
@@ -171,6 +200,7 @@ class RuntimeMonitor:
             self._loc_time[ev.loc] = max(ev.time, before) if before is not None else ev.time
             if ev.is_send:
                 self._send_time[ev.ref] = ev.time
+                self._sent_log.append((ev.time, ev.ref, key))
                 if ev.message.topic.name in self._watched:  # before a receive that raced ahead
                     self._undelivered[ev.ref] = ev.time
                 if key is not None:
@@ -204,11 +234,21 @@ class RuntimeMonitor:
                     cause = self._key_send.get(key)
                 if cause is not None and cause in self._send_time:
                     self._check_delivery(ev, cause, broken)
+                elif key is not None and key.seq <= self._forgotten.get((key.sender,
+                                                                        key.ros_name), -1):
+                    self._n_recv += 1  # a send of ours, forgotten: older than the horizon
+                    if self.bounds.delivery is not None:
+                        broken.append(Breach("accDelDelay", ev.ref, ev.time,
+                                             f"delivered more than {float(self.horizon):g} s "
+                                             f"after its send ({key.ros_name} message "
+                                             f"{key.seq})"))
                 elif key is not None:
                     self._awaiting[key] = ev
+                    self._await_log.append((ev.time, key))
                 else:
                     self._n_unchecked += 1
                 self._check_wait(ev, broken)
+            self._forget(broken)
         for b in broken:
             self._report(b)
 
@@ -219,6 +259,7 @@ class RuntimeMonitor:
                               f"{key.sender} was already received at {ev.loc}"))
             return
         self._received.add((ev.loc, key))
+        self._recv_log.append((ev.time, (ev.loc, key)))
         link = (ev.loc, key.sender, key.ros_name)
         last = self._last_seq.get(link)
         if last is not None and key.seq < last:
@@ -226,6 +267,39 @@ class RuntimeMonitor:
                               f"out-of-order delivery (not FIFO): {key.ros_name} message "
                               f"{key.seq} from {key.sender} after message {last}"))
         self._last_seq[link] = key.seq if last is None else max(last, key.seq)
+
+    def _forget(self, out: list[Breach]) -> None:
+        """(Lock held.) Drop what is older than the horizon (module docstring)."""
+        limit = self._last_t - self.horizon
+        d = self.bounds.delivery
+        sl = self._sent_log
+        while sl and sl[0][0] < limit:
+            t, ref, key = sl.popleft()
+            self._send_time.pop(ref, None)
+            if key is not None:
+                self._key_send.pop(key, None)
+                link = (key.sender, key.ros_name)
+                self._forgotten[link] = max(self._forgotten.get(link, -1), key.seq)
+            ts = self._undelivered.pop(ref, None)
+            if ts is not None and d is not None:
+                out.append(Breach("accDelDelay", ref, self._last_t,
+                                  f"not delivered {float(self._last_t - ts) * 1e3:.3f} ms after "
+                                  f"the send (bound {float(d.hi) * 1e3:.3f} ms)"))
+        rl = self._recv_log
+        while rl and rl[0][0] < limit:
+            self._received.discard(rl.popleft()[1])
+        al = self._await_log
+        while al and al[0][0] < limit:
+            if self._awaiting.pop(al.popleft()[1], None) is not None:
+                self._n_unchecked += 1
+
+    def retained(self) -> int:
+        """How many per-event objects the monitor holds now: bounded by the event rate times
+        ``horizon``, not by the run's length."""
+        with self._lock:
+            return (len(self._received) + len(self._send_time) + len(self._key_send)
+                    + len(self._awaiting) + len(self._undelivered) + len(self._sent_log)
+                    + len(self._recv_log) + len(self._await_log) + len(self._breaches))
 
     def _check_wait(self, ev: Event, out: list[Breach]) -> None:
         d = self.bounds.delivery
@@ -264,12 +338,12 @@ class RuntimeMonitor:
     def poll(self, t: Fraction) -> None:
         """At time ``t`` (seconds), report watched sends still undelivered past ``delivery.hi``."""
         d = self.bounds.delivery
-        if d is None:
-            return
         late: list[Breach] = []
         with self._lock:
+            self._last_t = max(self._last_t, t)
+            self._forget(late)
             for ref, ts in list(self._undelivered.items()):
-                if t - ts > d.hi:
+                if d is not None and t - ts > d.hi:
                     del self._undelivered[ref]
                     late.append(Breach("accDelDelay", ref, t,
                                        f"not delivered {float(t - ts) * 1e3:.3f} ms after the send "
@@ -288,7 +362,10 @@ class RuntimeMonitor:
     def _report(self, b: Breach) -> None:
         with self._lock:
             first = not self._breaches
-            self._breaches.append(b)
+            if len(self._breaches) < MAX_BREACHES:
+                self._breaches.append(b)
+            else:
+                self._n_dropped += 1
         _log.error("assumption broken, certificate void for this run: %s", b)
         if first and self._stop is not None:
             self._stop(f"monitor: {b}")
@@ -297,4 +374,4 @@ class RuntimeMonitor:
         with self._lock:
             return MonitorVerdict(not self._breaches, tuple(self._breaches), self._n_recv,
                                   self._n_send, self._n_odom,
-                                  self._n_unchecked + len(self._awaiting))
+                                  self._n_unchecked + len(self._awaiting), self._n_dropped)

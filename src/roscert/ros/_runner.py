@@ -47,7 +47,7 @@ import sys
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Any, Generic, Protocol, TypeVar, cast
@@ -201,21 +201,57 @@ class TraceRecorder:
     must be quick. A receive can be recorded a few microseconds *before* the send that delivered it
     (the receiving thread may run before the publishing thread records), so its ``cause`` may still
     be ``None`` when listeners see it: they match keys themselves, and :meth:`trace` links it.
+    *Linked* listeners (``add_listener(fn, linked=True)``, e.g. a crash-safe trace writer) get each
+    event once its ``cause`` is final instead: such a receive — one carrying a wire key of a
+    publication :meth:`expect_sends` announced — is held back until its send is recorded (then
+    handed over linked, right after the send), or until ``horizon`` seconds of event time have
+    passed, or :meth:`release_held` is called (then as it is).
+
+    ``retain=True`` (the default) keeps every event in memory for :meth:`events` and
+    :meth:`trace`. ``retain=False`` is for long live runs whose events go to disk through a linked
+    listener: memory stays bounded — only the wire keys and arrival times of the last ``horizon``
+    seconds are kept, for linking and :meth:`receive_info` — and :meth:`events`/:meth:`trace`
+    read the stored events back through ``replay()`` (e.g. from the trace file), plus the held
+    ones. A receive arriving more than ``horizon`` seconds after its send is then not linked.
     """
 
-    def __init__(self, clock: Clock | None = None) -> None:
+    def __init__(self, clock: Clock | None = None, *, retain: bool = True,
+                 horizon: Fraction | int = 10,
+                 replay: Callable[[], Iterable[Event]] | None = None) -> None:
+        if isinstance(horizon, bool) or not isinstance(horizon, (int, Fraction)) or horizon <= 0:
+            raise InputError(f"horizon must be a rational > 0, got {horizon!r}", field="horizon",
+                             allowed="seconds > 0 (exact rational)")
         self.clock = clock or Clock()
+        self.retain = retain
+        self.horizon = Fraction(horizon)
+        self._replay = replay
         self._lock = threading.Lock()
         self._events: list[Event] = []
         self._next_index: dict[Loc, int] = {}
         self._sends: dict[SendKey, EventRef] = {}
         self._receives: dict[EventRef, RecordedReceive] = {}
+        self._window: deque[tuple[Fraction, SendKey | None, EventRef | None]] = deque()
+        self._expected: set[tuple[str, str]] = set()
+        self._held: dict[SendKey, Event] = {}
+        self._held_order: deque[tuple[Fraction, SendKey]] = deque()
         self._listeners: list[Callable[[Event, SendKey | None], None]] = []
+        self._linked: list[Callable[[Event, SendKey | None], None]] = []
+        self._latest = Fraction(0)
+        self.recorded = 0
 
-    def add_listener(self, fn: Callable[[Event, SendKey | None], None]) -> None:
-        """Call ``fn(event, key)`` for every event recorded from now on."""
+    def add_listener(self, fn: Callable[[Event, SendKey | None], None], *,
+                     linked: bool = False) -> None:
+        """Call ``fn(event, key)`` for every event recorded from now on: at once, or with
+        ``linked`` once its cause is final (class docstring)."""
         with self._lock:
-            self._listeners.append(fn)
+            (self._linked if linked else self._listeners).append(fn)
+
+    def expect_sends(self, sender: str, ros_name: str) -> None:
+        """Announce that sends of ``sender`` on ``ros_name`` will be recorded here (a
+        :class:`NodeRunner` does so for each topic it publishes), so a receive of one recorded
+        before its send is held back from linked listeners until the send is known."""
+        with self._lock:
+            self._expected.add((sender, ros_name))
 
     def record_receive(self, loc: Loc, ns: int, message: Message, *, ros_name: str,
                        info: ReceiveInfo) -> Event:
@@ -223,20 +259,34 @@ class TraceRecorder:
         delivering send was recorded here."""
         t = self.clock.to_time(ns)
         arrival = self.clock.to_time(max(info.arrival_ns, self.clock.epoch_ns))
+        key = (SendKey(info.sender, ros_name, info.seq)
+               if info.sender is not None and info.seq is not None else None)
         with self._lock:
-            cause = None
-            if info.sender is not None and info.seq is not None:
-                cause = self._sends.get(SendKey(info.sender, ros_name, info.seq))
+            cause = self._sends.get(key) if key is not None else None
             idx = self._next_index.get(loc, 0)
             self._next_index[loc] = idx + 1
             ev = Event(loc, idx, t, EventKind.RECEIVE, message, None, cause)
-            self._events.append(ev)
+            self.recorded += 1
+            if self.retain:
+                self._events.append(ev)
             self._receives[ev.ref] = RecordedReceive(info.sender, ros_name, info.seq, arrival)
-            listeners = tuple(self._listeners)
-        key = (SendKey(info.sender, ros_name, info.seq)
-               if info.sender is not None and info.seq is not None else None)
+            held = (cause is None and key is not None
+                    and (key.sender, key.ros_name) in self._expected)
+            if held:
+                assert key is not None
+                self._held[key] = ev
+                self._held_order.append((t, key))
+            if not self.retain:
+                self._window.append((t, None, ev.ref))
+            released = self._advance(t)
+            listeners, linked = tuple(self._listeners), tuple(self._linked)
         for fn in listeners:
             fn(ev, key)
+        if linked:
+            out = released if held else [*released, (ev, key)]
+            for e, k in out:
+                for fn in linked:
+                    fn(e, k)
         return ev
 
     def record_send(self, loc: Loc, ns: int, message: Message, *, start_index: int,
@@ -249,43 +299,115 @@ class TraceRecorder:
             idx = self._next_index.get(loc, 0)
             self._next_index[loc] = idx + 1
             ev = Event(loc, idx, t, EventKind.SEND, message, start_index, cause)
-            self._events.append(ev)
+            self.recorded += 1
+            if self.retain:
+                self._events.append(ev)
+            out: list[tuple[Event, SendKey | None]] = [(ev, key)]
             if key is not None:
                 self._sends[key] = ev.ref
-            listeners = tuple(self._listeners)
+                self._expected.add((key.sender, key.ros_name))
+                early = self._held.pop(key, None)
+                if early is not None:  # a receive that raced ahead: hand it over linked
+                    out.append((_with_cause(early, ev.ref), key))
+            if not self.retain:
+                self._window.append((t, key, None))
+            out[:0] = self._advance(t)
+            listeners, linked = tuple(self._listeners), tuple(self._linked)
         for fn in listeners:
             fn(ev, key)
+        for e, k in out:
+            for fn in linked:
+                fn(e, k)
         return ev
 
+    def _advance(self, t: Fraction) -> list[tuple[Event, SendKey | None]]:
+        """(Lock held.) Forget what is older than the horizon; return held receives to release."""
+        self._latest = max(self._latest, t)
+        limit = self._latest - self.horizon
+        if not self.retain:
+            w = self._window
+            while w and w[0][0] < limit:
+                _, key, ref = w.popleft()
+                if key is not None:
+                    self._sends.pop(key, None)
+                elif ref is not None:
+                    self._receives.pop(ref, None)
+        return self._release(limit)
+
+    def _release(self, limit: Fraction | None) -> list[tuple[Event, SendKey | None]]:
+        out: list[tuple[Event, SendKey | None]] = []
+        q = self._held_order
+        while q and (limit is None or q[0][0] < limit):
+            _, key = q.popleft()
+            ev = self._held.pop(key, None)
+            if ev is not None:  # else it was linked meanwhile
+                out.append((ev, key))
+        return out
+
+    def release_held(self, now: Fraction | None = None) -> None:
+        """Hand held receives over to linked listeners as they are (unlinked): those recorded
+        more than ``horizon`` before event time ``now`` (seconds), or all of them (``None``; at
+        the end of a run)."""
+        with self._lock:
+            if now is not None:
+                self._latest = max(self._latest, now)
+            out = self._release(None if now is None else self._latest - self.horizon)
+            linked = tuple(self._linked)
+        for e, k in out:
+            for fn in linked:
+                fn(e, k)
+
     def receive_info(self, ref: EventRef) -> RecordedReceive | None:
-        """Wire information about the receive ``ref`` (sender name, topic, sequence, arrival)."""
+        """Wire information about the receive ``ref`` (sender name, topic, sequence, arrival);
+        with ``retain=False`` only for receives of the last ``horizon`` seconds."""
         with self._lock:
             return self._receives.get(ref)
 
     def send_ref(self, key: SendKey) -> EventRef | None:
-        """The recorded send with wire key ``key``, if any."""
+        """The recorded send with wire key ``key``, if any (with ``retain=False``: of the last
+        ``horizon`` seconds)."""
         with self._lock:
             return self._sends.get(key)
 
-    def events(self) -> list[Event]:
+    def retained(self) -> int:
+        """How many objects the recorder holds now (events, wire keys, arrival records, held
+        receives): constant in the run's length with ``retain=False``."""
         with self._lock:
-            return list(self._events)
+            return (len(self._events) + len(self._sends) + len(self._receives)
+                    + len(self._window) + len(self._held) + len(self._held_order))
+
+    def events(self) -> list[Event]:
+        """The events recorded so far (recording order; with ``retain=False``: those ``replay``
+        gives back, then the held receives)."""
+        if self.retain:
+            with self._lock:
+                return list(self._events)
+        if self._replay is None:
+            raise SpecError("this recorder keeps no events (retain=False) and has no replay",
+                            field="retain", allowed="retain=True, or a replay function")
+        stored = list(self._replay())
+        with self._lock:
+            return [*stored, *(self._held[k] for _, k in self._held_order if k in self._held)]
 
     def trace(self) -> Trace:
         """The run so far as a :class:`~roscert.loe.Trace`. Receives whose send was recorded
         *after* them (a race between threads of one process) are linked here."""
+        events = self.events()
         with self._lock:
             out: list[Event] = []
-            for ev in self._events:
+            for ev in events:
                 if ev.is_receive and ev.cause is None:
                     info = self._receives.get(ev.ref)
                     if info is not None and info.sender is not None and info.seq is not None:
                         ref = self._sends.get(SendKey(info.sender, info.ros_name, info.seq))
                         if ref is not None:
-                            ev = Event(ev.loc, ev.index, ev.time, ev.kind, ev.message,
-                                       ev.start_index, ref)
+                            ev = _with_cause(ev, ref)
                 out.append(ev)
         return Trace(out)
+
+
+def _with_cause(ev: Event, cause: EventRef) -> Event:
+    return Event(ev.loc, ev.index, ev.time, ev.kind, ev.message, ev.start_index, cause)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -567,13 +689,18 @@ class NodeRunner(Generic[S]):
     thread (kept ``SCHED_OTHER`` without privileges; see :class:`Scheduler`). Each output is
     converted and, on a :class:`PreparingTransport`, built into the wire message when its block is
     scheduled; a send is recorded at the instant its publish call begins (:class:`SendRecord`).
+
+    :attr:`sends` holds the :class:`SendRecord` of every send, or of the last ``sends_kept`` ones
+    (a live run's memory must not grow with its length); :attr:`send_count` counts them all and
+    :meth:`add_send_listener` sees each one.
     """
 
     def __init__(self, agent: SoftwareAgent[S], transport: Transport,
                  bindings: Sequence[TopicBinding], *, loc: Loc = "SWNODE",
                  recorder: TraceRecorder | None = None,
                  on_failure: Callable[[BaseException], None] | None = None,
-                 spin_ns: int = 2_000_000, realtime: bool = True) -> None:
+                 spin_ns: int = 2_000_000, realtime: bool = True,
+                 sends_kept: int | None = None) -> None:
         by_topic = {b.topic: b for b in bindings}
         for t in (*agent.subscribes, *agent.publishes):
             if t not in by_topic:
@@ -593,7 +720,12 @@ class NodeRunner(Generic[S]):
         self._failed: BaseException | None = None
         self._closed = False
         self._proc_ns = round(agent.proc_time * NS_PER_S)
-        self.sends: list[SendRecord] = []
+        if sends_kept is not None and (isinstance(sends_kept, bool) or sends_kept < 0):
+            raise InputError(f"sends_kept must be None or an integer >= 0, got {sends_kept!r}",
+                             field="sends_kept", allowed="None (all) or integer >= 0")
+        self.sends: deque[SendRecord] = deque(maxlen=sends_kept)
+        self.send_count = 0
+        self._send_listeners: list[Callable[[SendRecord], None]] = []
         # prepare-ahead when the transport supports it (see PreparingTransport)
         prep = getattr(transport, "prepare", None)
         pub = getattr(transport, "publish_prepared", None)
@@ -607,6 +739,7 @@ class NodeRunner(Generic[S]):
                                    name=f"roscert-runner-{loc}", on_error=self._fail)
         for t in agent.publishes:
             transport.advertise(by_topic[t])
+            self.recorder.expect_sends(transport.identity, by_topic[t].ros_name)
         for t in agent.subscribes:
             b = by_topic[t]
             transport.subscribe(b, self._make_callback(t))
@@ -647,6 +780,11 @@ class NodeRunner(Generic[S]):
         ``None``: how long it has waited is a lower bound on its delivery delay."""
         with self._inbox_lock:
             return self._inbox[0][2].arrival_ns if self._inbox else None
+
+    def add_send_listener(self, fn: Callable[[SendRecord], None]) -> None:
+        """Call ``fn(record)`` after every send, on the scheduler thread (keep it quick): for
+        timing figures of runs longer than :attr:`sends` keeps."""
+        self._send_listeners.append(fn)
 
     def inject(self, topic: Topic, data: RosData, info: ReceiveInfo) -> None:
         """Deliver a message as if it came from the transport (used by bag replay)."""
@@ -725,7 +863,11 @@ class NodeRunner(Generic[S]):
             t_ret = self.transport.now_ns()
             ev = self.recorder.record_send(self.loc, t, m, start_index=i, cause=cause,
                                            key=SendKey(self.transport.identity, b.ros_name, seq))
-            self.sends.append(SendRecord(due, t, ev, t_ret))
+            rec = SendRecord(due, t, ev, t_ret)
+            self.sends.append(rec)
+            self.send_count += 1
+            for fn in self._send_listeners:
+                fn(rec)
             self._pending -= 1
             if self._pending == 0:
                 self._process_next(self.transport.now_ns())
