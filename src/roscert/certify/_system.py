@@ -49,6 +49,7 @@ from roscert.errors import RoscertError, SpecError
 from roscert.loe import Loc, Trace
 from roscert.physics import PiecewisePolynomial, VelocityActuator
 from roscert.verify import (
+    Bound,
     MessageFlow,
     Placement,
     Proved,
@@ -337,7 +338,7 @@ class KeepApart:
 
 
 @dataclass
-class SystemCertificate:
+class SystemCertificate(Bound):
     """What :meth:`CertifiableSystem.certify` established. ``label``: ``proved`` (kernel proof
     and a passing witness), ``refuted`` (a counterexample run, **checked**), ``vacuous`` (no
     execution found, or conflicting specs: ``conflicts``), ``unknown`` (neither proved nor

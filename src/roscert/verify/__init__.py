@@ -31,6 +31,7 @@
 * Certificate formatting: :func:`q_str` (``"p/q"``), :func:`interval_json` (outward decimals);
   provenance fields of every certificate: :func:`binding` (the bound items: ``roscert_version``,
   ``program_sha256``, ``specs_sha256``, ``params_sha256`` with the module lists and ``params``;
+  :class:`Bound`, the certificate classes' accessors of them;
   built from :func:`modules_sha256` / :func:`files_sha256`, :func:`module_label` and
   :func:`json_sha256`), :func:`source_sha256` (one module), :func:`library_versions`
   (``versions``), :func:`utc_now` (``created``).
@@ -82,6 +83,7 @@ from roscert.verify._kernel._target import TargetError, prove_target_error
 from roscert.verify._kernel._timing import receive_intervals
 from roscert.verify._kernel._tube import changes_to_envelope
 from roscert.verify._provenance import (
+    Bound,
     binding,
     files_sha256,
     json_sha256,
@@ -103,6 +105,7 @@ from roscert.verify._train_reach import (
 )
 
 __all__ = [
+    "Bound",
     "binding",
     "files_sha256",
     "module_label",

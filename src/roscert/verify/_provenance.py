@@ -17,7 +17,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-__all__ = ["binding", "files_sha256", "json_sha256", "library_versions", "module_label",
+__all__ = ["Bound", "binding", "files_sha256", "json_sha256", "library_versions", "module_label",
            "modules_sha256", "source_sha256", "utc_now"]
 
 
@@ -95,6 +95,29 @@ def binding(program: Iterable[ModuleType], specs: Iterable[ModuleType],
             "specs_sha256": modules_sha256(sp),
             "params": data,
             "params_sha256": json_sha256(data)}
+
+
+class Bound:
+    """Mixin of every certificate class: the accessors of its :func:`binding` (held in the
+    ``binding`` field, which the certificate's JSON spreads at top level). Holds no data of its
+    own, so it changes neither a dataclass's fields nor any JSON."""
+
+    binding: dict[str, Any]
+
+    @property
+    def program_sha256(self) -> str:
+        """sha256 of the program's sources (``binding["program_sha256"]``)."""
+        return str(self.binding["program_sha256"])
+
+    @property
+    def specs_sha256(self) -> str:
+        """sha256 of the specs' sources (``binding["specs_sha256"]``)."""
+        return str(self.binding["specs_sha256"])
+
+    @property
+    def params_sha256(self) -> str:
+        """sha256 of the canonical JSON of the parameters (``binding["params_sha256"]``)."""
+        return str(self.binding["params_sha256"])
 
 
 def json_sha256(data: Any) -> str:

@@ -19,6 +19,7 @@ from roscert.robots.icreate._params import AffineMotorPrec, ICreateParams, Table
 from roscert.robots.icreate._schedule import schedule_for
 from roscert.robots.icreate._specs import MOVABLEBASE, icreate_cps
 from roscert.verify import (
+    Bound,
     PoseBox,
     Proved,
     UnicycleReach,
@@ -128,7 +129,7 @@ def sim_witness(target: Cart2D[Fraction], params: ICreateParams) -> Witness | No
 
 
 @dataclass(frozen=True)
-class ICreateCertificate:
+class ICreateCertificate(Bound):
     """The result of :func:`certify_target`.
 
     * ``label`` — ``"proved"`` (kernel proof + passing witness) or ``"vacuous"`` (no witness);
@@ -165,14 +166,6 @@ class ICreateCertificate:
     @property
     def label(self) -> str:
         return self.proof.label
-
-    @property
-    def program_sha256(self) -> str:
-        return str(self.binding["program_sha256"])
-
-    @property
-    def params_sha256(self) -> str:
-        return str(self.binding["params_sha256"])
 
     @property
     def witness(self) -> Witness | None:

@@ -35,6 +35,7 @@ from roscert.robots.icreate._certify import (
 from roscert.robots.icreate._params import ICreateParams
 from roscert.robots.icreate._region_schedule import schedule_for_box
 from roscert.verify import (
+    Bound,
     Outcome,
     Proved,
     RegionBox,
@@ -135,7 +136,7 @@ def _box_json(box: RegionBox) -> dict[str, Any]:
 
 
 @dataclass(frozen=True)
-class ICreateRegionCertificate:
+class ICreateRegionCertificate(Bound):
     """The result of :func:`certify_region`.
 
     * ``label`` — ``"proved"``: every sub-box outside the excluded zone has a kernel proof and a
@@ -176,14 +177,6 @@ class ICreateRegionCertificate:
     search: dict[str, int]
     binding: dict[str, Any]
     seconds: float
-
-    @property
-    def program_sha256(self) -> str:
-        return str(self.binding["program_sha256"])
-
-    @property
-    def params_sha256(self) -> str:
-        return str(self.binding["params_sha256"])
 
     @property
     def label(self) -> str:

@@ -35,6 +35,7 @@ from roscert.robots.train._runs import (
 )
 from roscert.sim import InfeasibleRun
 from roscert.verify import (
+    Bound,
     Excursion,
     InvariantBound,
     Proved,
@@ -82,7 +83,7 @@ def property_text(params: TrainParams) -> str:
 
 
 @dataclass
-class TrainCertificate:
+class TrainCertificate(Bound):
     """What :func:`certify` established, with the label of every claim (design §3).
 
     ``verdict`` — ``proved`` (the kernel's :class:`~roscert.verify.Proved` bound with a passing
@@ -112,14 +113,6 @@ class TrainCertificate:
     def __post_init__(self) -> None:
         if not self.binding:
             self.binding = binding([_program], SPEC_MODULES, self.params.to_dict())
-
-    @property
-    def program_sha256(self) -> str:
-        return str(self.binding["program_sha256"])
-
-    @property
-    def params_sha256(self) -> str:
-        return str(self.binding["params_sha256"])
 
     @property
     def witness_ok(self) -> bool:
