@@ -7,28 +7,35 @@ controller of :mod:`roscert.robots.icreate` on a :class:`~roscert.ros.NodeRunner
 keep-alive :class:`~roscert.ros.DriverAdapter`, a :class:`~roscert.ros.SimRobot` (nominal plant,
 odometry at 20 Hz), the :class:`~roscert.ros.RuntimeMonitor` and a crash-safe
 :class:`~roscert.loe.JsonlTraceWriter` — on an in-process transport (no roscore: the soak is about
-roscert's own threads, memory and timers, not rospy's). Parameters are the defaults with faster
+roscert's own threads, memory and timers, not rospy's), the trace and the odometry streamed to
+disk as ``roscert run --trace`` does, and ``tune_for_timing()`` applied after set-up as ``roscert
+run`` does (``--no-tune`` skips it). Parameters are the defaults with faster
 motions (``rotspeed`` 4 rad/s, ``linspeed`` 1 m/s, ``delay`` 1/5 s, ``reacTime`` 1/20 s) so each
 target's block of four commands ends within the second; targets are random, within 0.3 m and
 ±80° of straight ahead.
 
-Reports RSS (start, after the first minute, end; growth per hour after warm-up), the send-time
-error ``actual − due`` of every controller send against ``sendTimeAcc`` (a missed deadline is an
-error beyond it), the monitor's verdict and the trace file's size. The peer is ``threading.Timer``
-armed for the same due times in the same run (what a plain Python node would use).
+Reports RSS (start, after the first minute, end; growth per hour after warm-up) and the number
+of per-event objects the loop retains, the send-time error ``actual − due`` of every controller
+send against ``sendTimeAcc`` (a missed deadline is an error beyond it), what may have delayed the
+late ones (garbage-collector pauses measured with ``gc.callbacks``, the scheduler thread's policy),
+the monitor's verdict and the files on disk. The peer is ``threading.Timer`` armed for the same due
+times in the same run (what a plain Python node would use).
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import math
 import os
 import random
 import resource
 import statistics
+import sys
 import tempfile
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from fractions import Fraction
 from pathlib import Path
@@ -86,13 +93,22 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=10.0, help="duration (default 10)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--no-tune", action="store_true",
+                    help="skip roscert.ros.tune_for_timing() (as roscert run --no-tune)")
     args = ap.parse_args(argv)
 
     from roscert.agents import QInterval
     from roscert.geometry import Cart2D
-    from roscert.loe import JsonlTraceWriter, mk_imm_mesg, recover_jsonl
+    from roscert.loe import mk_imm_mesg, recover_jsonl
     from roscert.robots.icreate import DEFAULT_PARAMS, TARGETPOS, VELOCITY, controller, hw_agent
-    from roscert.ros import LiveLoop, MonitorBounds, bind, pose_stamped_cart2d
+    from roscert.ros import (
+        LiveLoop,
+        MonitorBounds,
+        bind,
+        pose_stamped_cart2d,
+        recover_odometry_jsonl,
+        tune_for_timing,
+    )
     from roscert.sim import make_plant
 
     params = DEFAULT_PARAMS.replace(rotspeed=Q(4), linspeed=Q(1), delay=Q(1, 5),
@@ -103,12 +119,50 @@ def main(argv: list[str] | None = None) -> int:
     bounds = MonitorBounds(delivery=QInterval(lo, params.expected_deliv_delay
                                               + params.deliv_delay_var))
     out = Path(tempfile.mkdtemp(prefix="roscert-soak-")) / "soak.jsonl"
-    writer = JsonlTraceWriter(out, flush_every=1)
     loop = LiveLoop(tr, agent, target_topic=TARGETPOS, velocity_topic=VELOCITY,
-                    actuator=hw_agent(params), plant=make_plant("nominal"), bounds=bounds)
-    loop.recorder.add_listener(writer.on_event)
+                    actuator=hw_agent(params), plant=make_plant("nominal"), bounds=bounds,
+                    trace_file=out)
     goal = bind(TARGETPOS, "/move_base_simple/goal", pose_stamped_cart2d())
     tr.advertise(goal)
+    tol = float(params.send_time_acc)
+    tol_ns = round(params.send_time_acc * 10**9)
+
+    # every send's error (the loop keeps only the last SENDS_KEPT records), and for a late one
+    # the garbage-collector pauses that overlapped it
+    errs: list[float] = []
+    late: list[tuple[float, float]] = []  # (error s, GC pause overlapping it s)
+    pauses: deque[tuple[int, int, int]] = deque(maxlen=4096)  # (start ns, end ns, generation)
+    gc_stats = {"n": 0, "n2": 0, "total": 0, "max": 0, "max2": 0}
+    gc_start = [0]
+
+    def on_gc(phase: str, info: dict[str, int]) -> None:
+        now = time.monotonic_ns()
+        if phase == "start":
+            gc_start[0] = now
+            return
+        d = now - gc_start[0]
+        gen = info["generation"]
+        pauses.append((gc_start[0], now, gen))
+        gc_stats["n"] += 1
+        gc_stats["total"] += d
+        gc_stats["max"] = max(gc_stats["max"], d)
+        if gen == 2:
+            gc_stats["n2"] += 1
+            gc_stats["max2"] = max(gc_stats["max2"], d)
+
+    def on_send(rec: Any) -> None:
+        e = rec.actual_ns - rec.requested_ns
+        errs.append(e / 1e9)
+        if abs(e) > tol_ns:
+            lo = rec.requested_ns - loop.runner.scheduler.margin_ns - 1_000_000
+            overlap = sum(min(b, rec.actual_ns) - max(a, lo) for a, b, _ in list(pauses)
+                          if b > lo and a < rec.actual_ns)
+            late.append((e / 1e9, overlap / 1e9))
+
+    loop.runner.add_send_listener(on_send)
+    if not args.no_tune:
+        tune_for_timing()  # after set-up, as roscert run does
+    gc.callbacks.append(on_gc)  # after tune_for_timing's own full collection
 
     # the peer: a threading.Timer armed for the same due times (relative to the publish)
     peer_err: list[float] = []
@@ -121,6 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.monotonic()
     print(f"soak: {args.minutes} min, {n_targets} targets, trace {out}", flush=True)
     pending_peer: list[threading.Timer] = []
+    kept10 = 0
     for k in range(n_targets):
         ang = rng.uniform(-1.4, 1.4)
         r = rng.uniform(0.05, 0.3)
@@ -149,20 +204,23 @@ def main(argv: list[str] | None = None) -> int:
             rss1 = rss_mb()
         if (k + 1) % 60 == 0:
             v = loop.verdict()
-            print(f"  {k + 1:4d} targets  RSS {rss_mb():7.1f} MB  sends {len(loop.runner.sends)}"
+            print(f"  {k + 1:4d} targets  RSS {rss_mb():7.1f} MB  retained {loop.retained():5d}"
+                  f"  sends {loop.runner.send_count}  late {len(late)}"
                   f"  monitor {'ok' if v.valid else 'VOID: ' + str(v.first)}", flush=True)
+        if k == 9:
+            kept10 = loop.retained()
     time.sleep(1.0)
     loop.poll()
+    kept_end = loop.retained()
     loop.close()
-    writer.close()
+    gc.callbacks.remove(on_gc)
     for t in pending_peer:
         t.join()
     rss2 = rss_mb()
     wall = time.monotonic() - t0
-    errs = [(s.actual_ns - s.requested_ns) / 1e9 for s in loop.runner.sends]
-    tol = float(params.send_time_acc)
     v = loop.verdict()
     rec = recover_jsonl(out)
+    odom = recover_odometry_jsonl(loop.odometry_file)
 
     def row(name: str, xs: list[float]) -> str:
         xs = sorted(xs)
@@ -183,10 +241,21 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(f"RSS start {rss0:.1f} MB, after 1 min {rss1 or float('nan'):.1f} MB, end {rss2:.1f} MB "
           f"({growth:+.1f} MB/h after warm-up); wall {wall:.0f} s")
-    print(f"retained in memory by design (written at the end of a run): {len(loop.odometry)} "
-          f"odometry samples, {len(loop.recorder.events())} trace events")
+    print(f"retained per-event objects (recorder, monitor, send records): {kept10} after 10 s, "
+          f"{kept_end} at the end")
     print(f"trace: {rec.events} events on disk ({out.stat().st_size / 2**20:.2f} MB), "
-          f"recorder {len(loop.recorder.events())} events, torn tail {rec.torn_bytes} B")
+          f"recorder {loop.recorder.recorded} events, torn tail {rec.torn_bytes} B; odometry: "
+          f"{odom.samples} samples on disk "
+          f"({loop.odometry_file.stat().st_size / 2**20:.2f} MB), {loop.odometry_count} received")
+    print(f"scheduler thread {loop.runner.scheduler.policy}, margin "
+          f"{loop.runner.scheduler.margin_ns / 1e6:.3f} ms; switch interval "
+          f"{sys.getswitchinterval() * 1e3:g} ms; gc {'frozen' if gc.get_freeze_count() else 'not frozen'}"
+          f" ({gc.get_freeze_count()} objects)")
+    print(f"GC: {gc_stats['n']} collections, {gc_stats['total'] / 1e6:.0f} ms in all, longest "
+          f"{gc_stats['max'] / 1e6:.3f} ms; {gc_stats['n2']} full, longest "
+          f"{gc_stats['max2'] / 1e6:.3f} ms")
+    for e, o in late:
+        print(f"late send: {e * 1e3:+.3f} ms, GC pauses overlapping it {o * 1e3:.3f} ms")
     print(f"monitor: {'assumptions held' if v.valid else 'VOID: ' + str(v.first)}; "
           f"{v.checked_receives} receives, {v.checked_sends} sends, {v.checked_odometry} odometry "
           f"samples checked; driver twists sent {loop.driver.twists_sent}")

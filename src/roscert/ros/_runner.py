@@ -346,12 +346,10 @@ class TraceRecorder:
 
     def release_held(self, now: Fraction | None = None) -> None:
         """Hand held receives over to linked listeners as they are (unlinked): those recorded
-        more than ``horizon`` before event time ``now`` (seconds), or all of them (``None``; at
-        the end of a run)."""
+        more than ``horizon`` before event time ``now`` (seconds; what else is older is forgotten
+        too), or all of them (``None``; at the end of a run)."""
         with self._lock:
-            if now is not None:
-                self._latest = max(self._latest, now)
-            out = self._release(None if now is None else self._latest - self.horizon)
+            out = self._release(None) if now is None else self._advance(now)
             linked = tuple(self._linked)
         for e, k in out:
             for fn in linked:
