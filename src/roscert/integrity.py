@@ -37,6 +37,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
+from roscert._checks import MAX_DECIMAL_EXPONENT, parse_rational
 from roscert.errors import InputError, RoscertError
 
 #: fields that record how and when a certificate was made, not what it claims (``files``: the
@@ -87,13 +88,25 @@ def _get(data: Mapping[str, Any], key: str, typ: type | tuple[type, ...], allowe
     return v
 
 
+#: a decimal exponent beyond this is refused unevaluated (``Fraction("1e99999999")`` runs minutes)
+_EXPONENT_RULE = f"decimal exponent at most ±{MAX_DECIMAL_EXPONENT}"
+
+
+def _parse(v: str) -> Fraction | None:
+    """``v`` as a rational (:func:`roscert._checks.parse_rational`), ``None`` if it is not one."""
+    try:
+        return parse_rational(v, "value", '"p/q"')
+    except InputError:
+        return None
+
+
 def _rational(v: Any, path: str) -> Fraction:
     if not isinstance(v, str):
         raise _bad(path, f"is {_short(v)}, not a rational string", '"p/q"')
-    try:
-        return Fraction(v)
-    except (ValueError, ZeroDivisionError):
-        raise _bad(path, f"{_short(v)} is not a rational", '"p/q"') from None
+    q = _parse(v)
+    if q is None:
+        raise _bad(path, f"{_short(v)} is not a rational", f'"p/q" ({_EXPONENT_RULE})')
+    return q
 
 
 def load_json(path: str) -> Any:
@@ -368,13 +381,7 @@ def kind_of(data: Any) -> str:
 # -- step 3: comparison -----------------------------------------------------------------------
 
 def _is_rational(v: Any) -> bool:
-    if not isinstance(v, str):
-        return False
-    try:
-        Fraction(v)
-    except (ValueError, ZeroDivisionError):
-        return False
-    return True
+    return isinstance(v, str) and _parse(v) is not None
 
 
 def _compare(path: str, got: Any, want: Any, out: list[tuple[str, str]]) -> None:
@@ -415,7 +422,8 @@ def _compare(path: str, got: Any, want: Any, out: list[tuple[str, str]]) -> None
                                             not isinstance(got, bool)):
         raise _bad(path, f"is {_short(got)}", f"a JSON {type(want).__name__}")
     if _is_rational(want) and not _is_rational(got):
-        raise _bad(path, f"{_short(got)} is not a rational", "a rational or decimal string")
+        raise _bad(path, f"{_short(got)} is not a rational",
+                   f"a rational or decimal string ({_EXPONENT_RULE})")
     if got != want:
         out.append((path, f"certificate says {_short(got)}, re-derived {_short(want)}"))
 

@@ -36,6 +36,7 @@ from typing import Any, Literal, Protocol
 
 from flint import arb, fmpq
 
+from roscert._checks import exact_rational, parse_rational
 from roscert.cps import (
     CPS,
     Conflict,
@@ -45,7 +46,7 @@ from roscert.cps import (
     check_output_timing,
     validate,
 )
-from roscert.errors import RoscertError, SpecError
+from roscert.errors import InputError, RoscertError, SpecError
 from roscert.loe import Loc, Trace
 from roscert.physics import PiecewisePolynomial, VelocityActuator
 from roscert.verify import (
@@ -141,13 +142,6 @@ def _canonical(value: Any, name: str) -> Any:
                     allowed="rationals, strings, booleans, lists and objects of them")
 
 
-def _q(value: Any, name: str) -> Fraction:
-    if isinstance(value, bool) or not isinstance(value, int | Fraction):
-        raise SpecError(f"{name} must be an exact rational (int or Fraction), got {value!r}",
-                        field=name, allowed="int or fractions.Fraction")
-    return Fraction(value)
-
-
 def _ball(q: Fraction) -> arb:
     return arb(fmpq(q.numerator, q.denominator))
 
@@ -181,7 +175,8 @@ class Robot:
     radius: Fraction = Q(0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _q(self.radius, f"robot {self.loc}.radius"))
+        object.__setattr__(self, "radius",
+                           exact_rational(self.radius, f"robot {self.loc}.radius", SpecError))
         if self.radius < 0:
             raise SpecError(f"robot {self.loc!r} radius {self.radius} < 0",
                             field=f"robot {self.loc}.radius", allowed="metres >= 0")
@@ -254,7 +249,7 @@ class StaysBelow:
     name: str = "StaysBelow"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "bound", _q(self.bound, "property.bound"))
+        object.__setattr__(self, "bound", exact_rational(self.bound, "property.bound", SpecError))
         if self.axis not in ("x", "y"):
             raise SpecError(f"property axis {self.axis!r}", field="property.axis",
                             allowed="'x' or 'y'")
@@ -295,7 +290,8 @@ class KeepApart:
     name: str = "KeepApart"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "clearance", _q(self.clearance, "property.clearance"))
+        object.__setattr__(self, "clearance",
+                           exact_rational(self.clearance, "property.clearance", SpecError))
         if self.a == self.b:
             raise SpecError("KeepApart needs two different robots", field="property.b",
                             allowed=f"a robot other than {self.a!r}")
@@ -428,8 +424,8 @@ class SystemCertificate(Bound):
 def _short(text: str) -> str:
     """A long exact rational shown as a decimal for the terminal (JSON keeps it exact)."""
     try:
-        q = Fraction(text)
-    except (ValueError, ZeroDivisionError):
+        q = parse_rational(text, "number", "a rational")
+    except InputError:
         return text
     return text if len(text) <= 12 else f"{float(q):.6g}"
 

@@ -178,12 +178,7 @@ def _parse_region(text: str, min_radius: str) -> tuple[list[Fraction], Fraction]
     bounds = []
     for v in parts:
         bounds.append(parse_target(f"{v},1")[0])
-    try:
-        r = Fraction(min_radius.strip())
-    except (ValueError, ZeroDivisionError):
-        raise InputError(f"--min-radius {min_radius!r} is not a number", field="--min-radius",
-                         allowed="a rational > 0 (metres)") from None
-    return bounds, r
+    return bounds, parse_rational(min_radius, "--min-radius", "a rational > 0 (metres)")
 
 
 def _run_region(args: argparse.Namespace, params: Any) -> int:

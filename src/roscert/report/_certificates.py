@@ -11,6 +11,7 @@ from collections.abc import Mapping, Sequence
 from fractions import Fraction
 from typing import Any
 
+from roscert._checks import parse_rational
 from roscert.errors import InputError
 from roscert.report._model import (
     CampaignSummary,
@@ -45,11 +46,10 @@ def _q(value: Any, field: str) -> Fraction:
     if isinstance(value, bool) or not isinstance(value, (str, int)):
         raise InputError(f"{field} must be an exact rational string, got {value!r}", field=field,
                          allowed="'p/q' string or integer")
-    try:
+    if isinstance(value, int):
         return Fraction(value)
-    except (ValueError, ZeroDivisionError) as exc:
-        raise InputError(f"{field} = {value!r} is not a rational", field=field,
-                         allowed="'p/q' string or integer") from exc
+    # parse_rational refuses a huge decimal exponent before Fraction() would evaluate it
+    return parse_rational(value, field, "'p/q' string or integer")
 
 
 def _pair(value: Any, field: str) -> tuple[Fraction, Fraction]:
@@ -72,8 +72,8 @@ def _exactish(value: Any) -> Any:
     decimal beside), mappings and lists element-wise, anything else unchanged."""
     if isinstance(value, str):
         try:
-            return Fraction(value)
-        except (ValueError, ZeroDivisionError):
+            return parse_rational(value, "value", "a rational")
+        except InputError:
             return value
     if isinstance(value, Mapping):
         return {k: _exactish(v) for k, v in value.items()}
@@ -257,7 +257,8 @@ def _train_page(data: Mapping[str, Any], pictures: Sequence[Picture],
         camps.append(CampaignSummary(int(c["runs"]), str(c.get("strategy", "")), spreads,
                                      violations=int(c.get("violations", 0))))
     secs = data.get("seconds", {})
-    total = sum((Fraction(v) for v in secs.values()), Fraction(0)) if secs else None
+    total = sum((_q(v, f"seconds.{k}") if isinstance(v, str) else Fraction(v)
+                 for k, v in secs.items()), Fraction(0)) if secs else None
     if secs:
         tables.append(Table("Time per phase (s)", ("phase", "seconds"),
                             tuple((k, v) for k, v in secs.items())))

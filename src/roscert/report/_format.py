@@ -33,6 +33,7 @@ def esc(value: object) -> str:
 def to_exact(value: object, field: str) -> Fraction | None:
     """``value`` as a ``Fraction`` when it is exact (``int``, ``Fraction``, or a string such as
     ``"7071/500"`` or ``"-0.25"`` as certificates carry them); ``None`` for a float."""
+    from roscert._checks import parse_rational
     from roscert.errors import InputError
 
     if isinstance(value, bool):
@@ -45,10 +46,8 @@ def to_exact(value: object, field: str) -> Fraction | None:
     if isinstance(value, float):
         return None
     if isinstance(value, str):
-        try:
-            return Fraction(value.strip())
-        except (ValueError, ZeroDivisionError):
-            pass
+        # parse_rational refuses a huge decimal exponent before Fraction() would evaluate it
+        return parse_rational(value, field, "int, Fraction, float, or a rational string 'p/q'")
     raise InputError(f"{field} must be a number, got {value!r}", field=field,
                      allowed="int, Fraction, float, or a rational string 'p/q'")
 

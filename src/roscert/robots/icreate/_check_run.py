@@ -37,6 +37,7 @@ from collections.abc import Mapping, Sequence
 from fractions import Fraction
 from typing import Any
 
+from roscert._checks import parse_rational
 from roscert.errors import AssumptionError, InputError
 from roscert.geometry import Cart2D, Polar2D
 from roscert.loe import Event, Trace
@@ -65,11 +66,10 @@ def _rat(v: Any, name: str) -> Fraction:
     if not isinstance(v, str):
         raise InputError(f"certificate {name} must be a rational string, got {v!r}", field=name,
                          allowed='"p/q" or "p"')
-    try:
-        return Fraction(v)
-    except (ValueError, ZeroDivisionError):
-        raise InputError(f"certificate {name} = {v!r} is not a rational", field=name,
-                         allowed='"p/q" or "p"') from None
+    try:  # parse_rational refuses a huge decimal exponent before Fraction() would evaluate it
+        return parse_rational(v, name, '"p/q" or "p"')
+    except InputError as exc:
+        raise InputError(f"certificate {exc}", field=name, allowed=exc.allowed) from None
 
 
 def _get(data: Mapping[str, Any], key: str, where: str = "") -> Any:
