@@ -732,16 +732,43 @@ def _run_icreate_params(text: str) -> None:
 ICREATE_PARAMS = Surface("icreate_params", _icreate_params(), _run_icreate_params,
                          lambda t: t.encode(), lambda b: b.decode(), ".toml")
 
-_CERT: dict[str, Any] | None = None
+#: the certificate kinds fed to ``roscert check-cert`` (:func:`roscert.integrity.check_certificate`)
+CERT_KINDS = ("icreate", "train", "pair", "user")
+_CERTS: dict[str, dict[str, Any]] = {}
+
+#: the user CPS file (the tutorial's ``wall_robot.py``) a ``user`` certificate names; corpus
+#: files carry this token in place of its absolute path (:func:`_dump_cert`)
+_USER_TOKEN = "@WALL_ROBOT_PY@"
 
 
-def _cert() -> dict[str, Any]:
-    global _CERT
-    if _CERT is None:
-        from roscert.robots.icreate import certify_target
+def _user_file() -> Path:
+    """The tutorial's user CPS written out once per process from its ``file:`` blocks."""
+    import re
 
-        _CERT = certify_target((Fraction(1), Fraction(1))).to_json()
-    return _CERT
+    path = _TMP / "wall_robot.py"
+    if not path.exists():
+        doc = (CORPUS.parents[1] / "docs" / "tutorial.md").read_text(encoding="utf-8")
+        blocks = re.findall(r"<!-- file: wall_robot.py -->\n```python\n(.*?)```", doc, re.S)
+        path.write_text("\n".join(blocks), encoding="utf-8")
+    return path
+
+
+def _cert(kind: str = "icreate") -> dict[str, Any]:
+    """A valid certificate of ``kind`` (:data:`CERT_KINDS`), made once per process."""
+    if kind not in _CERTS:
+        if kind == "icreate":
+            from roscert.robots.icreate import certify_target
+
+            _CERTS[kind] = certify_target((Fraction(1), Fraction(1))).to_json()
+        else:
+            from roscert.cli import main
+
+            robot = {"train": "train", "pair": "pair", "user": f"{_user_file()}:SYSTEM"}[kind]
+            out = io.StringIO()
+            with contextlib.redirect_stdout(out):
+                assert main(["certify", robot, "--json"]) == 0
+            _CERTS[kind] = json.loads(out.getvalue())
+    return _CERTS[kind]
 
 
 def _paths(obj: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
@@ -755,40 +782,96 @@ def _paths(obj: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
     return out
 
 
+_DEEP = "@DEEP@"   # replaced in the JSON text by lists nested deeper than json's recursion limit
+_HUGE = st.sampled_from([10**400, -(10**400), 2**63, 1e308, -1e-308, float("nan"), float("inf"),
+                         float("-inf"), "1e99999999", "-1e-99999999", "1e1000", "9" * 5000,
+                         "1/" + "9" * 5000, "1" * 5000 + "/3", "0/0", _DEEP])
+_SCHEMAS = ["roscert.icreate-certificate/1", "roscert.icreate-region-certificate/1",
+            "roscert.train-certificate/2", "roscert.train-certificate/1",
+            "roscert.system-certificate/1", "roscert.system-certificate/9", "roscert.", ""]
+
+
+def _retyped(draw: st.DrawFn, old: Any) -> Any:
+    """``old`` as another JSON type: wrapped in a list or object, as text, a number, null."""
+    return draw(st.sampled_from([[old], {"value": old}, json.dumps(old), 1, 0.5, None, True,
+                                 [], {}]))
+
+
+def _field_of(cert: dict[str, Any], path: tuple[Any, ...]) -> Any:
+    """The value at ``path`` in ``cert``, or its nearest ancestor that exists (at least the
+    top-level field, else the schema)."""
+    node: Any = cert.get(path[0], cert["schema"])
+    for k in path[1:]:
+        try:
+            node = node[k]
+        except (KeyError, IndexError, TypeError):
+            break
+    return node
+
+
 @st.composite
 def _certs(draw: st.DrawFn) -> bytes:
+    """A certificate of a drawn kind, structurally mutated (``_paths`` picks any field): dropped,
+    retyped, replaced by another JSON value, a huge or non-finite number, lists nested beyond
+    the recursion limit, the same field of another kind's certificate, the wrong schema; now and
+    then byte-mutated, and one time in 8 unchanged (then it must check)."""
     import copy
 
-    c = copy.deepcopy(_cert())
-    paths = _paths(c)[1:]
-    for _ in range(draw(st.integers(1, 3))):
+    kind = draw(st.sampled_from(CERT_KINDS))
+    seed = _cert(kind)
+    c = copy.deepcopy(seed)
+    # deepest fields first: hypothesis leans to the first choice, and a leaf is the likeliest
+    # to get past the schema check into the parsing of one field
+    paths = sorted(_paths(c)[1:], key=len, reverse=True)
+    for _ in range(draw(st.sampled_from([1, 1, 1, 2, 2, 3, 3, 0]))):
         path = draw(st.sampled_from(paths))
         node: Any = c
         try:
             for k in path[:-1]:
                 node = node[k]
-            if draw(st.integers(0, 5)) == 0 and isinstance(node, dict):
-                node.pop(path[-1], None)
+            old = node[path[-1]]
+            op = draw(st.integers(0, 7))
+            if op == 0 and isinstance(node, dict):
+                node.pop(path[-1])
+            elif op == 1:
+                node[path[-1]] = _retyped(draw, old)
+            elif op == 2:
+                node[path[-1]] = draw(_HUGE)
+            elif op == 3:
+                node[path[-1]] = copy.deepcopy(_field_of(_cert(draw(st.sampled_from(CERT_KINDS))),
+                                                         path))
+            elif op == 4:
+                c["schema"] = draw(st.sampled_from(_SCHEMAS))
             else:
                 node[path[-1]] = draw(_json_values)
         except (KeyError, IndexError, TypeError):
             pass
-    data = json.dumps(c).encode()
-    if draw(st.integers(0, 5)) == 0:
+    settings = c.get("settings") if kind == "train" else None
+    if isinstance(settings, dict):
+        # a larger campaign or shrink budget is a longer re-run asked for, not a hang
+        for key in ("campaign_runs", "shrink_budget"):
+            v = settings.get(key)
+            if type(v) is int and v > seed["settings"][key]:
+                settings[key] = seed["settings"][key]
+    text = json.dumps(c)   # NaN and Infinity appear as the bare tokens Python writes
+    text = text.replace(json.dumps(_DEEP), "[" * 5000 + "]" * 5000)
+    data = text.encode()
+    if draw(st.integers(0, 7)) == 1:
         data = _mutate(data, draw(_OPS))
     return data
 
 
 def _run_cert(data: bytes) -> None:
-    from roscert.cli._check_cert import check_certificate
+    """``roscert check-cert`` on ``data``, in-process: :func:`roscert.integrity.load_json` and
+    :func:`~roscert.integrity.check_certificate` (the CLI prints a ``RoscertError`` as one line,
+    exit 2 for an ``InputError``, else 1; a failed check is exit 1, one line per failure)."""
     from roscert.errors import InputError
-    from roscert.robots.icreate import load_certificate
+    from roscert.integrity import check_certificate, load_json
 
     p = _tmp("cert.json")
     p.write_bytes(data)
-    cert = load_certificate(str(p))
-    res = check_certificate(cert)
-    if json.loads(data) == _cert():
+    res = check_certificate(load_json(str(p)))
+    if any(json.loads(data) == _cert(k) for k in CERT_KINDS):
         assert res.valid, res.failures
     elif not res.valid:
         for fld, why in res.failures:
@@ -796,7 +879,15 @@ def _run_cert(data: bytes) -> None:
                 raise InputError(f"unclear failure {fld!r}: {why!r}", field="cert")
 
 
-CERT = Surface("cert", _certs(), _run_cert, lambda b: b, lambda b: b, ".json", deadline=3.0)
+def _dump_cert(data: bytes) -> bytes:
+    return data.replace(str(_user_file()).encode(), _USER_TOKEN.encode())
+
+
+def _load_cert(data: bytes) -> bytes:
+    return data.replace(_USER_TOKEN.encode(), str(_user_file()).encode())
+
+
+CERT = Surface("cert", _certs(), _run_cert, _dump_cert, _load_cert, ".json", deadline=3.0)
 
 
 SURFACES: dict[str, Surface] = {s.name: s for s in

@@ -6,6 +6,7 @@ the corpus of interesting inputs replayed, and the harness itself shown to catch
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from pathlib import Path
@@ -93,3 +94,18 @@ def test_harness_classifies_crashes_hangs_and_clear_rejections(tmp_path: Path) -
     p = save_to_corpus(_raw(crash), 0, "crash", root=tmp_path)
     assert p.parent == tmp_path / "probe" and p.read_bytes() == b"0"
     assert CORPUS.name == "corpus"
+
+
+def test_cert_surface_seeds_every_kind_and_each_checks() -> None:
+    """The ``cert`` surface mutates a valid certificate of each kind check-cert knows (but the
+    region, whose re-run is a re-certification); each unmutated one checks."""
+    from surfaces import CERT_KINDS, _cert, _dump_cert, _load_cert
+
+    from roscert.integrity import check_certificate, kind_of
+
+    assert {kind_of(_cert(k)) for k in CERT_KINDS} == {"icreate", "train", "pair", "file"}
+    for k in CERT_KINDS:
+        res = check_certificate(_cert(k))
+        assert res.valid, (k, res.failures)
+    data = json.dumps(_cert("user")).encode()
+    assert _load_cert(_dump_cert(data)) == data and b"wall_robot.py" not in _dump_cert(data)
