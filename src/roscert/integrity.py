@@ -438,9 +438,34 @@ def _key(kind: str, data: Mapping[str, Any], inputs: Any, derived: list[str]) ->
                        data.get("specs_modules")], sort_keys=True, default=str)
 
 
+#: every field of :func:`roscert.verify.binding`; a certificate issued before the binding lacks
+#: at least the module lists and ``specs_sha256`` (:data:`_BINDING_ONLY`)
+BINDING_FIELDS = ("roscert_version", "program_modules", "program_sha256", "specs_modules",
+                  "specs_sha256", "params", "params_sha256")
+_BINDING_ONLY = ("program_modules", "specs_modules", "specs_sha256")
+
+
+def _check_issued_with_binding(data: Any) -> None:
+    """A certificate of a known schema made before the binding existed (no module lists, no
+    ``specs_sha256``; pair and user-CPS ones had no ``origin`` either) cannot be checked: an
+    :class:`InputError` naming the first missing binding field and saying it must be re-issued
+    (rather than the ``missing`` of whichever field a re-run would need first)."""
+    if not isinstance(data, dict) or not isinstance(data.get("schema"), str) or \
+            data["schema"] not in _SCHEMAS or all(f in data for f in _BINDING_ONLY):
+        return
+    missing = [f for f in BINDING_FIELDS if f not in data]
+    also = f" (also {', '.join(missing[1:])})" if len(missing) > 1 else ""
+    raise _bad(missing[0], f"missing{also}: the certificate predates the binding of program, "
+                           f"specs and parameters and cannot be checked; re-issue it with "
+                           f"roscert certify … --json",
+               "a certificate with every binding field: " + ", ".join(BINDING_FIELDS))
+
+
 def check_certificate(data: Any) -> CertCheck:
     """Check a certificate's JSON object (module docstring). Malformed input raises
-    :class:`~roscert.errors.InputError` naming the field."""
+    :class:`~roscert.errors.InputError` naming the field; a certificate issued before the
+    binding (:data:`BINDING_FIELDS`) is one too, saying it must be re-issued."""
+    _check_issued_with_binding(data)
     kind = kind_of(data)
     k = KINDS[kind]
     res = CertCheck(k.name)
@@ -481,5 +506,5 @@ def check_certificate(data: Any) -> CertCheck:
     return res
 
 
-__all__ = ["HASHED_FIELDS", "KINDS", "RECORD_FIELDS", "CertCheck", "Kind", "check_certificate",
+__all__ = ["BINDING_FIELDS", "HASHED_FIELDS", "KINDS", "RECORD_FIELDS", "CertCheck", "Kind", "check_certificate",
            "kind_of", "label_path", "load_json"]
