@@ -172,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     n_targets = int(args.minutes * 60 / period)
     rss0 = rss_mb()
     rss1 = None
+    rss_half, t_half = rss0, time.monotonic()
     t0 = time.monotonic()
     print(f"soak: {args.minutes} min, {n_targets} targets, trace {out}", flush=True)
     pending_peer: list[threading.Timer] = []
@@ -202,6 +203,8 @@ def main(argv: list[str] | None = None) -> int:
             time.sleep(0.05)
         if k == int(60 / period) - 1:
             rss1 = rss_mb()
+        if k == n_targets // 2 - 1:
+            rss_half, t_half = rss_mb(), time.monotonic()
         if (k + 1) % 60 == 0:
             v = loop.verdict()
             print(f"  {k + 1:4d} targets  RSS {rss_mb():7.1f} MB  retained {loop.retained():5d}"
@@ -238,9 +241,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{'ratio peer/roscert p99':<22} "
               f"{sorted(peer_err)[int(0.99 * len(peer_err))] / max(1e-9, sorted(errs)[int(0.99 * len(errs))]):>27.1f}")
     growth = (rss2 - (rss1 or rss0)) / max(1e-9, (wall - 60) / 3600) if wall > 60 else float("nan")
+    half = (rss2 - rss_half) / max(1e-9, (time.monotonic() - t_half) / 3600)
     print()
-    print(f"RSS start {rss0:.1f} MB, after 1 min {rss1 or float('nan'):.1f} MB, end {rss2:.1f} MB "
-          f"({growth:+.1f} MB/h after warm-up); wall {wall:.0f} s")
+    print(f"RSS start {rss0:.1f} MB, after 1 min {rss1 or float('nan'):.1f} MB, half-way "
+          f"{rss_half:.1f} MB, end {rss2:.1f} MB ({growth:+.1f} MB/h after the first minute, "
+          f"{half:+.1f} MB/h over the second half); wall {wall:.0f} s")
     print(f"retained per-event objects (recorder, monitor, send records): {kept10} after 10 s, "
           f"{kept_end} at the end")
     print(f"trace: {rec.events} events on disk ({out.stat().st_size / 2**20:.2f} MB), "

@@ -24,6 +24,7 @@ from roscert.ros import (
     OdometryWriter,
     OdomSample,
     ReceiveInfo,
+    RecordingTransport,
     RuntimeMonitor,
     SimRobot,
     TraceRecorder,
@@ -31,7 +32,9 @@ from roscert.ros import (
     pose_stamped_cart2d,
     read_odometry_jsonl,
     recover_odometry_jsonl,
+    twist_polar2d,
 )
+from roscert.ros._bag import SEEN_KEPT
 from roscert.ros._monitor import MAX_BREACHES
 from roscert.ros._runner import Clock, SendKey
 from roscert.sim import make_plant
@@ -276,3 +279,29 @@ def test_live_loop_streams_the_run_and_keeps_a_bounded_window(tmp_path: Path) ->
     assert odom == read_odometry_jsonl(loop.odometry_file)
     v = loop.verdict()
     assert v.checked_sends == 120 and v.checked_receives == 120
+
+
+def test_recording_transport_streams_the_wire_and_reads_it_back(tmp_path: Path) -> None:
+    bus = Bus()
+    rt = RecordingTransport(bus, spool=tmp_path / "wire.jsonl")
+    tw = bind(VEL, "/cmd_vel", twist_polar2d())
+    rt.advertise(tw)
+    got: list[Any] = []
+    rt.subscribe(tw, lambda d, i: got.append(d))
+    for k in range(5):  # ours: recorded as published (the copy delivered back is ours, skipped)
+        rt.publish(tw, tw.to_ros(Polar2D(Q(k, 3), Q(-1, 7))))
+    tap = bus.subs["/cmd_vel"][0]
+    n_peer = SEEN_KEPT + 100
+    for k in range(n_peer):  # an outside peer's, each delivered twice: recorded once
+        data = {"linear": {"x": k / 3, "y": 0.0, "z": 0.0},
+                "angular": {"x": 0.0, "y": 0.0, "z": -0.1}}
+        tap(data, ReceiveInfo("/peer", k, k))
+        tap(data, ReceiveInfo("/peer", k, k))
+    msgs = rt.messages
+    assert rt.recorded == len(msgs) == 5 + n_peer and len(got) == 5 + 2 * n_peer
+    assert [m.data["linear"]["x"] for m in msgs[:5]] == [float(Q(k, 3)) for k in range(5)]
+    assert [m.data["linear"]["x"] for m in msgs[5:]] == [k / 3 for k in range(n_peer)]
+    assert all(m.ros_name == "/cmd_vel" and m.ros_type == "geometry_msgs/Twist" for m in msgs)
+    assert len(rt._seen) <= SEEN_KEPT  # the duplicate filter is a window, not the whole run
+    rt.close()
+    assert len(rt.messages) == 5 + n_peer

@@ -10,12 +10,19 @@ readable by Debian's ``rosbag``); ``*.mcap`` → one MCAP file (``mcap`` library
 :class:`RecordingTransport` taps a transport: every message published through it, and every message
 received from an outside peer (another identity), is kept once with its wall-clock time
 (``time.time_ns()``, the ROS time of a bag) and written by :meth:`RecordingTransport.write`.
+So that a long run's memory does not grow, the messages are streamed as they pass to a spool file
+(JSON Lines ``{"ros_name", "ros_type", "time_ns", "data"}`` after a ``roscert.wire`` header, by
+:class:`~roscert.loe.JsonlAppender` on its own thread) and read back for the bag.
 """
 
 from __future__ import annotations
 
+import json
+import os
+import tempfile
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +30,7 @@ from typing import Any
 
 from roscert._io import atomic_output_path
 from roscert.errors import InputError
+from roscert.loe import JsonlAppender, complete_lines
 from roscert.ros._runner import ReceiveInfo, RosData, TopicBinding, Transport
 
 
@@ -212,16 +220,78 @@ def _read_bag(path: Path, fmt: str) -> list[BagMessage]:
     return out
 
 
+_WIRE_HEADER = json.dumps({"format": "roscert.wire", "version": 1}, separators=(",", ":")) + "\n"
+_WIRE_KEYS = frozenset(("ros_name", "ros_type", "time_ns", "data"))
+SEEN_KEPT = 4096
+"""How many recent wire keys :class:`RecordingTransport` remembers to record a message delivered
+to several of its subscribers once (the copies arrive together)."""
+
+
+def _wire_to_json(m: BagMessage) -> dict[str, Any]:
+    return {"ros_name": m.ros_name, "ros_type": m.ros_type, "time_ns": m.time_ns, "data": m.data}
+
+
+@dataclass(frozen=True)
+class _RecoveredWire:
+    messages: tuple[BagMessage, ...]
+    complete_bytes: int
+    torn_bytes: int
+
+
+def _recover_wire(path: str | os.PathLike[str]) -> _RecoveredWire:
+    """The messages of a spool file (every complete line, strictly; a torn tail set aside)."""
+    data, torn = complete_lines(path, _WIRE_HEADER, "wire")
+    lines = data.splitlines()
+    if lines and lines[0].decode("utf-8", "replace") + "\n" != _WIRE_HEADER:
+        raise InputError(f"{path}: line 1 is not a wire header", field="line 1: format",
+                         allowed="a roscert.wire spool file")
+    out = []
+    for n, raw in enumerate(lines[1:], start=2):
+        try:
+            obj = json.loads(raw)
+        except ValueError:
+            obj = None
+        if (not isinstance(obj, dict) or obj.keys() != _WIRE_KEYS
+                or not isinstance(obj["ros_name"], str) or not isinstance(obj["ros_type"], str)
+                or isinstance(obj["time_ns"], bool) or not isinstance(obj["time_ns"], int)
+                or not isinstance(obj["data"], dict)):
+            raise InputError(f"{path}: line {n} is not a recorded message", field=f"line {n}",
+                             allowed="an object with keys " + ", ".join(sorted(_WIRE_KEYS)))
+        out.append(BagMessage(obj["ros_name"], obj["ros_type"], obj["time_ns"], obj["data"]))
+    return _RecoveredWire(tuple(out), len(data), torn)
+
+
 class RecordingTransport:
     """A :class:`~roscert.ros._runner.Transport` that forwards to ``inner`` and keeps every message
-    on the wire once (our publications, and receptions from other identities)."""
+    on the wire once (our publications, and receptions from other identities), streamed to
+    ``spool`` (default: a temporary file kept while this object lives; module docstring).
+    :attr:`messages` reads them back; :attr:`recorded` counts them."""
 
-    def __init__(self, inner: Transport) -> None:
+    def __init__(self, inner: Transport, *, spool: str | os.PathLike[str] | None = None) -> None:
         self.inner = inner
         self.identity = inner.identity
         self._lock = threading.Lock()
-        self.messages: list[BagMessage] = []
+        self._tmp: tempfile.TemporaryDirectory[str] | None = None
+        if spool is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="roscert-record-")
+            spool = Path(self._tmp.name) / "wire.jsonl"
+        self.spool = Path(spool)
+        self._writer = JsonlAppender(self.spool, header_line=_WIRE_HEADER, encode=_wire_to_json,
+                                     recover=_recover_wire, replace=True, background=True)
+        self.recorded = 0
         self._seen: set[tuple[str | None, str, int | None]] = set()
+        self._seen_order: deque[tuple[str | None, str, int | None]] = deque()
+
+    @property
+    def messages(self) -> list[BagMessage]:
+        """Every message recorded so far (recording order), read back from :attr:`spool`."""
+        self._writer.flush(sync=False)
+        return list(_recover_wire(self.spool).messages)
+
+    def _keep(self, m: BagMessage) -> None:
+        # (lock held)
+        self._writer.append(m)
+        self.recorded += 1
 
     def now_ns(self) -> int:
         return self.inner.now_ns()
@@ -232,8 +302,7 @@ class RecordingTransport:
     def publish(self, binding: TopicBinding, data: dict[str, Any]) -> int:
         seq = self.inner.publish(binding, data)
         with self._lock:
-            self.messages.append(BagMessage(binding.ros_name, binding.ros_type, time.time_ns(),
-                                            data))
+            self._keep(BagMessage(binding.ros_name, binding.ros_type, time.time_ns(), data))
         return seq
 
     def subscribe(self, binding: TopicBinding,
@@ -243,10 +312,14 @@ class RecordingTransport:
                 key = (info.sender, binding.ros_name, info.seq)
                 with self._lock:
                     new = info.seq is None or key not in self._seen
-                    self._seen.add(key)
+                    if new and info.seq is not None:
+                        self._seen.add(key)
+                        self._seen_order.append(key)
+                        if len(self._seen_order) > SEEN_KEPT:
+                            self._seen.discard(self._seen_order.popleft())
                     if new:
-                        self.messages.append(BagMessage(binding.ros_name, binding.ros_type,
-                                                        time.time_ns(), dict(data)))
+                        self._keep(BagMessage(binding.ros_name, binding.ros_type,
+                                              time.time_ns(), dict(data)))
             callback(data, info)
 
         self.inner.subscribe(binding, tap)
@@ -255,10 +328,10 @@ class RecordingTransport:
         return self.inner.wait_for_subscribers(binding, count, timeout)
 
     def close(self) -> None:
+        """Close ``inner`` and the spool (still readable through :attr:`messages`)."""
         self.inner.close()
+        self._writer.close()
 
     def write(self, path: str | Path) -> int:
         """Write everything recorded so far to ``path`` (format by extension)."""
-        with self._lock:
-            msgs = list(self.messages)
-        return write_bag(path, msgs)
+        return write_bag(path, self.messages)
