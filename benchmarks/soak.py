@@ -36,7 +36,6 @@ import tempfile
 import threading
 import time
 from collections import deque
-from collections.abc import Callable
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -48,45 +47,6 @@ def rss_mb() -> float:
     with open(f"/proc/{os.getpid()}/statm") as f:
         pages = int(f.read().split()[1])
     return pages * resource.getpagesize() / 2**20
-
-
-class MemTransport:
-    """In-process bus: publish calls every subscriber synchronously (FIFO per publisher)."""
-
-    def __init__(self) -> None:
-        from roscert.ros import ReceiveInfo
-
-        self._info = ReceiveInfo
-        self.identity = "/soak"
-        self.subs: dict[str, list[Callable[[Any, Any], None]]] = {}
-        self.seq: dict[str, int] = {}
-        self.lock = threading.Lock()
-
-    def now_ns(self) -> int:
-        return time.monotonic_ns()
-
-    def advertise(self, binding: Any) -> None:
-        with self.lock:
-            self.seq.setdefault(binding.ros_name, 0)
-
-    def publish(self, binding: Any, data: dict[str, Any]) -> int:
-        with self.lock:
-            n = self.seq.get(binding.ros_name, 0)
-            self.seq[binding.ros_name] = n + 1
-            subs = list(self.subs.get(binding.ros_name, ()))
-        for cb in subs:
-            cb(data, self._info(self.identity, n, time.monotonic_ns()))
-        return n
-
-    def subscribe(self, binding: Any, callback: Callable[[Any, Any], None]) -> None:
-        with self.lock:
-            self.subs.setdefault(binding.ros_name, []).append(callback)
-
-    def wait_for_subscribers(self, binding: Any, count: int, timeout: float) -> bool:
-        return True
-
-    def close(self) -> None:
-        pass
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -103,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     from roscert.robots.icreate import DEFAULT_PARAMS, TARGETPOS, VELOCITY, controller, hw_agent
     from roscert.ros import (
         LiveLoop,
+        MemoryTransport,
         MonitorBounds,
         bind,
         pose_stamped_cart2d,
@@ -114,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     params = DEFAULT_PARAMS.replace(rotspeed=Q(4), linspeed=Q(1), delay=Q(1, 5),
                                     reac_time=Q(1, 20))
     agent = controller(params)
-    tr = MemTransport()
+    tr = MemoryTransport("/soak")
     lo = max(Q(0), params.expected_deliv_delay - params.deliv_delay_var)
     bounds = MonitorBounds(delivery=QInterval(lo, params.expected_deliv_delay
                                               + params.deliv_delay_var))
@@ -240,12 +201,15 @@ def main(argv: list[str] | None = None) -> int:
     if errs and peer_err:
         print(f"{'ratio peer/roscert p99':<22} "
               f"{sorted(peer_err)[int(0.99 * len(peer_err))] / max(1e-9, sorted(errs)[int(0.99 * len(errs))]):>27.1f}")
-    growth = (rss2 - (rss1 or rss0)) / max(1e-9, (wall - 60) / 3600) if wall > 60 else float("nan")
     half = (rss2 - rss_half) / max(1e-9, (time.monotonic() - t_half) / 3600)
+    if wall > 60 and rss1:
+        after1 = (f"after 1 min {rss1:.1f} MB, ", f"{(rss2 - rss1) / ((wall - 60) / 3600):+.1f} "
+                  "MB/h after the first minute, ")
+    else:  # a run shorter than a minute has no after-warm-up figure
+        after1 = ("", "")
     print()
-    print(f"RSS start {rss0:.1f} MB, after 1 min {rss1 or float('nan'):.1f} MB, half-way "
-          f"{rss_half:.1f} MB, end {rss2:.1f} MB ({growth:+.1f} MB/h after the first minute, "
-          f"{half:+.1f} MB/h over the second half); wall {wall:.0f} s")
+    print(f"RSS start {rss0:.1f} MB, {after1[0]}half-way {rss_half:.1f} MB, end {rss2:.1f} MB "
+          f"({after1[1]}{half:+.1f} MB/h over the second half); wall {wall:.0f} s")
     print(f"retained per-event objects (recorder, monitor, send records): {kept10} after 10 s, "
           f"{kept_end} at the end")
     print(f"trace: {rec.events} events on disk ({out.stat().st_size / 2**20:.2f} MB), "

@@ -29,7 +29,7 @@ import threading
 import time
 import traceback
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -599,39 +599,6 @@ ROSMSG = Surface("rosmsg", ROSMSGS, _run_rosmsg, _dump_rosmsg, _load_rosmsg, ".j
 # ROS messages into a live NodeRunner (in-memory transport): a bad message stops the robot
 
 
-@dataclass
-class _MemTransport:
-    identity: str = "/fuzz"
-    subs: dict[str, list[Callable[..., None]]] = field(default_factory=dict)
-    seq: dict[str, int] = field(default_factory=dict)
-    published: list[tuple[str, Any]] = field(default_factory=list)
-
-    def now_ns(self) -> int:
-        return time.monotonic_ns()
-
-    def advertise(self, binding: Any) -> None:
-        self.seq.setdefault(binding.ros_name, 0)
-
-    def publish(self, binding: Any, data: dict[str, Any]) -> int:
-        from roscert.ros import ReceiveInfo
-
-        n = self.seq.get(binding.ros_name, 0)
-        self.seq[binding.ros_name] = n + 1
-        self.published.append((binding.ros_name, data))
-        for cb in list(self.subs.get(binding.ros_name, [])):
-            cb(data, ReceiveInfo(self.identity, n, self.now_ns()))
-        return n
-
-    def subscribe(self, binding: Any, callback: Callable[..., None]) -> None:
-        self.subs.setdefault(binding.ros_name, []).append(callback)
-
-    def wait_for_subscribers(self, binding: Any, count: int, timeout: float) -> bool:
-        return True
-
-    def close(self) -> None:
-        self.subs.clear()
-
-
 def _goal_program(c: Any) -> list[tuple[Fraction, Any]]:
     from roscert.geometry import Polar2D
 
@@ -646,6 +613,7 @@ def _run_runner(x: tuple[str, int | None, Any]) -> None:
     from roscert.loe import Topic
     from roscert.ros import (
         DriverAdapter,
+        MemoryTransport,
         NodeRunner,
         ReceiveInfo,
         bind,
@@ -655,7 +623,7 @@ def _run_runner(x: tuple[str, int | None, Any]) -> None:
 
     _, res, data = x
     target, vel = Topic("TARGETPOS", Cart2D), Topic("VELOCITY", Polar2D)
-    tr = _MemTransport()
+    tr = MemoryTransport("/fuzz", keep_published=None)
     goal_b = bind(target, "/goal", pose_stamped_cart2d(res))
     vel_b = bind(vel, "/vel", vector3_polar2d(res))
     driver = DriverAdapter(tr, vel_b, timeout=None)
@@ -677,7 +645,7 @@ def _run_runner(x: tuple[str, int | None, Any]) -> None:
         while driver.stopped_reason is None and time.monotonic() < deadline + 1.0:
             time.sleep(0.0005)  # the runner records its failure just before it stops the driver
         assert driver.stopped_reason is not None, "the robot was not stopped"
-        last = [d for n, d in tr.published if n == "/cmd_vel"][-1]
+        last = [d for n, d, _ in tr.published if n == "/cmd_vel"][-1]
         assert last["linear"]["x"] == 0.0 and last["angular"]["z"] == 0.0
         raise exc
     finally:

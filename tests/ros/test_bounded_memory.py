@@ -4,9 +4,7 @@ back whole."""
 
 from __future__ import annotations
 
-import threading
 import time
-from collections.abc import Callable
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -20,6 +18,7 @@ from roscert.loe import Event, EventKind, Topic, mk_imm_mesg, read_jsonl
 from roscert.physics import PiecewisePolynomial, UnicyclePath, VelocityActuator, polar_components
 from roscert.ros import (
     LiveLoop,
+    MemoryTransport,
     MonitorBounds,
     OdometryWriter,
     OdomSample,
@@ -43,41 +42,6 @@ Q = Fraction
 T = Topic("T", Fraction)
 TARGET = Topic("TARGETPOS", Cart2D)
 VEL = Topic("VELOCITY", Polar2D)
-
-
-class Bus:
-    """In-process transport: publish calls every subscriber synchronously."""
-
-    def __init__(self) -> None:
-        self.identity = "/bus"
-        self.subs: dict[str, list[Callable[[Any, ReceiveInfo], None]]] = {}
-        self.seq: dict[str, int] = {}
-        self.lock = threading.Lock()
-
-    def now_ns(self) -> int:
-        return time.monotonic_ns()
-
-    def advertise(self, binding: Any) -> None:
-        self.seq.setdefault(binding.ros_name, 0)
-
-    def publish(self, binding: Any, data: dict[str, Any]) -> int:
-        with self.lock:
-            n = self.seq.get(binding.ros_name, 0)
-            self.seq[binding.ros_name] = n + 1
-            subs = list(self.subs.get(binding.ros_name, ()))
-        for cb in subs:
-            cb(data, ReceiveInfo(self.identity, n, time.monotonic_ns()))
-        return n
-
-    def subscribe(self, binding: Any, callback: Callable[[Any, ReceiveInfo], None]) -> None:
-        with self.lock:
-            self.subs.setdefault(binding.ros_name, []).append(callback)
-
-    def wait_for_subscribers(self, binding: Any, count: int, timeout: float) -> bool:
-        return True
-
-    def close(self) -> None:
-        pass
 
 
 def _send_receive_blocks(rec: TraceRecorder, mon: RuntimeMonitor, clock: Clock, start: int,
@@ -179,7 +143,7 @@ def test_sim_robot_keeps_constant_size_and_matches_the_whole_history() -> None:
     act = _icreate_like_actuator()
     plant = make_plant("nominal")
     clock = Clock(lambda: 0, 0)
-    robot = SimRobot(Bus(), act, plant, clock=clock, rate_hz=Q(1, 1000))
+    robot = SimRobot(MemoryTransport("/bus"), act, plant, clock=clock, rate_hz=Q(1, 1000))
     try:
         # the oracle: the whole history, as the robot kept it before (restricted_after)
         lin, om = PiecewisePolynomial.constant(0), PiecewisePolynomial.constant(0)
@@ -241,7 +205,7 @@ def _goal_program(c: Cart2D[Fraction]) -> list[tuple[Fraction, Polar2D[Fraction]
 
 
 def test_live_loop_streams_the_run_and_keeps_a_bounded_window(tmp_path: Path) -> None:
-    bus = Bus()
+    bus = MemoryTransport("/bus")
     agent = SoftwareAgent(PureHandler(TARGET, VEL, _goal_program), None, (TARGET,), (VEL,),
                           Q(1, 1000), Q(1, 20))
     trace_file = tmp_path / "live.jsonl"
@@ -282,7 +246,7 @@ def test_live_loop_streams_the_run_and_keeps_a_bounded_window(tmp_path: Path) ->
 
 
 def test_recording_transport_streams_the_wire_and_reads_it_back(tmp_path: Path) -> None:
-    bus = Bus()
+    bus = MemoryTransport("/bus")
     rt = RecordingTransport(bus, spool=tmp_path / "wire.jsonl")
     tw = bind(VEL, "/cmd_vel", twist_polar2d())
     rt.advertise(tw)
@@ -290,13 +254,12 @@ def test_recording_transport_streams_the_wire_and_reads_it_back(tmp_path: Path) 
     rt.subscribe(tw, lambda d, i: got.append(d))
     for k in range(5):  # ours: recorded as published (the copy delivered back is ours, skipped)
         rt.publish(tw, tw.to_ros(Polar2D(Q(k, 3), Q(-1, 7))))
-    tap = bus.subs["/cmd_vel"][0]
     n_peer = SEEN_KEPT + 100
     for k in range(n_peer):  # an outside peer's, each delivered twice: recorded once
         data = {"linear": {"x": k / 3, "y": 0.0, "z": 0.0},
                 "angular": {"x": 0.0, "y": 0.0, "z": -0.1}}
-        tap(data, ReceiveInfo("/peer", k, k))
-        tap(data, ReceiveInfo("/peer", k, k))
+        bus.deliver("/cmd_vel", data, ReceiveInfo("/peer", k, k))
+        bus.deliver("/cmd_vel", data, ReceiveInfo("/peer", k, k))
     msgs = rt.messages
     assert rt.recorded == len(msgs) == 5 + n_peer and len(got) == 5 + 2 * n_peer
     assert [m.data["linear"]["x"] for m in msgs[:5]] == [float(Q(k, 3)) for k in range(5)]

@@ -6,7 +6,6 @@ from __future__ import annotations
 import os
 import threading
 import time
-from collections.abc import Callable
 from fractions import Fraction
 from typing import Any
 
@@ -15,11 +14,10 @@ import pytest
 from roscert.agents import PureHandler, SoftwareAgent
 from roscert.errors import SpecError
 from roscert.loe import EventKind, Topic
+from roscert.ros import MemoryTransport
 from roscert.ros._runner import (
     Clock,
     NodeRunner,
-    ReceiveInfo,
-    RosData,
     Scheduler,
     TopicBinding,
     TraceRecorder,
@@ -28,42 +26,6 @@ from roscert.ros._runner import (
 
 IN = Topic("IN", int)
 OUT = Topic("OUT", int)
-
-
-class MemoryTransport:
-    """Delivers published data synchronously to local subscribers, counting per topic."""
-
-    def __init__(self, identity: str = "/mem") -> None:
-        self.identity = identity
-        self.subs: dict[str, list[Callable[[RosData, ReceiveInfo], None]]] = {}
-        self.published: list[tuple[str, dict[str, Any], int]] = []
-        self.seq: dict[str, int] = {}
-        self.lock = threading.Lock()
-
-    def now_ns(self) -> int:
-        return time.monotonic_ns()
-
-    def advertise(self, binding: TopicBinding) -> None:
-        self.seq.setdefault(binding.ros_name, 0)
-
-    def publish(self, binding: TopicBinding, data: dict[str, Any]) -> int:
-        with self.lock:
-            seq = self.seq.get(binding.ros_name, 0)
-            self.seq[binding.ros_name] = seq + 1
-            self.published.append((binding.ros_name, data, self.now_ns()))
-        for cb in self.subs.get(binding.ros_name, []):
-            cb(data, ReceiveInfo(self.identity, seq, self.now_ns()))
-        return seq
-
-    def subscribe(self, binding: TopicBinding,
-                  callback: Callable[[RosData, ReceiveInfo], None]) -> None:
-        self.subs.setdefault(binding.ros_name, []).append(callback)
-
-    def wait_for_subscribers(self, binding: TopicBinding, count: int, timeout: float) -> bool:
-        return len(self.subs.get(binding.ros_name, [])) >= count
-
-    def close(self) -> None:
-        self.subs.clear()
 
 
 def _int_binding(topic: Topic, name: str) -> TopicBinding:
@@ -268,7 +230,7 @@ class PreparingMemoryTransport(MemoryTransport):
     """A MemoryTransport that builds its wire message ahead (PreparingTransport)."""
 
     def __init__(self) -> None:
-        super().__init__()
+        super().__init__(keep_published=None)
         self.prepared_at: list[int] = []
 
     def prepare(self, binding: TopicBinding, data: dict[str, Any]) -> Any:

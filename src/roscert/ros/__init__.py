@@ -37,6 +37,7 @@ from roscert.ros._convert import (
 )
 from roscert.ros._driver import DriverAdapter, Heartbeat
 from roscert.ros._loop import SENDS_KEPT, LiveLoop, LoopNames, RosExample
+from roscert.ros._memory import MemoryTransport
 from roscert.ros._monitor import Breach, MonitorBounds, MonitorVerdict, OdomBox, RuntimeMonitor
 from roscert.ros._ros1 import Ros1Transport
 from roscert.ros._runner import (
@@ -87,6 +88,7 @@ __all__ = [
     "DriverAdapter",
     "Heartbeat",
     "LiveLoop",
+    "MemoryTransport",
     "LoopNames",
     "MonitorBounds",
     "MonitorVerdict",
