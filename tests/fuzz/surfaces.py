@@ -645,7 +645,12 @@ def _run_runner(x: tuple[str, int | None, Any]) -> None:
         while driver.stopped_reason is None and time.monotonic() < deadline + 1.0:
             time.sleep(0.0005)  # the runner records its failure just before it stops the driver
         assert driver.stopped_reason is not None, "the robot was not stopped"
-        last = [d for n, d, _ in tr.published if n == "/cmd_vel"][-1]
+        twists: list[Any] = []
+        while not twists and time.monotonic() < deadline + 2.0:  # latched just before it is sent
+            twists = [d for n, d, _ in list(tr.published) if n == "/cmd_vel"]
+            time.sleep(0.0005)
+        assert twists, "no zero Twist was sent"
+        last = twists[-1]
         assert last["linear"]["x"] == 0.0 and last["angular"]["z"] == 0.0
         raise exc
     finally:
