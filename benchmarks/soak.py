@@ -202,10 +202,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{'ratio peer/roscert p99':<22} "
               f"{sorted(peer_err)[int(0.99 * len(peer_err))] / max(1e-9, sorted(errs)[int(0.99 * len(errs))]):>27.1f}")
     half = (rss2 - rss_half) / max(1e-9, (time.monotonic() - t_half) / 3600)
-    if wall > 60 and rss1:
+    if wall > 120 and rss1:  # a growth rate over less than a minute after warm-up says nothing
         after1 = (f"after 1 min {rss1:.1f} MB, ", f"{(rss2 - rss1) / ((wall - 60) / 3600):+.1f} "
                   "MB/h after the first minute, ")
-    else:  # a run shorter than a minute has no after-warm-up figure
+    else:
         after1 = ("", "")
     print()
     print(f"RSS start {rss0:.1f} MB, {after1[0]}half-way {rss_half:.1f} MB, end {rss2:.1f} MB "
