@@ -160,8 +160,8 @@ def _check_binding(data: Mapping[str, Any], res: CertCheck) -> list[str]:
         derived.append("")
         for i, lab in enumerate(labels):
             where = f"{part}_modules[{i}]"
-            if not isinstance(lab, str) or not (lab.startswith("roscert") or
-                                                Path(lab).is_absolute()):
+            if not isinstance(lab, str) or not (lab == "roscert" or lab.startswith("roscert.")
+                                                or Path(lab).is_absolute()):
                 raise _bad(where, f"is {_short(lab)}",
                            "a roscert module name or an absolute file path")
             p = label_path(lab)

@@ -128,6 +128,7 @@ def test_malformed_fields_are_bad_input(tmp_path: Path, cert: dict[str, Any],
                         ("final_box", "a box"), ("final_box.exact.x", "1"),
                         ("final_box.exact.x.0", "low"), ("final_box.exact", ["1", "2"]),
                         ("program_modules", "roscert"), ("program_modules.0", "../x.py"),
+                        ("program_modules.0", "roscertevil.py"),
                         ("specs_sha256", "abc"), ("roscert_version", 1),
                         ("commands.0.linear", 0)):
         code, out, err = _check(tmp_path, _tampered(cert, path, value), capsys)
