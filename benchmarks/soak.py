@@ -1,13 +1,20 @@
 """Soak: the iCreate controller in a live loop for N minutes, a new target every second.
 
-    python benchmarks/soak.py [--minutes 10] [--seed 0]
+    python benchmarks/soak.py [--minutes 10] [--seed 0] [--transport memory|ros1|dds]
 
 The whole live stack of ``roscert run icreate`` — :class:`~roscert.ros.LiveLoop` with the
 controller of :mod:`roscert.robots.icreate` on a :class:`~roscert.ros.NodeRunner`, the Twist
 keep-alive :class:`~roscert.ros.DriverAdapter`, a :class:`~roscert.ros.SimRobot` (nominal plant,
 odometry at 20 Hz), the :class:`~roscert.ros.RuntimeMonitor` and a crash-safe
-:class:`~roscert.loe.JsonlTraceWriter` — on an in-process transport (no roscore: the soak is about
-roscert's own threads, memory and timers, not rospy's), the trace and the odometry streamed to
+:class:`~roscert.loe.JsonlTraceWriter` — by default on the in-process
+:class:`~roscert.ros.MemoryTransport` (no roscore: roscert's own threads, memory and timers, not
+rospy's); ``--transport ros1`` runs it on :class:`~roscert.ros.Ros1Transport` against a ``roscore``
+this script starts on a free loopback port (``benchmarks/ros.py``'s ``start_roscore``; an answering
+``ROS_MASTER_URI`` is used instead) and ``--transport dds`` on the Cyclone DDS loopback transport
+(``roscert.ros._dds.connect``; ``ROS_DOMAIN_ID`` or a soak-specific domain), each built as
+``roscert run icreate --ros1|--dds --sim-robot`` builds it. There the goals come from a second
+transport object (for DDS a second participant), published over the wire as an outside node
+would. The trace and the odometry are streamed to
 disk as ``roscert run --trace`` does, and ``tune_for_timing()`` applied after set-up as ``roscert
 run`` does (``--no-tune`` skips it). Parameters are the defaults with faster
 motions (``rotspeed`` 4 rad/s, ``linspeed`` 1 m/s, ``delay`` 1/5 s, ``reacTime`` 1/20 s) so each
@@ -30,12 +37,14 @@ import math
 import os
 import random
 import resource
+import signal
 import statistics
 import sys
 import tempfile
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -49,12 +58,62 @@ def rss_mb() -> float:
     return pages * resource.getpagesize() / 2**20
 
 
+TRANSPORTS = ("memory", "ros1", "dds")
+
+
+def open_transports(kind: str) -> tuple[Any, Any, str, Callable[[], None]]:
+    """``(loop transport, goal sender, description, stop)`` for ``--transport kind``; ``stop()``
+    closes both after the loop's ``close()`` (and stops the roscore this started)."""
+    if kind == "memory":
+        from roscert.ros import MemoryTransport
+
+        tr = MemoryTransport("/soak")
+        return tr, tr, "in-process MemoryTransport", lambda: None
+    if kind == "ros1":
+        from ros import start_roscore  # benchmarks/ros.py's: free loopback port, ROS_* exported
+        from roscert.ros import Ros1Transport
+
+        core = start_roscore()
+        try:
+            tr = Ros1Transport("roscert_soak")  # as roscert run --ros1 builds it
+            # rospy allows one node per process, so the sender is a second transport object on
+            # it; its goals still cross TCPROS on loopback (rospy has no intra-process shortcut)
+            sender = Ros1Transport("roscert_soak")
+        except BaseException:
+            if core is not None:
+                os.killpg(core.pid, signal.SIGINT)
+            raise
+
+        def stop_ros1() -> None:
+            sender.close()
+            tr.shutdown("soak done")
+            if core is not None:
+                os.killpg(core.pid, signal.SIGINT)
+                core.wait(15)
+        uri = os.environ["ROS_MASTER_URI"]
+        return tr, sender, f"Ros1Transport, roscore at {uri}" + (
+            "" if core is not None else " (already running)"), stop_ros1
+    from roscert.ros._dds import DOMAIN_ENV, connect
+
+    os.environ.setdefault(DOMAIN_ENV, str(200 + os.getpid() % 30))  # as benchmarks/ros_dds.py
+    tr = connect("roscert_soak")  # as roscert run --dds builds it
+    sender = connect("roscert_soak_goal")  # a second participant: an outside node's goals
+
+    def stop_dds() -> None:
+        tr.close()  # deleting the writers waits for the final zero Twist to be acknowledged
+        sender.close()
+    return tr, sender, f"DdsTransport, Cyclone DDS loopback, domain {tr.domain_id}", stop_dds
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=10.0, help="duration (default 10)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-tune", action="store_true",
                     help="skip roscert.ros.tune_for_timing() (as roscert run --no-tune)")
+    ap.add_argument("--transport", choices=TRANSPORTS, default="memory",
+                    help="the loop's transport: in-process (default), ROS 1 on a roscore this "
+                         "starts, or Cyclone DDS on loopback")
     args = ap.parse_args(argv)
 
     from roscert.agents import QInterval
@@ -63,7 +122,6 @@ def main(argv: list[str] | None = None) -> int:
     from roscert.robots.icreate import DEFAULT_PARAMS, TARGETPOS, VELOCITY, controller, hw_agent
     from roscert.ros import (
         LiveLoop,
-        MemoryTransport,
         MonitorBounds,
         bind,
         pose_stamped_cart2d,
@@ -75,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     params = DEFAULT_PARAMS.replace(rotspeed=Q(4), linspeed=Q(1), delay=Q(1, 5),
                                     reac_time=Q(1, 20))
     agent = controller(params)
-    tr = MemoryTransport("/soak")
+    tr, sender, described, stop_transports = open_transports(args.transport)
     lo = max(Q(0), params.expected_deliv_delay - params.deliv_delay_var)
     bounds = MonitorBounds(delivery=QInterval(lo, params.expected_deliv_delay
                                               + params.deliv_delay_var))
@@ -84,7 +142,9 @@ def main(argv: list[str] | None = None) -> int:
                     actuator=hw_agent(params), plant=make_plant("nominal"), bounds=bounds,
                     trace_file=out)
     goal = bind(TARGETPOS, "/move_base_simple/goal", pose_stamped_cart2d())
-    tr.advertise(goal)
+    sender.advertise(goal)
+    if not sender.wait_for_subscribers(goal, 1, 10.0):
+        raise SystemExit(f"soak: the controller did not subscribe to {goal.ros_name} in 10 s")
     tol = float(params.send_time_acc)
     tol_ns = round(params.send_time_acc * 10**9)
 
@@ -135,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     rss1 = None
     rss_half, t_half = rss0, time.monotonic()
     t0 = time.monotonic()
-    print(f"soak: {args.minutes} min, {n_targets} targets, trace {out}", flush=True)
+    print(f"soak: {args.minutes} min, {n_targets} targets, {described}, trace {out}", flush=True)
     pending_peer: list[threading.Timer] = []
     kept10 = 0
     for k in range(n_targets):
@@ -144,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
         tgt = Cart2D(Q(round(r * math.cos(ang) * 1000), 1000), Q(round(r * math.sin(ang) * 1000),
                                                                    1000))
         t_pub = time.monotonic_ns()
-        tr.publish(goal, goal.to_ros(tgt))
+        sender.publish(goal, goal.to_ros(tgt))
         # peer: the same block's nominal due times relative to the publish instant
         _, outs = agent.handler.handle(None, mk_imm_mesg(TARGETPOS, tgt))
         acc = Q(0)
@@ -177,6 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     loop.poll()
     kept_end = loop.retained()
     loop.close()
+    stop_transports()
     gc.callbacks.remove(on_gc)
     for t in pending_peer:
         t.join()
