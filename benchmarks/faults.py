@@ -20,48 +20,14 @@ from __future__ import annotations
 import argparse
 import logging
 import os
-import signal
-import socket
-import subprocess
 import sys
 import tempfile
-import time
-import xmlrpc.client
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests" / "reliability"))
 
 from faultlib import FAULTS, run_live_fault, sim_fault  # noqa: E402
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def start_roscore(home: Path) -> tuple[subprocess.Popen[bytes], str]:
-    port = _free_port()
-    uri = f"http://127.0.0.1:{port}"
-    env = {"ROS_MASTER_URI": uri, "ROS_IP": "127.0.0.1", "ROS_HOME": str(home),
-           "ROS_LOG_DIR": str(home / "log")}
-    os.environ.update(env)
-    proc = subprocess.Popen(["roscore", "-p", str(port)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, env={**os.environ, **env},
-                            start_new_session=True)
-    deadline = time.monotonic() + 20
-    while True:
-        try:
-            code, _, state = xmlrpc.client.ServerProxy(uri).getSystemState("/faults")
-            if code == 1 and any(n == "/rosout" for n, _ in state[1]):
-                return proc, uri
-        except OSError:
-            pass
-        if time.monotonic() > deadline or proc.poll() is not None:
-            proc.kill()
-            raise SystemExit("roscore did not come up")
-        time.sleep(0.05)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -90,7 +56,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.no_ros:
         return 0 if ok else 1
 
-    proc, uri = start_roscore(tmp / "ros")
+    from roscert.ros import RosMaster
+
+    master = RosMaster(tmp / "ros")
+    uri = master.start()
     try:
         from roscert.ros import Ros1Transport
 
@@ -113,11 +82,7 @@ def main(argv: list[str] | None = None) -> int:
                   + (f"   ({'; '.join(r.notes)})" if r.notes else ""))
         ros1.close()
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        master.stop()
     print()
     print("all faults detected, robot stopped, data kept" if ok else "SOME FAULT WAS MISSED")
     return 0 if ok else 1

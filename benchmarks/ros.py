@@ -39,14 +39,11 @@ import gc
 import os
 import random
 import select
-import signal
-import socket
 import subprocess
 import sys
 import tempfile
 import threading
 import time
-import xmlrpc.client
 from collections.abc import Callable
 from fractions import Fraction
 
@@ -60,10 +57,12 @@ from roscert.ros import (
     NodeRunner,
     ReceiveInfo,
     RosData,
+    RosMaster,
     RuntimeMonitor,
     Scheduler,
     Transport,
     bind,
+    master_ready,
     odometry_sample,
     tune_for_timing,
     twist_polar2d,
@@ -96,28 +95,14 @@ def pct(xs: list[float], p: float) -> float:
     return s[min(len(s) - 1, int(p / 100 * len(s)))]
 
 
-def _up(uri: str) -> bool:
-    try:
-        code, _, state = xmlrpc.client.ServerProxy(uri).getSystemState("/bench")
-        return code == 1 and any(n == "/rosout" for n, _ in state[1])
-    except OSError:
-        return False
-
-
-def start_roscore() -> subprocess.Popen[bytes] | None:
-    if os.environ.get("ROS_MASTER_URI") and _up(os.environ["ROS_MASTER_URI"]):
+def start_roscore() -> RosMaster | None:
+    """A :class:`~roscert.ros.RosMaster` on a free loopback port (``ROS_*`` exported), unless
+    ``ROS_MASTER_URI`` already names a running master (then ``None``)."""
+    if os.environ.get("ROS_MASTER_URI") and master_ready(os.environ["ROS_MASTER_URI"]):
         return None
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    home = tempfile.mkdtemp(prefix="roscert-bench-")
-    os.environ.update(ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1",
-                      ROS_HOME=home, ROS_LOG_DIR=f"{home}/log")
-    proc = subprocess.Popen(["roscore", "-p", str(port)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, start_new_session=True)
-    while not _up(os.environ["ROS_MASTER_URI"]):
-        time.sleep(0.05)
-    return proc
+    master = RosMaster(tempfile.mkdtemp(prefix="roscert-bench-"))
+    master.start()
+    return master
 
 
 def _delays(n: int) -> list[list[int]]:
@@ -437,8 +422,7 @@ def main() -> int:
             busy.kill()
             busy.wait(5)
         if core is not None:
-            os.killpg(core.pid, signal.SIGINT)
-            core.wait(15)
+            core.stop()
     sys.stdout.flush()
     os._exit(0)  # rospy's threads do not exit on their own
 

@@ -37,7 +37,6 @@ import math
 import os
 import random
 import resource
-import signal
 import statistics
 import sys
 import tempfile
@@ -81,15 +80,14 @@ def open_transports(kind: str) -> tuple[Any, Any, str, Callable[[], None]]:
             sender = Ros1Transport("roscert_soak")
         except BaseException:
             if core is not None:
-                os.killpg(core.pid, signal.SIGINT)
+                core.stop()
             raise
 
         def stop_ros1() -> None:
             sender.close()
             tr.shutdown("soak done")
             if core is not None:
-                os.killpg(core.pid, signal.SIGINT)
-                core.wait(15)
+                core.stop()
         uri = os.environ["ROS_MASTER_URI"]
         return tr, sender, f"Ros1Transport, roscore at {uri}" + (
             "" if core is not None else " (already running)"), stop_ros1

@@ -14,18 +14,13 @@ from xmlrpc.server import SimpleXMLRPCServer
 import pytest
 
 from roscert.errors import InputError
+from roscert.ros import free_port
 from roscert.ros._ros1 import MASTER_REFUSED_GRACE, _wait_for_master, master_uri
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @pytest.fixture
 def port(monkeypatch: pytest.MonkeyPatch) -> int:
-    p = _free_port()
+    p = free_port()
     monkeypatch.setenv("ROS_MASTER_URI", f"http://127.0.0.1:{p}")
     return p
 

@@ -37,6 +37,7 @@ from roscert.ros._convert import (
 )
 from roscert.ros._driver import DriverAdapter, Heartbeat
 from roscert.ros._loop import SENDS_KEPT, LiveLoop, LoopNames, RosExample
+from roscert.ros._master import RosMaster, free_port, master_ready
 from roscert.ros._memory import MemoryTransport
 from roscert.ros._monitor import Breach, MonitorBounds, MonitorVerdict, OdomBox, RuntimeMonitor
 from roscert.ros._ros1 import Ros1Transport
@@ -67,6 +68,8 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'roscert.ros' has no attribute {name!r}")
 
 __all__ = [
+    "free_port",
+    "master_ready",
     "SENDS_KEPT",
     "TRACE_TOPIC",
     "OdometryWriter",
@@ -89,6 +92,7 @@ __all__ = [
     "Heartbeat",
     "LiveLoop",
     "MemoryTransport",
+    "RosMaster",
     "LoopNames",
     "MonitorBounds",
     "MonitorVerdict",
