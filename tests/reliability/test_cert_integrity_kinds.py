@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_cert_integrity import _tampered, edit_installed
+from test_cert_integrity import _check, _tampered, edit_installed
 
 from roscert.cli import main
 from roscert.robots.icreate._region import certify_region
@@ -50,14 +50,6 @@ def certs(wall_robot: Path) -> dict[str, dict[str, Any]]:
             "user": _certify([f"{wall_robot}:SYSTEM"]),
             "region": certify_region(1, Fraction(11, 10), 1, Fraction(11, 10),
                                      splits=1).to_json()}  # the CLI's --region, one sub-box
-
-
-def _check(tmp_path: Path, data: Any, capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
-    p = tmp_path / "cert.json"
-    p.write_text(data if isinstance(data, str) else json.dumps(data))
-    code = main(["check-cert", str(p)])
-    out = capsys.readouterr()
-    return code, out.out, out.err
 
 
 def _invalid(out: str) -> list[str]:

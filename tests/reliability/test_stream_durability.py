@@ -5,14 +5,13 @@ trace stream does (test_durable_outputs.py): a child process streams samples wit
 
 from __future__ import annotations
 
-import signal
 import subprocess
 import sys
-import time
 from fractions import Fraction
 from pathlib import Path
 
 import pytest
+from test_durable_outputs import _kill_after
 
 from roscert.errors import InputError
 from roscert.loe import JsonlTraceWriter
@@ -44,19 +43,7 @@ def _sample(i: int) -> tuple[Fraction, OdomSample]:
 def _run_and_kill(path: Path, mode: str, lines: int, extra: float) -> int:
     proc = subprocess.Popen([sys.executable, "-c", CHILD, str(path), mode],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert proc.stdout is not None
-    seen: list[str] = []
-    while len(seen) < lines:
-        line = proc.stdout.readline()
-        if not line:
-            raise AssertionError(f"child died: {proc.stderr.read() if proc.stderr else ''}")
-        seen.append(line.strip())
-    time.sleep(extra)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(10)
-    seen += [ln.strip() for ln in proc.stdout.read().splitlines()]
-    assert proc.returncode == -signal.SIGKILL
-    return max(int(s.split()[1]) for s in seen)
+    return max(int(s.split()[1]) for s in _kill_after(proc, lines, extra))
 
 
 @pytest.mark.parametrize(("mode", "lines", "extra"), [("sync", 4, 0.0), ("sync", 9, 0.013),
