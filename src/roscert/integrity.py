@@ -132,7 +132,9 @@ def label_path(label: str) -> Path | None:
     """The source file a certificate's module label names (``None``: roscert has no such
     module). roscert's modules by name (their file found without running them, except for
     importing the packages above them, which are roscert's), any other by absolute path."""
-    if label == "roscert" or label.startswith("roscert."):
+    from roscert.verify import is_roscert_module_name
+
+    if is_roscert_module_name(label):
         try:
             spec = importlib.util.find_spec(label)
         except (ImportError, ValueError):
@@ -144,7 +146,7 @@ def label_path(label: str) -> Path | None:
 def _check_binding(data: Mapping[str, Any], res: CertCheck) -> list[str]:
     """Step 1; returns the re-derived source hashes (program, specs)."""
     from roscert import __version__
-    from roscert.verify import files_sha256, json_sha256
+    from roscert.verify import files_sha256, is_roscert_module_name, json_sha256
 
     derived: list[str] = []
     version = _get(data, "roscert_version", str, "the version string roscert wrote")
@@ -160,7 +162,7 @@ def _check_binding(data: Mapping[str, Any], res: CertCheck) -> list[str]:
         derived.append("")
         for i, lab in enumerate(labels):
             where = f"{part}_modules[{i}]"
-            if not isinstance(lab, str) or not (lab == "roscert" or lab.startswith("roscert.")
+            if not isinstance(lab, str) or not (is_roscert_module_name(lab)
                                                 or Path(lab).is_absolute()):
                 raise _bad(where, f"is {_short(lab)}",
                            "a roscert module name or an absolute file path")

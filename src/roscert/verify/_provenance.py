@@ -52,12 +52,18 @@ def source_sha256(module: ModuleType) -> str:
     return modules_sha256([module])
 
 
+def is_roscert_module_name(name: str) -> bool:
+    """Whether ``name`` is ``roscert`` or one of its modules (a certificate names those by module
+    name, everything else by absolute path)."""
+    return name == "roscert" or name.startswith("roscert.")
+
+
 def module_label(module: ModuleType) -> str:
     """How a certificate names a source module: roscert's own by module name
     (``roscert.robots.train._program``, found again with ``importlib.util.find_spec``), any other
     (a user's file, loaded by path) by its absolute path."""
     name = module.__name__
-    if name == "roscert" or name.startswith("roscert."):
+    if is_roscert_module_name(name):
         return name
     return str(Path(_source_file(module)).resolve())
 
