@@ -165,37 +165,56 @@ class DigitsResult:
     mpmath: float
 
 
+@dataclass
+class Contenders:
+    """One problem at one digit count: 10^-n as an exact arb lower bound, the oracle precision
+    (bits) and the three timed calls."""
+
+    eps_arb: Any
+    oracle_bits: int
+    ours: Callable[[], Fraction]
+    flint: Callable[[], Any]
+    mpmath: Callable[[], Any]
+
+
+def _contenders(problem: Problem, n: int) -> Contenders:
+    """roscert's ``approx`` to 10^-n, raw arb and mpmath at the oracle precision."""
+    _, _, build, raw, mpf = problem
+    eps_q = Fraction(1, 10 ** n)
+    with ctx.workprec(4 * n + 64):
+        eps_arb = (arb(10) ** (-n)).lower()
+    p = _oracle_prec(raw, eps_arb)
+
+    def ours() -> Fraction:
+        return rr.approx(build(), eps_q)
+
+    def flint_once() -> Any:
+        with ctx.workprec(p):
+            return raw()
+
+    def mp_once() -> Any:
+        with mpmath.workprec(p):
+            return mpf()
+
+    return Contenders(eps_arb, p, ours, flint_once, mp_once)
+
+
 def many_digits(digit_counts: list[int], repeat: int) -> list[DigitsResult]:
     """Time every problem at every digit count (see the module docstring)."""
     out = []
     for n in digit_counts:
-        eps_q = Fraction(1, 10 ** n)
-        with ctx.workprec(4 * n + 64):
-            eps_arb = (arb(10) ** (-n)).lower()
-        for name, text, build, raw, mpf in _problems():
-            p = _oracle_prec(raw, eps_arb)
-
-            def ours(build: Callable[[], Any] = build, eps_q: Fraction = eps_q) -> Fraction:
-                return rr.approx(build(), eps_q)
-
-            def flint_once(raw: Callable[[], Any] = raw, p: int = p) -> Any:
-                with ctx.workprec(p):
-                    return raw()
-
-            def mp_once(mpf: Callable[[], Any] = mpf, p: int = p) -> Any:
-                with mpmath.workprec(p):
-                    return mpf()
-
+        for problem in _problems():
+            name, text, _, raw, mpf = problem
+            c = _contenders(problem, n)
             # correctness cross-check (outside timing): all three agree to 10^-n
-            q = ours()
-            with ctx.workprec(p):
-                assert raw().rad() <= eps_arb
-            with mpmath.workprec(p + 64):
+            q = c.ours()
+            assert c.flint().rad() <= c.eps_arb
+            with mpmath.workprec(c.oracle_bits + 64):
                 diff = abs(mpmath.mpf(q.numerator) / q.denominator - mpf())
             assert diff <= mpmath.mpf(10) ** (-n) * 2, (name, n, diff)
 
-            t_ours, t_flint, t_mp = _time_best([ours, flint_once, mp_once], repeat)
-            out.append(DigitsResult(name, text, n, p, t_ours, t_flint, t_mp))
+            t_ours, t_flint, t_mp = _time_best([c.ours, c.flint, c.mpmath], repeat)
+            out.append(DigitsResult(name, text, n, c.oracle_bits, t_ours, t_flint, t_mp))
     return out
 
 
@@ -236,23 +255,13 @@ def _c02_floor(n: int) -> Callable[[], Fraction]:
 def python_floor(digit_counts: list[int], repeat: int) -> list[str]:
     """C02, the problem with the least arb work, at each digit count: roscert, the inlined
     floor of :func:`_c02_floor` and raw flint, interleaved (best-of CPU time)."""
+    (c02,) = [p for p in _problems() if p[0] == "C02"]
     lines = []
     for n in digit_counts:
-        eps_q = Fraction(1, 10 ** n)
+        c = _contenders(c02, n)
         floor = _c02_floor(n)
-        assert abs(floor() - rr.approx(rr.sqrt(rr.e / rr.pi), eps_q)) <= 2 * eps_q
-        with ctx.workprec(4 * n + 64):
-            eps_arb = (arb(10) ** (-n)).lower()
-        p = _oracle_prec(lambda: (arb.const_e() / arb.pi()).sqrt(), eps_arb)
-
-        def flint_once(p: int = p) -> Any:
-            with ctx.workprec(p):
-                return (arb.const_e() / arb.pi()).sqrt()
-
-        def ours(eps_q: Fraction = eps_q) -> Fraction:
-            return rr.approx(rr.sqrt(rr.e / rr.pi), eps_q)
-
-        t_ours, t_floor, t_flint = _time_best([ours, floor, flint_once], repeat)
+        assert abs(floor() - c.ours()) <= 2 * Fraction(1, 10 ** n)
+        t_ours, t_floor, t_flint = _time_best([c.ours, floor, c.flint], repeat)
         lines.append(f"C02 at {n} digits, the floor of any Python layer over arb (inlined, no "
                      f"calls or checks): {t_floor * 1e6:.1f} µs = {t_floor / t_flint:.2f}× flint "
                      f"({t_flint * 1e6:.1f} µs); roscert {t_ours * 1e6:.1f} µs = "
