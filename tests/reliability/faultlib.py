@@ -7,8 +7,8 @@ stalled handler, an exception) and :func:`flood` publishes 10,000 goals per seco
 *above* the transport's sequence numbering: a duplicate carries the same wire key (publisher,
 topic, sequence number) as the original, as a transport with sequence numbers (DDS, or a ROS 1
 bridge that retransmits) would deliver it. :func:`run_live_fault` runs the iCreate controller in a
-:class:`~roscert.ros.LiveLoop` with a simulated robot, records the trace with a crash-safe
-:class:`~roscert.loe.JsonlTraceWriter`, injects one fault and reports whether the monitor
+:class:`~roscert.ros.LiveLoop` with a simulated robot, records the trace in the loop's crash-safe
+trace file, injects one fault and reports whether the monitor
 detected it, whether the robot was stopped (zero ``Twist`` observed on ``/cmd_vel`` after the
 breach) and whether every event recorded before the fault is on disk.
 
@@ -258,10 +258,13 @@ def run_live_fault(ros1: Any, fault: str, tmp: Path, *, prefix: str,
     ros1.subscribe(tw, lambda d, i: twists.append((i.arrival_ns, d["linear"]["x"],
                                                    d["angular"]["z"])))
     trace_file = tmp / f"{fault}.jsonl"
-    writer = JsonlTraceWriter(trace_file)
     loop = LiveLoop(tr, agent, target_topic=ex.target_topic, velocity_topic=ex.velocity_topic,
-                    actuator=ex.actuator, plant=make_plant("nominal"), bounds=bounds, names=names)
-    loop.recorder.add_listener(writer.on_event)
+                    actuator=ex.actuator, plant=make_plant("nominal"), bounds=bounds, names=names,
+                    trace_file=trace_file)
+    # what the loop's crash-safe file must hold, seen independently of its writer: every event
+    # as linked listeners get it (a receive that raced its send comes once its cause is known)
+    seen: list[Event] = []
+    loop.recorder.add_listener(lambda e, k: seen.append(e), linked=True)
     stop_ns: list[int] = []
     loop.driver.add_stop_listener(lambda reason: stop_ns.append(ros1.now_ns()))
     goal = bind(ex.target_topic, names.goal, pose_stamped_cart2d())
@@ -293,9 +296,8 @@ def run_live_fault(ros1: Any, fault: str, tmp: Path, *, prefix: str,
         loop.poll()
     finally:
         v = loop.verdict()
-        events = loop.recorder.events()
         loop.close()
-        writer.close()
+        events = list(seen)
     fired = (net.fired_ns if net is not None else bad.fired_ns if bad is not None
              else flood_ns if fault == "flood" else None)
     recorded = recover_jsonl(trace_file).trace

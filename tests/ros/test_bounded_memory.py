@@ -103,6 +103,25 @@ def test_linked_listener_holds_only_receives_of_announced_links() -> None:
     assert rec.retained() == 0  # the window of a retain=False recorder emptied too
 
 
+def test_linked_listener_gets_every_duplicate_delivery_that_raced_its_send() -> None:
+    # a duplicate delivery: two receives with one wire key, both recorded before the send; the
+    # crash-safe writer must get both, linked (it once kept only the second: a lost event)
+    clock = Clock(lambda: 0, 0)
+    rec = TraceRecorder(clock, retain=False, horizon=1)
+    rec.expect_sends("/me", "/t")
+    got: list[tuple[str, int, Any]] = []
+    rec.add_listener(lambda e, k: got.append((str(e.loc), e.index, e.cause)), linked=True)
+    info = ReceiveInfo("/me", 0, 10)
+    for _ in range(2):
+        rec.record_receive("A", 10, mk_imm_mesg(T, Q(0)), ros_name="/t", info=info)  # held
+    assert got == []
+    send = rec.record_send("S", 5, mk_imm_mesg(T, Q(0)), start_index=0, cause=None,
+                           key=SendKey("/me", "/t", 0))
+    assert got == [("S", 0, None), ("A", 0, send.ref), ("A", 1, send.ref)]
+    rec.release_held(Q(5))
+    assert rec.retained() == 0
+
+
 def test_monitor_judges_what_it_has_forgotten() -> None:
     d = QInterval(Q(0), Q(1, 100))
     mon = RuntimeMonitor(MonitorBounds(delivery=d), horizon=1)

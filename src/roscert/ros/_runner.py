@@ -232,8 +232,10 @@ class TraceRecorder:
         self._receives: dict[EventRef, RecordedReceive] = {}
         self._window: deque[tuple[Fraction, SendKey | None, EventRef | None]] = deque()
         self._expected: set[tuple[str, str]] = set()
-        self._held: dict[SendKey, Event] = {}
-        self._held_order: deque[tuple[Fraction, SendKey]] = deque()
+        # held receives in recording order, and which of them each wire key has (a duplicate
+        # delivery can hold two receives of one key before its send is recorded)
+        self._held: dict[EventRef, tuple[Event, SendKey]] = {}
+        self._held_keys: dict[SendKey, list[EventRef]] = {}
         self._listeners: list[Callable[[Event, SendKey | None], None]] = []
         self._linked: list[Callable[[Event, SendKey | None], None]] = []
         self._latest = Fraction(0)
@@ -274,8 +276,8 @@ class TraceRecorder:
                     and (key.sender, key.ros_name) in self._expected)
             if held:
                 assert key is not None
-                self._held[key] = ev
-                self._held_order.append((t, key))
+                self._held[ev.ref] = (ev, key)
+                self._held_keys.setdefault(key, []).append(ev.ref)
             if not self.retain:
                 self._window.append((t, None, ev.ref))
             released = self._advance(t)
@@ -306,8 +308,8 @@ class TraceRecorder:
             if key is not None:
                 self._sends[key] = ev.ref
                 self._expected.add((key.sender, key.ros_name))
-                early = self._held.pop(key, None)
-                if early is not None:  # a receive that raced ahead: hand it over linked
+                for ref in self._held_keys.pop(key, ()):  # receives that raced ahead: linked
+                    early, _ = self._held.pop(ref)
                     out.append((_with_cause(early, ev.ref), key))
             if not self.retain:
                 self._window.append((t, key, None))
@@ -336,12 +338,18 @@ class TraceRecorder:
 
     def _release(self, limit: Fraction | None) -> list[tuple[Event, SendKey | None]]:
         out: list[tuple[Event, SendKey | None]] = []
-        q = self._held_order
-        while q and (limit is None or q[0][0] < limit):
-            _, key = q.popleft()
-            ev = self._held.pop(key, None)
-            if ev is not None:  # else it was linked meanwhile
-                out.append((ev, key))
+        held = self._held
+        while held:
+            ref = next(iter(held))
+            ev, key = held[ref]
+            if limit is not None and ev.time >= limit:
+                break
+            del held[ref]
+            refs = self._held_keys[key]
+            refs.remove(ref)
+            if not refs:
+                del self._held_keys[key]
+            out.append((ev, key))
         return out
 
     def release_held(self, now: Fraction | None = None) -> None:
@@ -372,7 +380,7 @@ class TraceRecorder:
         receives): constant in the run's length with ``retain=False``."""
         with self._lock:
             return (len(self._events) + len(self._sends) + len(self._receives)
-                    + len(self._window) + len(self._held) + len(self._held_order))
+                    + len(self._window) + len(self._held) + len(self._held_keys))
 
     def events(self) -> list[Event]:
         """The events recorded so far (recording order; with ``retain=False``: those ``replay``
@@ -385,7 +393,7 @@ class TraceRecorder:
                             field="retain", allowed="retain=True, or a replay function")
         stored = list(self._replay())
         with self._lock:
-            return [*stored, *(self._held[k] for _, k in self._held_order if k in self._held)]
+            return [*stored, *(ev for ev, _ in self._held.values())]
 
     def trace(self) -> Trace:
         """The run so far as a :class:`~roscert.loe.Trace`. Receives whose send was recorded
