@@ -10,6 +10,7 @@ import pytest
 
 from roscert.errors import InputError, RoscertError
 from roscert.ros import RosMaster, free_port, master_ready
+from roscert.ros._master import _launched_under
 
 _ENV = ("ROS_MASTER_URI", "ROS_IP", "ROS_HOME", "ROS_LOG_DIR")
 
@@ -34,9 +35,10 @@ def test_a_second_master_starts_exports_and_stops(tmp_path: Path) -> None:
     with RosMaster(tmp_path / "home") as m:
         assert m.uri == os.environ["ROS_MASTER_URI"] and os.environ["ROS_IP"] == "127.0.0.1"
         assert master_ready(m.uri) and m.pid is not None
+        assert len(_launched_under(tmp_path / "home" / "log")) == 2  # rosmaster, rosout
         pid = m.pid
     assert m.pid is None and not master_ready(m.uri)
-    assert not _alive(pid)
+    assert not _alive(pid) and _launched_under(tmp_path / "home" / "log") == []
     m.stop()  # idempotent
     assert (tmp_path / "home" / "roscore.out").is_file()
 
@@ -65,3 +67,5 @@ def test_a_roscore_not_up_in_time_is_stopped_and_reported(tmp_path: Path) -> Non
     with pytest.raises(RoscertError, match="roscore did not come up on http://127.0.0.1:"):
         m.start()
     assert m.pid is None and not master_ready(m.uri)
+    # nothing it launched lives on (a SIGINT during roslaunch's start used to orphan rosmaster)
+    assert _launched_under(tmp_path / "log") == []

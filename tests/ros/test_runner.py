@@ -144,7 +144,9 @@ def test_scheduler_orders_by_due_time() -> None:
         time.sleep(0.005)
     sched.stop()
     assert [g[0] for g in got] == ["a", "b", "c"]
-    assert all(0 <= t - d < 2_000_000 for _, d, t in got)
+    # never early; how late is benchmarks/ros.py's business (a loaded machine adds milliseconds),
+    # so only a gross bound here: the task ran, not the deadline loop's timeout
+    assert all(0 <= t - d < 500_000_000 for _, d, t in got)
 
 
 def test_scheduler_never_runs_a_task_early() -> None:

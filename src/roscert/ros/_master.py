@@ -3,6 +3,7 @@ the benchmarks and the fault campaign run against (never a mock)."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -44,6 +45,50 @@ def _listening(port: int) -> bool:
         return s.connect_ex(("127.0.0.1", port)) == 0
 
 
+def _launched_under(log_dir: Path) -> list[int]:
+    """PIDs of processes roslaunch started with a log file under ``log_dir`` (its
+    ``__log:=<log_dir>/…`` argument); Linux ``/proc``."""
+    prefix = f"__log:={log_dir}/".encode()
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            argv = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:  # gone meanwhile, or not ours to read
+            continue
+        if any(arg.startswith(prefix) for arg in argv):
+            pids.append(int(entry.name))
+    return pids
+
+
+def _terminate(pids: list[int], grace: float = 5.0) -> None:
+    """SIGTERM ``pids``, then SIGKILL those still alive after ``grace`` seconds."""
+    def alive(pid: int) -> bool:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        # a zombie (exited, not yet reaped by its new parent) counts as gone
+        try:
+            return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+        except (OSError, IndexError):
+            return False
+
+    for pid in pids:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.kill(pid, signal.SIGTERM)
+    deadline = time.monotonic() + grace
+    while any(alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    for pid in pids:
+        if alive(pid):
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.kill(pid, signal.SIGKILL)
+
+
 class RosMaster:
     """``roscore -p PORT`` on 127.0.0.1 (a free port unless ``port`` is given), its files under
     ``home``. :meth:`start` exports ``ROS_MASTER_URI``, ``ROS_IP``, ``ROS_HOME`` and
@@ -58,7 +103,7 @@ class RosMaster:
         if not timeout > 0:
             raise InputError(f"timeout must be > 0 s, got {timeout!r}", field="timeout",
                              allowed="> 0 seconds")
-        self.home = Path(home)
+        self.home = Path(home).absolute()  # the log paths it is recognised by are absolute
         self.port = port if port is not None else free_port()
         self.uri = f"http://127.0.0.1:{self.port}"
         self.timeout = timeout
@@ -100,7 +145,11 @@ class RosMaster:
         return self.uri
 
     def stop(self) -> None:
-        """Stop roscore and everything it started (its process group); idempotent."""
+        """Stop roscore and everything it started; idempotent. roslaunch starts ``rosmaster``
+        and ``rosout`` in sessions of their own and stops them on SIGINT, except when the SIGINT
+        lands while it is still starting (a start timeout): then they would live on, so what is
+        left of them afterwards — processes logging under this master's ``home/log`` — is
+        terminated too."""
         proc, self._proc = self._proc, None
         if proc is not None and proc.poll() is None:
             try:
@@ -111,6 +160,8 @@ class RosMaster:
                 proc.wait(5)
             except ProcessLookupError:
                 pass
+        if proc is not None:
+            _terminate(_launched_under(self.home / "log"))
         if self._log is not None:
             self._log.close()
             self._log = None
