@@ -338,7 +338,7 @@ def region_table(quick: bool) -> None:
     """Region certificate for ``[-5, 5]²`` minus ``|t| < 0.1`` in-process and on 2 Dask workers,
     against the peer "certify a grid of single targets" (certify_target without witness: not a
     proof for the region, only for its grid points), measured in the same run."""
-    from roscert.robots.icreate._region import certify_region
+    from roscert.robots.icreate import certify_region
 
     lo, hi = (Q(-1), Q(1)) if quick else (Q(-5), Q(5))
     print(f"Region certificate [{lo}, {hi}]², min radius 0.1 (proved bound on |rest - target|)")

@@ -255,7 +255,7 @@ def _region_inputs(data: Mapping[str, Any]) -> Any:
 
 
 def _region_rerun(inputs: Any) -> dict[str, Any]:
-    from roscert.robots.icreate._region import certify_region
+    from roscert.robots.icreate import certify_region
 
     (x0, x1, y0, y1), params, settings, leaves = inputs
     return certify_region(x0, x1, y0, y1, params, **settings).to_json(leaves=leaves)

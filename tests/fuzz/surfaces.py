@@ -706,7 +706,7 @@ ICREATE_PARAMS = Surface("icreate_params", _icreate_params(), _run_icreate_param
                          lambda t: t.encode(), lambda b: b.decode(), ".toml")
 
 #: the certificate kinds fed to ``roscert check-cert`` (:func:`roscert.integrity.check_certificate`)
-CERT_KINDS = ("icreate", "train", "pair", "user")
+CERT_KINDS = ("icreate", "region", "train", "pair", "user")
 _CERTS: dict[str, dict[str, Any]] = {}
 
 #: the user CPS file (the tutorial's ``wall_robot.py``) a ``user`` certificate names; corpus
@@ -733,6 +733,12 @@ def _cert(kind: str = "icreate") -> dict[str, Any]:
             from roscert.robots.icreate import certify_target
 
             _CERTS[kind] = certify_target((Fraction(1), Fraction(1))).to_json()
+        elif kind == "region":  # one sub-box and one split: its re-run is a 30 ms proof
+            from roscert.robots.icreate import certify_region
+
+            _CERTS[kind] = certify_region(Fraction(1), Fraction(11, 10), Fraction(1),
+                                          Fraction(11, 10), splits=1, budget=2,
+                                          batch=1).to_json()
         else:
             from roscert.cli import main
 
@@ -819,13 +825,17 @@ def _certs(draw: st.DrawFn) -> bytes:
                 node[path[-1]] = draw(_json_values)
         except (KeyError, IndexError, TypeError):
             pass
-    settings = c.get("settings") if kind == "train" else None
+    # a larger campaign, shrink budget or refinement budget is a longer re-run asked for, not
+    # a hang (check-cert bounds each: 10^4 runs, 10^6 evaluations)
+    budgets = {"train": ("settings", ("campaign_runs", "shrink_budget")),
+               "region": ("refinement", ("budget",))}.get(kind)
+    settings = c.get(budgets[0]) if budgets is not None else None
     if isinstance(settings, dict):
-        # a larger campaign or shrink budget is a longer re-run asked for, not a hang
-        for key in ("campaign_runs", "shrink_budget"):
+        assert budgets is not None
+        for key in budgets[1]:
             v = settings.get(key)
-            if type(v) is int and v > seed["settings"][key]:
-                settings[key] = seed["settings"][key]
+            if type(v) is int and v > seed[budgets[0]][key]:
+                settings[key] = seed[budgets[0]][key]
     text = json.dumps(c)   # NaN and Infinity appear as the bare tokens Python writes
     text = text.replace(json.dumps(_DEEP), "[" * 5000 + "]" * 5000)
     data = text.encode()

@@ -97,13 +97,15 @@ def test_harness_classifies_crashes_hangs_and_clear_rejections(tmp_path: Path) -
 
 
 def test_cert_surface_seeds_every_kind_and_each_checks() -> None:
-    """The ``cert`` surface mutates a valid certificate of each kind check-cert knows (but the
-    region, whose re-run is a re-certification); each unmutated one checks."""
+    """The ``cert`` surface mutates a valid certificate of each kind check-cert knows (the
+    region one a single sub-box, so that its re-run, a re-certification, is quick); each
+    unmutated one checks."""
     from surfaces import CERT_KINDS, _cert, _dump_cert, _load_cert
 
     from roscert.integrity import check_certificate, kind_of
 
-    assert {kind_of(_cert(k)) for k in CERT_KINDS} == {"icreate", "train", "pair", "file"}
+    kinds = {kind_of(_cert(k)) for k in CERT_KINDS}
+    assert kinds == {"icreate", "icreate-region", "train", "pair", "file"}
     for k in CERT_KINDS:
         res = check_certificate(_cert(k))
         assert res.valid, (k, res.failures)

@@ -19,7 +19,7 @@ import pytest
 from test_cert_integrity import _check, _tampered, edit_installed
 
 from roscert.cli import main
-from roscert.robots.icreate._region import certify_region
+from roscert.robots.icreate import certify_region
 
 ROOT = Path(__file__).resolve().parents[2]
 

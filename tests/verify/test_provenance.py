@@ -4,9 +4,8 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from roscert.certify._system import SystemCertificate
-from roscert.robots.icreate import _program, _specs
+from roscert.robots.icreate import ICreateRegionCertificate, _program, _specs
 from roscert.robots.icreate._certify import ICreateCertificate
-from roscert.robots.icreate._region import ICreateRegionCertificate
 from roscert.robots.train._certify import TrainCertificate
 from roscert.verify import Bound, binding, json_sha256, modules_sha256, source_sha256
 

@@ -45,11 +45,11 @@ from roscert.robots.icreate import (
     DEFAULT_PARAMS,
     AffineMotorPrec,
     ICreateParams,
+    certify_region,
     certify_target,
     robot_pure_program,
     schedule_for,
 )
-from roscert.robots.icreate._region import certify_region
 from roscert.verify import (
     Placement,
     Proved,

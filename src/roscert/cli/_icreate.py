@@ -183,7 +183,7 @@ def _parse_region(text: str, min_radius: str) -> tuple[list[Fraction], Fraction]
 
 def _run_region(args: argparse.Namespace, params: Any) -> int:
     from roscert.distributed import cluster_target
-    from roscert.robots.icreate._region import certify_region
+    from roscert.robots.icreate import certify_region
 
     radius_text = DEFAULT_MIN_RADIUS if args.min_radius is None else args.min_radius
     bounds, radius = _parse_region(args.region, radius_text)

@@ -121,7 +121,9 @@ def test_json_is_exact_and_outward(region: ICreateRegionCertificate) -> None:
 
 @pytest.mark.parametrize("kwargs, field", [
     ({"min_radius": F(0)}, "min_radius"), ({"tolerance": F(-1)}, "tolerance"),
-    ({"splits": 0}, "splits")])
+    ({"splits": 0}, "splits"),
+    # more initial sub-boxes than the budget: refused before the grid is built (10^12 here)
+    ({"splits": 10**6, "budget": 10**6}, "budget"), ({"budget": True}, "budget")])
 def test_bad_input_names_the_field(kwargs: dict[str, F], field: str) -> None:
     with pytest.raises(InputError) as exc:
         certify_region(1, 2, 1, 2, P, **kwargs)  # type: ignore[arg-type]

@@ -85,6 +85,7 @@ from roscert.robots.icreate._program import (
     doubling_controller,
     robot_pure_program,
 )
+from roscert.robots.icreate._region import ICreateRegionCertificate, certify_region
 from roscert.robots.icreate._schedule import schedule_for
 from roscert.robots.icreate._specs import (
     EXTERNALCMD,
@@ -120,6 +121,7 @@ __all__ = [
     "ICreateCampaign",
     "ICreateCertificate",
     "ICreateParams",
+    "ICreateRegionCertificate",
     "MotorPrec",
     "PaperBounds",
     "PaperBox",
@@ -127,6 +129,7 @@ __all__ = [
     "WitnessProvider",
     "adversarial_spread",
     "attack_and_report",
+    "certify_region",
     "certify_target",
     "check_icreate_run",
     "controller",

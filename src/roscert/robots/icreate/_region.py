@@ -322,9 +322,17 @@ def certify_region(xmin: Fraction | int, xmax: Fraction | int, ymin: Fraction | 
     if isinstance(splits, bool) or not isinstance(splits, int) or splits < 1:
         raise InputError(f"splits must be an integer >= 1, got {splits!r}", field="splits",
                          allowed="integer >= 1")
+    per_axis = (splits if x0 < x1 else 1, splits if y0 < y1 else 1)
+    if isinstance(budget, bool) or not isinstance(budget, int) or \
+            budget < per_axis[0] * per_axis[1]:
+        # checked before the grid is built: splits = 10^6 would be 10^12 sub-boxes
+        raise InputError(f"budget {budget!r} is less than the {per_axis[0] * per_axis[1]} "
+                         f"initial sub-boxes of splits {splits} (one per axis of non-zero width)",
+                         field="budget", allowed=f"an integer >= {per_axis[0] * per_axis[1]}, "
+                                                 f"or fewer splits")
     from roscert.distributed import cluster, grid, run_chunks
 
-    cells = grid(((x0, x1), (y0, y1)), (splits if x0 < x1 else 1, splits if y0 < y1 else 1))
+    cells = grid(((x0, x1), (y0, y1)), per_axis)
     initial = [_half_open(c, (x1, y1)) for c in cells]
     task = functools.partial(prove_box, params=params, min_radius=r,
                              min_excluded_width=r / 2)
