@@ -11,6 +11,7 @@ import copy
 import io
 import json
 import re
+import signal
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -211,3 +212,27 @@ def test_a_missing_field_is_exit_2(tmp_path: Path, certs: dict[str, dict[str, An
     del c[key]
     code, _, err = _check(tmp_path, c, capsys)
     assert code == 2 and f"{key}: missing" in err and len(err.splitlines()) == 1, err
+
+
+def test_max_seconds_gives_up_on_a_certificate_whose_budgets_take_long(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # a region certificate asking a 10^6-proof refinement to a 10^-10 m tolerance: hours of
+    # re-run, which --max-seconds cuts short without judging the certificate
+    slow = copy.deepcopy(certify_region(1, Fraction(11, 10), 1, Fraction(11, 10), splits=1,
+                                        budget=2, batch=1).to_json())
+    slow["refinement"].update(budget=10**6, tolerance_m="1/10000000000")
+    p = tmp_path / "slow.json"
+    p.write_text(json.dumps(slow))
+    assert main(["check-cert", str(p), "--max-seconds", "1"]) == 3
+    out = capsys.readouterr()
+    assert out.out.startswith("NOT CHECKED: the check took longer than --max-seconds 1;")
+    assert out.err == "roscert: certificate not checked within 1 s\n"
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+    assert signal.getsignal(signal.SIGALRM) is signal.SIG_DFL
+    # the timer is gone afterwards, and a quick certificate checks under the same limit
+    fast = tmp_path / "fast.json"
+    fast.write_text(json.dumps(certify_region(1, Fraction(11, 10), 1, Fraction(11, 10),
+                                              splits=1, budget=2, batch=1).to_json()))
+    assert main(["check-cert", str(fast), "--max-seconds", "60"]) == 0
+    assert main(["check-cert", str(fast), "--max-seconds", "0"]) == 2
+    assert "--max-seconds = 0 is out of range (allowed: integer 1..86400)" in capsys.readouterr().err

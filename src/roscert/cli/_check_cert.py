@@ -12,13 +12,20 @@ records, not claims.
 Prints ``certificate checked (<kind>): … label <label>`` (exit 0), or one
 ``INVALID: <field>: <reason>`` line per failed check (exit 1). A file that is not a
 well-formed certificate (not JSON, unknown schema, a missing or mistyped field) is one line,
-exit 2.
+exit 2. How long the re-run takes is set by the certificate's own budgets (a train campaign of
+up to 10^4 runs, a region refinement of up to 10^6 sub-box proofs), so for a certificate from
+someone else ``--max-seconds S`` gives up after S seconds: ``NOT CHECKED: …`` (exit 3), which
+says nothing either way about the certificate.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+from collections.abc import Iterator
+from types import FrameType
 from typing import Any
 
 from roscert.integrity import CertCheck, check_certificate
@@ -31,14 +38,56 @@ def register(subparsers: Any) -> None:
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("cert", metavar="CERT.json",
                    help="a certificate (roscert certify icreate|train|pair|FILE.py:NAME --json)")
+    p.add_argument("--max-seconds", type=int, default=None, metavar="S",
+                   help=f"give up after S seconds, 1..{MAX_SECONDS} (exit 3, NOT CHECKED); "
+                        "default: as long as the certificate's budgets take")
     p.set_defaults(func=run)
+
+
+MAX_SECONDS = 86_400
+"""Largest ``--max-seconds`` (a day)."""
+
+
+class _OutOfTime(BaseException):
+    """Not an ``Exception``: no ``except Exception`` on the way (a campaign's handler trap)
+    may take it for a failure of the code under check."""
+
+
+@contextlib.contextmanager
+def _deadline(seconds: int | None) -> Iterator[None]:
+    """Raise :class:`_OutOfTime` in this (the main) thread once ``seconds`` of wall time pass."""
+    if seconds is None:
+        yield
+        return
+
+    def expire(_sig: int, _frame: FrameType | None) -> None:
+        raise _OutOfTime
+
+    old = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
 
 
 def run(args: argparse.Namespace) -> int:
     from roscert.cli import one_line
+    from roscert.cli._args import int_option
     from roscert.integrity import load_json
 
-    res = check_certificate(load_json(args.cert))
+    limit = (None if args.max_seconds is None
+             else int_option(args.max_seconds, "--max-seconds", 1, MAX_SECONDS))
+    data = load_json(args.cert)
+    try:
+        with _deadline(limit):
+            res = check_certificate(data)
+    except _OutOfTime:
+        sys.stdout.write(f"NOT CHECKED: the check took longer than --max-seconds {limit}; the "
+                         f"certificate is neither confirmed nor refuted\n")
+        sys.stderr.write(f"roscert: certificate not checked within {limit} s\n")
+        return 3
     for note in res.notes:
         sys.stdout.write(f"note: {note}\n")
     if res.valid:

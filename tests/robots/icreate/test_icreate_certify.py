@@ -227,3 +227,17 @@ def test_hw_agent_checks_a_run_and_gives_an_envelope() -> None:
         t2, PiecewisePolynomial.piecewise_linear([(t2, Q(0)), (t2 + Q(1, 20), Q(2, 10))]))
     bad = spec.check({"linear": fast, "angular": ex.physics.omega}, evs)
     assert any(v.axiom == "HwAgent.changesTo" for v in bad)
+
+
+def test_a_long_processing_time_only_shifts_the_proof() -> None:
+    # procTime delays every send of the block alike (once it exceeds sendTimeAcc, no send window
+    # is clipped at T0): the boxes are the same, only later. The refinement's tolerance once
+    # was shared over the whole span, idle wait included, so 10^1000 s left ~10^-1000 per second
+    # and the proof ran for hours (found by the cert fuzz surface)
+    def box(proc_time: Q) -> tuple[Any, ...]:
+        c = certify_target((Q(1), Q(1)), DEFAULT_PARAMS.replace(proc_time=proc_time))
+        assert c.label == "proved"
+        b = c.final_box
+        return b.x, b.y, b.theta, b.time.lo - proc_time, b.time.hi - proc_time
+
+    assert box(Q(1)) == box(Q(10) ** 6) == box(Q(10) ** 1000)

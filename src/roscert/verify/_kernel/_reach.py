@@ -219,6 +219,12 @@ class _Elem:
     w: QInterval
 
 
+def _slack_rate(e: _Elem) -> Fraction:
+    """``max|v| · max|ω|`` on ``e``: a piece of length ``h`` has refinement slack at most
+    ``h² ·`` this (zero when the robot cannot move or cannot turn there)."""
+    return max(abs(e.v.lo), abs(e.v.hi)) * max(abs(e.w.lo), abs(e.w.hi))
+
+
 def _elements(env: Mapping[str, VelocityEnvelope], t0: Fraction, t1: Fraction,
               extra: Sequence[Fraction] = ()) -> list[_Elem]:
     pts = {t0, t1}
@@ -519,13 +525,16 @@ class _Integrator:
         sums = _Sums(2 * len(self.shifts))
         if not elems:
             return sums, th_lo, th_hi, th_lo, th_hi
-        span = ball(elems[-1].b - elems[0].a)
+        # the tolerance is shared over the time the robot may both move and turn: only there can
+        # a piece be inexact with positive slack (an idle wait, however long, takes no share)
+        span = ball(sum((e.b - e.a for e in elems if _slack_rate(e) != 0), Fraction(0))
+                    or Fraction(1))
         min_lo, max_hi = th_lo, th_hi
         for e in elems:
             h0 = e.b - e.a
             th_lo_b, th_hi_b = th_lo + e.w.lo * h0, th_hi + e.w.hi * h0     # exact
             wl, wh = ball(e.w.lo), ball(e.w.hi)
-            rate = ball(max(abs(e.v.lo), abs(e.v.hi)) * max(abs(e.w.lo), abs(e.w.hi)))
+            rate = ball(_slack_rate(e))
             share_rate = ball(self.tolerance) / span
             stack = [(ball(h0), ball(th_lo), ball(th_hi), ball(th_lo_b), ball(th_hi_b), 0)]
             while stack:
