@@ -23,12 +23,11 @@ import io
 import json
 import math
 import os
-import signal
 import tempfile
 import threading
 import time
 import traceback
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -36,13 +35,15 @@ from typing import Any
 
 from hypothesis import strategies as st
 
+from roscert._timelimit import time_limit
 from roscert.errors import RoscertError
 
 CORPUS = Path(__file__).resolve().parents[1] / "corpus"
 
 
 class Hang(BaseException):
-    """Raised by the SIGALRM handler: a BaseException so no ``except Exception`` swallows it."""
+    """Raised when the time limit expires: a BaseException so no ``except Exception`` swallows
+    it."""
 
 
 @dataclass
@@ -67,24 +68,6 @@ class Surface:
     deadline: float = 2.0
 
 
-@contextlib.contextmanager
-def _alarm(seconds: float) -> Iterator[None]:
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def on_alarm(signum: int, frame: Any) -> None:
-        raise Hang(f"no answer within {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
-
-
 def one_line(msg: str) -> bool:
     return bool(msg.strip()) and "\n" not in msg.strip()
 
@@ -93,7 +76,8 @@ def check_one(surface: Surface, x: Any) -> Outcome:
     """Feed ``x`` to ``surface`` and classify the result (module docstring)."""
     t0 = time.perf_counter()
     try:
-        with _alarm(surface.deadline * 1.5):
+        limit = surface.deadline * 1.5
+        with time_limit(limit, lambda: Hang(f"no answer within {limit} s")):
             surface.run(x)
         kind, detail = "accepted", ""
     except RoscertError as exc:

@@ -21,11 +21,7 @@ says nothing either way about the certificate.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import signal
 import sys
-from collections.abc import Iterator
-from types import FrameType
 from typing import Any
 
 from roscert.integrity import CertCheck, check_certificate
@@ -53,26 +49,8 @@ class _OutOfTime(BaseException):
     may take it for a failure of the code under check."""
 
 
-@contextlib.contextmanager
-def _deadline(seconds: int | None) -> Iterator[None]:
-    """Raise :class:`_OutOfTime` in this (the main) thread once ``seconds`` of wall time pass."""
-    if seconds is None:
-        yield
-        return
-
-    def expire(_sig: int, _frame: FrameType | None) -> None:
-        raise _OutOfTime
-
-    old = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
-
-
 def run(args: argparse.Namespace) -> int:
+    from roscert._timelimit import time_limit
     from roscert.cli import one_line
     from roscert.cli._args import int_option
     from roscert.integrity import load_json
@@ -81,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
              else int_option(args.max_seconds, "--max-seconds", 1, MAX_SECONDS))
     data = load_json(args.cert)
     try:
-        with _deadline(limit):
+        with time_limit(limit, _OutOfTime):
             res = check_certificate(data)
     except _OutOfTime:
         sys.stdout.write(f"NOT CHECKED: the check took longer than --max-seconds {limit}; the "
