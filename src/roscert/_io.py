@@ -9,6 +9,11 @@ part of one.
 * :func:`output_dir` / :func:`check_output_path` — check (and create) where output goes before
   the work that produces it, as :class:`~roscert.errors.InputError` naming the option.
 
+Input files are opened through :func:`open_input` / :func:`read_input_bytes` /
+:func:`read_input_text`: every way a path given by a user (or written in a certificate) can fail
+to be read — missing, unreadable, a directory, a NUL byte in the name, not UTF-8 — is one
+:class:`~roscert.errors.InputError` naming the option.
+
 All write into the destination's directory (so the final ``os.replace``/``os.rename`` is a rename
 within one file system), ``fsync`` the data before the rename and the directory after it. On any
 error — including ``KeyboardInterrupt`` — the temporary file is removed and the destination is
@@ -28,7 +33,46 @@ from typing import IO, Any, Literal, overload
 from roscert.errors import InputError
 
 __all__ = ["atomic_output_path", "atomic_write_bytes", "atomic_write_text", "atomic_writer",
-           "check_output_path", "fsync_dir", "output_dir"]
+           "check_output_path", "fsync_dir", "open_input", "output_dir", "read_input_bytes",
+           "read_input_text"]
+
+
+def _unreadable(path: str | os.PathLike[str], exc: Exception, field: str,
+                allowed: str) -> InputError:
+    if isinstance(exc, UnicodeDecodeError):
+        why = f"not UTF-8 text (byte {exc.start})"
+    elif isinstance(exc, OSError):
+        why = f"cannot read ({exc.strerror or type(exc).__name__})"
+    else:  # ValueError from the OS layer: a NUL byte in the name
+        why = "cannot read (the path contains a NUL byte)"
+    return InputError(f"{os.fspath(path)!r}: {why}", field=field, allowed=allowed)
+
+
+def open_input(path: str | os.PathLike[str], *, field: str, allowed: str) -> IO[bytes]:
+    """``path`` opened for binary reading; an :class:`InputError` naming ``field`` if it cannot
+    be (``allowed`` says what it should be)."""
+    try:
+        return open(path, "rb")  # noqa: SIM115 — the caller closes it
+    except (OSError, ValueError) as exc:
+        raise _unreadable(path, exc, field, allowed) from None
+
+
+def read_input_bytes(path: str | os.PathLike[str], *, field: str, allowed: str) -> bytes:
+    """The bytes of ``path`` (as :func:`open_input`)."""
+    with open_input(path, field=field, allowed=allowed) as f:
+        try:
+            return f.read()
+        except OSError as exc:  # e.g. EISDIR on read
+            raise _unreadable(path, exc, field, allowed) from None
+
+
+def read_input_text(path: str | os.PathLike[str], *, field: str, allowed: str) -> str:
+    """The UTF-8 text of ``path`` (as :func:`open_input`; not UTF-8 is an error too)."""
+    data = read_input_bytes(path, field=field, allowed=allowed)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise _unreadable(path, exc, field, allowed) from None
 
 
 def output_dir(directory: str | os.PathLike[str], field: str = "directory") -> Path:

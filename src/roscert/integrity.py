@@ -115,13 +115,12 @@ def load_json(path: str) -> Any:
     def no_constant(name: str) -> Any:
         raise ValueError(f"{name} is not a JSON number")
 
+    from roscert._io import read_input_text
+
+    text = read_input_text(path, field="CERT.json", allowed="a certificate JSON file")
     try:
-        with open(path, encoding="utf-8") as f:
-            return json.load(f, parse_constant=no_constant)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})", field="CERT.json",
-                         allowed="a certificate JSON file") from None
-    except (ValueError, RecursionError) as exc:  # UnicodeDecodeError is a ValueError
+        return json.loads(text, parse_constant=no_constant)
+    except (ValueError, RecursionError) as exc:
         raise InputError(f"{path}: not JSON ({exc})", field="CERT.json",
                          allowed="a certificate JSON file (roscert certify … --json)") from None
 
@@ -319,10 +318,12 @@ def _file_gate(inputs: Any, res: CertCheck) -> bytes | None:
     from roscert.verify import files_sha256
 
     path, _, digest = inputs
+    from roscert._io import read_input_bytes
+
     try:
-        source = Path(path).read_bytes()
-    except OSError as exc:
-        res.failures.append(("origin.path", f"{path}: cannot read ({exc.strerror}); not run"))
+        source = read_input_bytes(path, field="origin.path", allowed="the user's .py file")
+    except InputError as exc:
+        res.failures.append(("origin.path", f"{exc}; not run"))
         return None
     if files_sha256([path], contents=[source]) != digest:
         res.failures.append(("origin.sha256", f"{path} changed since the certificate was "

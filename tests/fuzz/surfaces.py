@@ -35,6 +35,7 @@ from typing import Any
 
 from hypothesis import strategies as st
 
+from roscert._io import read_input_text
 from roscert._timelimit import time_limit
 from roscert.errors import RoscertError
 
@@ -446,8 +447,8 @@ def _heavy(argv: list[str]) -> bool:
         if params is None:
             return True
         try:
-            _run_params(Path(params).read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, RoscertError):
+            _run_params(read_input_text(params, field="--params", allowed="a params file"))
+        except RoscertError:
             return False
         return True
     return False

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from roscert._io import read_input_bytes
 from roscert.cli._args import check_runs, check_seed, print_certificate, print_json
 from roscert.errors import InputError, RoscertError
 
@@ -132,11 +133,7 @@ def _parse_spec(spec: str) -> tuple[Path, str]:
 
 
 def _read(path: Path) -> bytes:
-    try:
-        return path.read_bytes()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})", field="system",
-                         allowed="a readable .py file") from None
+    return read_input_bytes(path, field="system", allowed="a readable .py file")
 
 
 def origin(spec: str) -> tuple[dict[str, Any], bytes]:

@@ -28,7 +28,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from roscert._io import atomic_writer
+from roscert._io import atomic_writer, open_input
 from roscert.errors import InputError
 from roscert.geometry import Cart2D, Polar2D
 from roscert.loe._axioms import iter_trace_by_time
@@ -293,12 +293,7 @@ def iter_jsonl(path: str | os.PathLike[str]) -> Iterator[Event]:
     """Stream the events of a JSON Lines trace file one at a time (constant memory).
     Raises :class:`InputError` naming the line number and field of the first malformed line."""
     p = Path(path)
-    try:
-        f = p.open("rb")
-    except OSError as exc:
-        raise InputError(f"{p}: cannot open ({exc.strerror})", field="path",
-                         allowed="a readable trace file") from None
-    with f:
+    with open_input(p, field="path", allowed="a readable trace file") as f:
         yield from iter_jsonl_lines(f, str(p))
 
 

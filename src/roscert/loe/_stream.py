@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn, Protocol
 
-from roscert._io import fsync_dir
+from roscert._io import fsync_dir, read_input_bytes
 from roscert.errors import InputError
 from roscert.loe._core import Event, Trace
 from roscert.loe._jsonl import _header_line, event_to_json, iter_jsonl_lines
@@ -273,11 +273,7 @@ def complete_lines(path: str | os.PathLike[str], header_line: str, what: str) ->
     ``header_line`` is an :class:`~roscert.errors.InputError` (``what`` names the kind, e.g.
     ``"trace"``); the complete lines are left to the caller to parse strictly."""
     p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as exc:
-        raise InputError(f"{p}: cannot read ({exc.strerror})", field="path",
-                         allowed=f"a readable {what} file") from None
+    data = read_input_bytes(p, field="path", allowed=f"a readable {what} file")
     cut = data.rfind(b"\n") + 1
     head = header_line.encode()
     if not cut and data and not head.startswith(data[:len(head)]):

@@ -35,7 +35,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from roscert._io import atomic_writer
+from roscert._io import atomic_writer, read_input_text
 from roscert.errors import InputError
 from roscert.loe import (
     JsonlAppender,
@@ -241,11 +241,8 @@ def read_odometry_jsonl(path: str | os.PathLike[str]) -> list[OdomRecord]:
     """Read an odometry file written by :func:`write_odometry_jsonl` (time order is restored);
     a malformed line is an :class:`InputError` naming the line and the field."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot read ({exc.__class__.__name__})", field="odometry",
-                         allowed="a readable odometry file (roscert run --trace)") from None
+    text = read_input_text(p, field="odometry",
+                           allowed="a readable odometry file (roscert run --trace)")
     return sorted(_odom_lines(text.splitlines(), str(p)), key=lambda r: r[0])
 
 

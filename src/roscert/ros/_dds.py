@@ -24,9 +24,9 @@ import threading
 import time
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Iterable, Mapping, MutableMapping
-from pathlib import Path
 from typing import Any
 
+from roscert._io import read_input_text
 from roscert.errors import InputError, SpecError
 from roscert.ros._dds_types import from_idl, idl_type, ros_type_name, to_idl
 from roscert.ros._runner import ReceiveInfo, RosData, TopicBinding
@@ -168,9 +168,9 @@ def require_loopback_config(env: Mapping[str, str] | None = None) -> str:
         if "," in path or "<" in path:
             raise _refuse(f"{CONFIG_ENV} must hold one configuration, got {uri!r}")
         try:
-            text = Path(path).read_text(encoding="utf-8")
-        except OSError as exc:
-            raise _refuse(f"cannot read {path!r} ({exc.strerror})") from None
+            text = read_input_text(path, field=CONFIG_ENV, allowed="a Cyclone DDS XML file")
+        except InputError as exc:
+            raise _refuse(str(exc)) from None
     check_loopback_config(text)
     return text
 

@@ -38,6 +38,7 @@ from fractions import Fraction
 from typing import Any
 
 from roscert._checks import parse_rational
+from roscert._io import read_input_text
 from roscert.errors import AssumptionError, InputError
 from roscert.geometry import Cart2D, Polar2D
 from roscert.loe import Event, Trace
@@ -119,13 +120,10 @@ def params_from_json(data: Mapping[str, Any]) -> ICreateParams:
 def load_certificate(path: str) -> dict[str, Any]:
     """Read an iCreate certificate JSON file (``roscert certify icreate --json``); a file that is
     not one is an :class:`InputError`."""
+    text = read_input_text(path, field="--cert", allowed="a certificate JSON file")
     try:
-        with open(path, encoding="utf-8") as f:
-            data = json.load(f)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})", field="--cert",
-                         allowed="a certificate JSON file") from None
-    except ValueError as exc:
+        data = json.loads(text)
+    except (ValueError, RecursionError) as exc:
         raise InputError(f"{path}: not JSON ({exc})", field="--cert",
                          allowed="a certificate JSON file") from None
     if not isinstance(data, dict) or data.get("schema") != SCHEMA:

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from roscert._checks import parse_rational
+from roscert._io import read_input_text
 from roscert.errors import InputError
 from roscert.robots.icreate._params import (
     DEFAULT_PARAMS,
@@ -156,11 +157,7 @@ def params_from_toml(text: str, source: str = "<params>") -> ICreateParams:
 def load_params(path: str | Path) -> ICreateParams:
     """Read an iCreate parameter file (TOML, every key given; see the module notes)."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read {p}: {exc.__class__.__name__}: {exc}", field="params",
-                         allowed="a readable UTF-8 TOML file") from None
+    text = read_input_text(p, field="params", allowed="a readable UTF-8 TOML file")
     return params_from_toml(text, str(p))
 
 

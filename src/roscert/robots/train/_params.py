@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from roscert._checks import parse_rational
+from roscert._io import read_input_text
 from roscert.errors import InputError
 from roscert.verify import MOTOR_POLICIES, Delay, MotorPolicy, TrainSafetyModel
 
@@ -177,14 +178,7 @@ def params_from_mapping(data: dict[str, Any]) -> TrainParams:
 def load_params(path: str | Path) -> TrainParams:
     """Read parameters from a TOML file (top level or a ``[train]`` table)."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read {p}: {exc.strerror}", field="--params",
-                         allowed="a readable TOML file") from exc
-    except UnicodeDecodeError as exc:  # a binary file
-        raise InputError(f"{p} is not UTF-8 text (byte {exc.start})", field="--params",
-                         allowed="a UTF-8 TOML file") from exc
+    text = read_input_text(p, field="--params", allowed="a readable UTF-8 TOML file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -1,0 +1,71 @@
+"""Every reader of a file a user names (or a certificate names) answers a path that cannot be
+read — missing, a directory, a NUL byte in the name, not UTF-8 — with one ``InputError`` line
+naming the path, never a Python exception. A NUL byte in a path raises ``ValueError`` in
+``open``: the cli fuzz surface hit it in its own harness, and the review that followed found
+that a certificate whose ``origin.path`` holds one crashed ``check-cert``; all readers now go
+through ``roscert._io.read_input_*``."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from roscert.errors import InputError
+from roscert.integrity import check_certificate, load_json
+from roscert.loe import read_jsonl, recover_jsonl
+from roscert.robots import train
+from roscert.robots.icreate import load_certificate
+from roscert.robots.icreate import load_params as load_icreate_params
+from roscert.ros import read_odometry_jsonl
+
+READERS: dict[str, Callable[[str], Any]] = {
+    "train params": train.load_params, "icreate params": load_icreate_params,
+    "certificate": load_json, "icreate certificate": load_certificate,
+    "trace": read_jsonl, "recovered trace": recover_jsonl, "odometry": read_odometry_jsonl,
+}
+
+
+def _paths(tmp: Path) -> dict[str, tuple[str, str]]:
+    binary = tmp / "binary.bin"
+    binary.write_bytes(b"\xff\xfe\x00 not text")
+    return {"missing": (str(tmp / "nope"), "No such file or directory"),
+            "directory": (str(tmp), "Is a directory"),
+            "NUL byte": (f"{tmp}/a\x00b", "the path contains a NUL byte"),
+            "binary": (str(binary), "")}
+
+
+@pytest.mark.parametrize("reader", sorted(READERS))
+def test_an_unreadable_path_is_one_clear_line(reader: str, tmp_path: Path) -> None:
+    for case, (path, why) in _paths(tmp_path).items():
+        with pytest.raises(InputError) as exc:
+            READERS[reader](path)
+        msg = str(exc.value)
+        assert "\n" not in msg and repr(path)[1:-1] in msg, (case, msg)
+        assert why in msg, (case, msg)
+
+
+def test_a_certificate_naming_a_path_with_a_nul_byte_fails_the_check_not_the_checker(
+        tmp_path: Path) -> None:
+    from roscert.cli import main
+
+    wall = tmp_path / "wall_robot.py"
+    text = (Path(__file__).resolve().parents[2] / "docs" / "tutorial.md").read_text()
+    wall.write_text("\n".join(re.findall(r"<!-- file: wall_robot.py -->\n```python\n(.*?)```",
+                                         text, re.S)))
+    out = subprocess.run([sys.executable, "-m", "roscert", "certify", f"{wall}:SYSTEM",
+                          "--json"], capture_output=True, text=True, timeout=120, check=True)
+    cert = json.loads(out.stdout)
+    cert["origin"]["path"] = f"{tmp_path}/a\x00.py"
+    res = check_certificate(cert)
+    assert not res.valid and res.failures[0][0] == "origin.path"
+    assert "NUL byte" in res.failures[0][1] and "not run" in res.failures[0][1]
+    p = tmp_path / "cert.json"
+    p.write_text(json.dumps(cert))
+    assert main(["check-cert", str(p)]) == 1
