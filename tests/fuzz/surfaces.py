@@ -806,6 +806,8 @@ def _certs(draw: st.DrawFn) -> bytes:
                                                          path))
             elif op == 4:
                 c["schema"] = draw(st.sampled_from(_SCHEMAS))
+            elif op == 5 and isinstance(old, str):  # a NUL inside, the rest kept (a path's
+                node[path[-1]] = old[:1] + "\x00" + old[1:]  # ".py" end still passes)
             else:
                 node[path[-1]] = draw(_json_values)
         except (KeyError, IndexError, TypeError):
