@@ -11,7 +11,8 @@ part of one.
 
 Input files are opened through :func:`open_input` / :func:`read_input_bytes` /
 :func:`read_input_text`: every way a path given by a user (or written in a certificate) can fail
-to be read — missing, unreadable, a directory, a NUL byte in the name, not UTF-8 — is one
+to be read — missing, unreadable, not a regular file (a directory, a FIFO, a device), a NUL
+byte in the name, not UTF-8 — is one
 :class:`~roscert.errors.InputError` naming the option.
 
 All write into the destination's directory (so the final ``os.replace``/``os.rename`` is a rename
@@ -25,6 +26,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -50,11 +52,22 @@ def _unreadable(path: str | os.PathLike[str], exc: Exception, field: str,
 
 def open_input(path: str | os.PathLike[str], *, field: str, allowed: str) -> IO[bytes]:
     """``path`` opened for binary reading; an :class:`InputError` naming ``field`` if it cannot
-    be (``allowed`` says what it should be)."""
+    be (``allowed`` says what it should be). Only a regular file is read: a FIFO would block
+    the open, a device such as ``/dev/zero`` would never end."""
     try:
-        return open(path, "rb")  # noqa: SIM115 — the caller closes it
+        # O_NONBLOCK: opening a FIFO without a writer returns at once, so it can be refused
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except (OSError, ValueError) as exc:
         raise _unreadable(path, exc, field, allowed) from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise InputError(f"{os.fspath(path)!r}: not a regular file", field=field,
+                             allowed=allowed)
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
 
 
 def read_input_bytes(path: str | os.PathLike[str], *, field: str, allowed: str) -> bytes:

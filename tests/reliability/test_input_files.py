@@ -1,5 +1,5 @@
 """Every reader of a file a user names (or a certificate names) answers a path that cannot be
-read — missing, a directory, a NUL byte in the name, not UTF-8 — with one ``InputError`` line
+read — missing, a directory, a FIFO or a device, a NUL byte in the name, not UTF-8 — with one ``InputError`` line
 naming the path, never a Python exception. A NUL byte in a path raises ``ValueError`` in
 ``open``: the cli fuzz surface hit it in its own harness, and the review that followed found
 that a certificate whose ``origin.path`` holds one crashed ``check-cert``; all readers now go
@@ -8,6 +8,7 @@ through ``roscert._io.read_input_*``."""
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -35,8 +36,13 @@ READERS: dict[str, Callable[[str], Any]] = {
 def _paths(tmp: Path) -> dict[str, tuple[str, str]]:
     binary = tmp / "binary.bin"
     binary.write_bytes(b"\xff\xfe\x00 not text")
+    fifo = tmp / "fifo.py"
+    if not fifo.exists():
+        os.mkfifo(fifo)
     return {"missing": (str(tmp / "nope"), "No such file or directory"),
-            "directory": (str(tmp), "Is a directory"),
+            "directory": (str(tmp), "not a regular file"),
+            # a FIFO without a writer would block the open, /dev/zero would never end
+            "FIFO": (str(fifo), "not a regular file"), "device": ("/dev/zero", "not a regular file"),
             "NUL byte": (f"{tmp}/a\x00b", "the path contains a NUL byte"),
             "binary": (str(binary), "")}
 
