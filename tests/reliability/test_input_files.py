@@ -24,13 +24,20 @@ from roscert.loe import read_jsonl, recover_jsonl
 from roscert.robots import train
 from roscert.robots.icreate import load_certificate
 from roscert.robots.icreate import load_params as load_icreate_params
-from roscert.ros import read_odometry_jsonl
+from roscert.ros import read_bag, read_odometry_jsonl
 
 READERS: dict[str, Callable[[str], Any]] = {
     "train params": train.load_params, "icreate params": load_icreate_params,
     "certificate": load_json, "icreate certificate": load_certificate,
     "trace": read_jsonl, "recovered trace": recover_jsonl, "odometry": read_odometry_jsonl,
 }
+
+
+def test_a_bag_that_is_a_fifo_is_refused_not_waited_for(tmp_path: Path) -> None:
+    fifo = tmp_path / "run.bag"
+    os.mkfifo(fifo)
+    with pytest.raises(InputError, match="not a regular file"):
+        read_bag(fifo)
 
 
 def _paths(tmp: Path) -> dict[str, tuple[str, str]]:

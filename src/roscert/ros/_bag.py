@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from roscert._io import atomic_output_path
+from roscert._io import atomic_output_path, open_input
 from roscert.errors import InputError
 from roscert.loe import JsonlAppender, complete_lines
 from roscert.ros._runner import ReceiveInfo, RosData, TopicBinding, Transport
@@ -178,6 +178,8 @@ def read_bag(path: str | Path) -> list[BagMessage]:
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path} does not exist", field="path", allowed="an existing bag")
+    if fmt != "rosbag2":  # one file (a rosbag2 bag is a directory): refuse a FIFO or a device
+        open_input(path, field="path", allowed=f"a {fmt} bag file").close()
     try:
         return _read_bag(path, fmt)
     except InputError:
