@@ -12,8 +12,7 @@ part of one.
 Input files are opened through :func:`open_input` / :func:`read_input_bytes` /
 :func:`read_input_text`: every way a path given by a user (or written in a certificate) can fail
 to be read — missing, unreadable, not a regular file (a directory, a FIFO, a device), a NUL
-byte in the name, not UTF-8 — is one
-:class:`~roscert.errors.InputError` naming the option.
+byte in the name, not UTF-8 — is one :class:`~roscert.errors.InputError` naming the option.
 
 All write into the destination's directory (so the final ``os.replace``/``os.rename`` is a rename
 within one file system), ``fsync`` the data before the rename and the directory after it. On any
@@ -75,7 +74,7 @@ def read_input_bytes(path: str | os.PathLike[str], *, field: str, allowed: str) 
     with open_input(path, field=field, allowed=allowed) as f:
         try:
             return f.read()
-        except OSError as exc:  # e.g. EISDIR on read
+        except OSError as exc:  # e.g. EIO from a failing disk
             raise _unreadable(path, exc, field, allowed) from None
 
 
