@@ -23,6 +23,9 @@ def time_limit(seconds: float | None, expired: Callable[[], BaseException]) -> I
         raise expired()
 
     old = signal.signal(signal.SIGALRM, on_alarm)
+    # one shot, not repeating: a repeat could land in the ``finally`` below before the timer is
+    # cleared and keep raising in the caller. The price: an alarm that lands while a finaliser
+    # (``__del__``) runs is swallowed by Python, and the block then runs on.
     signal.setitimer(signal.ITIMER_REAL, seconds)
     try:
         yield

@@ -12,6 +12,8 @@ import io
 import json
 import re
 import signal
+import subprocess
+import sys
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -223,12 +225,22 @@ def test_max_seconds_gives_up_on_a_certificate_whose_budgets_take_long(
     slow["refinement"].update(budget=10**6, tolerance_m="1/10000000000")
     p = tmp_path / "slow.json"
     p.write_text(json.dumps(slow))
+    # the command as a user runs it: exactly one line on each stream
+    r = subprocess.run([sys.executable, "-m", "roscert", "check-cert", str(p), "--max-seconds",
+                        "1"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 3, r.stderr
+    assert r.stdout == ("NOT CHECKED: the check took longer than --max-seconds 1; the "
+                        "certificate is neither confirmed nor refuted\n")
+    assert r.stderr == "roscert: certificate not checked within 1 s\n"
+    # in-process (stderr may also hold lines of other tests' threads: not compared exactly),
+    # leaving the timer off and the previous SIGALRM handler in place
+    before = signal.getsignal(signal.SIGALRM)
     assert main(["check-cert", str(p), "--max-seconds", "1"]) == 3
     out = capsys.readouterr()
     assert out.out.startswith("NOT CHECKED: the check took longer than --max-seconds 1;")
-    assert out.err == "roscert: certificate not checked within 1 s\n"
+    assert "roscert: certificate not checked within 1 s" in out.err.splitlines()
     assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
-    assert signal.getsignal(signal.SIGALRM) is signal.SIG_DFL
+    assert signal.getsignal(signal.SIGALRM) is before
     # the timer is gone afterwards, and a quick certificate checks under the same limit
     fast = tmp_path / "fast.json"
     fast.write_text(json.dumps(certify_region(1, Fraction(11, 10), 1, Fraction(11, 10),
