@@ -315,11 +315,10 @@ def _file_inputs(data: Mapping[str, Any]) -> Any:
 def _file_gate(inputs: Any, res: CertCheck) -> bytes | None:
     """The bytes of the user's file if it still hashes to ``origin.sha256`` (else a failure:
     it is not run)."""
+    from roscert._io import read_input_bytes
     from roscert.verify import files_sha256
 
     path, _, digest = inputs
-    from roscert._io import read_input_bytes
-
     try:
         source = read_input_bytes(path, field="origin.path", allowed="the user's .py file")
     except InputError as exc:

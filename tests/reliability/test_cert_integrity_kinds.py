@@ -22,6 +22,7 @@ import pytest
 from test_cert_integrity import _check, _tampered, edit_installed
 
 from roscert.cli import main
+from roscert.integrity import check_certificate
 from roscert.robots.icreate import certify_region
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -248,3 +249,17 @@ def test_max_seconds_gives_up_on_a_certificate_whose_budgets_take_long(
     assert main(["check-cert", str(fast), "--max-seconds", "60"]) == 0
     assert main(["check-cert", str(fast), "--max-seconds", "0"]) == 2
     assert "--max-seconds = 0 is out of range (allowed: integer 1..86400)" in capsys.readouterr().err
+
+
+def test_a_user_certificate_naming_a_path_with_a_nul_byte_fails_the_check_not_the_checker(
+        tmp_path: Path, certs: dict[str, dict[str, Any]],
+        capsys: pytest.CaptureFixture[str]) -> None:
+    # open() raises ValueError on a NUL byte; check-cert once crashed on it (see
+    # test_input_files.py for every reader)
+    cert = copy.deepcopy(certs["user"])
+    cert["origin"]["path"] = f"{tmp_path}/a\x00.py"
+    res = check_certificate(cert)
+    assert not res.valid and res.failures[0][0] == "origin.path"
+    assert "NUL byte" in res.failures[0][1] and "not run" in res.failures[0][1]
+    code, out, _ = _check(tmp_path, cert, capsys)
+    assert code == 1 and _invalid(out)[0].startswith("INVALID: origin.path: ")

@@ -7,11 +7,7 @@ through ``roscert._io.read_input_*``."""
 
 from __future__ import annotations
 
-import json
 import os
-import re
-import subprocess
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -19,7 +15,7 @@ from typing import Any
 import pytest
 
 from roscert.errors import InputError
-from roscert.integrity import check_certificate, load_json
+from roscert.integrity import load_json
 from roscert.loe import read_jsonl, recover_jsonl
 from roscert.robots import train
 from roscert.robots.icreate import load_certificate
@@ -63,22 +59,3 @@ def test_an_unreadable_path_is_one_clear_line(reader: str, tmp_path: Path) -> No
         assert "\n" not in msg and repr(path)[1:-1] in msg, (case, msg)
         assert why in msg, (case, msg)
 
-
-def test_a_certificate_naming_a_path_with_a_nul_byte_fails_the_check_not_the_checker(
-        tmp_path: Path) -> None:
-    from roscert.cli import main
-
-    wall = tmp_path / "wall_robot.py"
-    text = (Path(__file__).resolve().parents[2] / "docs" / "tutorial.md").read_text()
-    wall.write_text("\n".join(re.findall(r"<!-- file: wall_robot.py -->\n```python\n(.*?)```",
-                                         text, re.S)))
-    out = subprocess.run([sys.executable, "-m", "roscert", "certify", f"{wall}:SYSTEM",
-                          "--json"], capture_output=True, text=True, timeout=120, check=True)
-    cert = json.loads(out.stdout)
-    cert["origin"]["path"] = f"{tmp_path}/a\x00.py"
-    res = check_certificate(cert)
-    assert not res.valid and res.failures[0][0] == "origin.path"
-    assert "NUL byte" in res.failures[0][1] and "not run" in res.failures[0][1]
-    p = tmp_path / "cert.json"
-    p.write_text(json.dumps(cert))
-    assert main(["check-cert", str(p)]) == 1

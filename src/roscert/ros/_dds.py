@@ -168,7 +168,7 @@ def require_loopback_config(env: Mapping[str, str] | None = None) -> str:
         if "," in path or "<" in path:
             raise _refuse(f"{CONFIG_ENV} must hold one configuration, got {uri!r}")
         try:
-            text = read_input_text(path, field=CONFIG_ENV, allowed="a Cyclone DDS XML file")
+            text = read_input_text(path, field=CONFIG_ENV, allowed=_ALLOWED)
         except InputError as exc:
             raise _refuse(str(exc)) from None
     check_loopback_config(text)

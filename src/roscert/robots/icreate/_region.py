@@ -323,13 +323,12 @@ def certify_region(xmin: Fraction | int, xmax: Fraction | int, ymin: Fraction | 
         raise InputError(f"splits must be an integer >= 1, got {splits!r}", field="splits",
                          allowed="integer >= 1")
     per_axis = (splits if x0 < x1 else 1, splits if y0 < y1 else 1)
-    if isinstance(budget, bool) or not isinstance(budget, int) or \
-            budget < per_axis[0] * per_axis[1]:
+    n_initial = per_axis[0] * per_axis[1]
+    if isinstance(budget, bool) or not isinstance(budget, int) or budget < n_initial:
         # checked before the grid is built: splits = 10^6 would be 10^12 sub-boxes
-        raise InputError(f"budget {budget!r} is less than the {per_axis[0] * per_axis[1]} "
-                         f"initial sub-boxes of splits {splits} (one per axis of non-zero width)",
-                         field="budget", allowed=f"an integer >= {per_axis[0] * per_axis[1]}, "
-                                                 f"or fewer splits")
+        raise InputError(f"budget {budget!r} is less than the {n_initial} initial sub-boxes of "
+                         f"splits {splits} (one per axis of non-zero width)", field="budget",
+                         allowed=f"an integer >= {n_initial}, or fewer splits")
     from roscert.distributed import cluster, grid, run_chunks
 
     cells = grid(((x0, x1), (y0, y1)), per_axis)

@@ -529,13 +529,13 @@ class _Integrator:
         # a piece be inexact with positive slack (an idle wait, however long, takes no share)
         span = ball(sum((e.b - e.a for e in elems if _slack_rate(e) != 0), Fraction(0))
                     or Fraction(1))
+        share_rate = ball(self.tolerance) / span
         min_lo, max_hi = th_lo, th_hi
         for e in elems:
             h0 = e.b - e.a
             th_lo_b, th_hi_b = th_lo + e.w.lo * h0, th_hi + e.w.hi * h0     # exact
             wl, wh = ball(e.w.lo), ball(e.w.hi)
             rate = ball(_slack_rate(e))
-            share_rate = ball(self.tolerance) / span
             stack = [(ball(h0), ball(th_lo), ball(th_hi), ball(th_lo_b), ball(th_hi_b), 0)]
             while stack:
                 hb, tl_a, th_a, tl_b, th_b, depth = stack.pop()
