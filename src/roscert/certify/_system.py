@@ -667,7 +667,8 @@ class CertifiableSystem:
                     if isinstance(path, PiecewisePolynomial):
                         poses[f"t={t}"] = (path.enclose(t), Q(0), Q(0))
                     else:
-                        poses[f"t={t}"] = (*path.enclose(t), Q(0))
+                        x, y = path.enclose(t)
+                        poses[f"t={t}"] = (x, y, Q(0))
         checks["property"] = tuple(bad[:5])
         src = (f"roscert.sim nominal plant, checked by CPS.check; property checked at "
                f"{len(ts)} sampled instants")

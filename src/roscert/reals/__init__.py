@@ -27,6 +27,7 @@ from roscert.reals._field import REALS, BallField, Field, RealField, is_negative
 from roscert.reals._parse import parse_expr
 from roscert.reals._real import (
     PRECISION_CAP_EXTRA_BITS,
+    Arb,
     Real,
     acos,
     asin,
@@ -52,6 +53,7 @@ from roscert.reals._real import (
 
 __all__ = [
     "PRECISION_CAP_EXTRA_BITS",
+    "Arb",
     "REALS",
     "BallField",
     "BranchUndecided",

@@ -31,7 +31,7 @@ from fractions import Fraction
 from flint import arb
 
 from roscert.errors import BranchUndecided, InputError
-from roscert.reals import BallField
+from roscert.reals import Arb, BallField
 
 __all__ = ["BoxField"]
 
@@ -45,48 +45,48 @@ class BoxField(BallField):
 
     def __init__(self, prec: int = 128) -> None:
         super().__init__(prec)
-        self._inputs: list[tuple[arb, Fraction, Fraction, bool]] = []
+        self._inputs: list[tuple[Arb, Fraction, Fraction, bool]] = []
 
-    def input(self, lo: Fraction, hi: Fraction, hi_open: bool = False) -> arb:
+    def input(self, lo: Fraction, hi: Fraction, hi_open: bool = False) -> Arb:
         """A ball for the input interval ``[lo, hi]`` (``[lo, hi)`` if ``hi_open``), registered."""
         lo, hi = Fraction(lo), Fraction(hi)
         if lo > hi or (hi_open and lo == hi):
             raise InputError(f"empty input interval [{lo}, {hi}{')' if hi_open else ']'}",
                              field="input", allowed="lo <= hi (lo < hi if open)")
-        b: arb = self.const(lo)
+        b: Arb = self.const(lo)
         if hi != lo:
             b = b.union(self.const(hi))
         self._inputs.append((b, lo, hi, hi_open))
         return b
 
-    def _known(self, a: arb) -> tuple[Fraction, Fraction, bool] | None:
+    def _known(self, a: Arb) -> tuple[Fraction, Fraction, bool] | None:
         for b, lo, hi, op in self._inputs:
             if a is b:
                 return lo, hi, op
         return None
 
-    def _negative(self, a: arb) -> bool:
+    def _negative(self, a: Arb) -> bool:
         """Certainly ``< 0``."""
         k = self._known(a)
         if k is not None:
             return k[1] < 0 or (k[1] == 0 and k[2])
         return bool(a < 0)
 
-    def _nonnegative(self, a: arb) -> bool:
+    def _nonnegative(self, a: Arb) -> bool:
         """Certainly ``≥ 0``."""
         k = self._known(a)
         if k is not None:
             return k[0] >= 0
         return bool(a >= 0)
 
-    def is_negative(self, a: arb) -> bool:
+    def is_negative(self, a: Arb) -> bool:
         if self._negative(a):
             return True
         if self._nonnegative(a):
             return False
         return super().is_negative(a)
 
-    def sign(self, a: arb) -> int:
+    def sign(self, a: Arb) -> int:
         if self._negative(a):
             return -1
         k = self._known(a)
@@ -94,20 +94,16 @@ class BoxField(BallField):
             return 1
         return super().sign(a)
 
-    def atan2(self, y: arb, x: arb) -> arb:
-        r: arb
+    def atan2(self, y: Arb, x: Arb) -> Arb:
         try:
-            r = super().atan2(y, x)
-            return r
+            return super().atan2(y, x)
         except BranchUndecided:
             if not x < 0:
                 raise
             if self._nonnegative(y):
-                r = self._at(lambda: (y / x).atan() + arb.pi())
-                return r
+                return self._at(lambda: (y / x).atan() + arb.pi())
             if self._negative(y):
-                r = self._at(lambda: (y / x).atan() - arb.pi())
-                return r
+                return self._at(lambda: (y / x).atan() - arb.pi())
             raise
 
     def __repr__(self) -> str:

@@ -50,7 +50,8 @@ class AdversaryResult:
 
 
 def _sinc(x: np.ndarray) -> np.ndarray:
-    return np.sinc(x / np.pi)
+    out: np.ndarray = np.sinc(x / np.pi)
+    return out
 
 
 def adversarial_spread(target: Cart2D[Fraction] | tuple[Any, Any], params: ICreateParams, *,
