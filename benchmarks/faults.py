@@ -1,6 +1,6 @@
 """Fault campaign: faults × detected / stopped / data kept, in the simulator and on a real roscore.
 
-    python benchmarks/faults.py [--flood N] [--no-ros]
+    python benchmarks/faults.py [--flood N] [--no-ros] [--quick]
 
 Simulator rows: a nominal execution of the iCreate CPS (target (1, 1), default parameters) with
 the fault applied to its trace (``tests/reliability/faultlib.py``: removed, copied, swapped or
@@ -34,7 +34,11 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--flood", type=int, default=10_000, help="goals in the flood (default 10000)")
     ap.add_argument("--no-ros", action="store_true", help="simulator rows only")
+    ap.add_argument("--quick", action="store_true",
+                    help="smoke run: a flood of 1000 goals unless --flood is given")
     args = ap.parse_args(argv)
+    if args.quick and "--flood" not in (argv if argv is not None else sys.argv[1:]):
+        args.flood = 1000
     logging.disable(logging.ERROR)  # the monitor logs every breach; the table says it once
     tmp = Path(tempfile.mkdtemp(prefix="roscert-faults-"))
     ok = True

@@ -17,6 +17,8 @@ merged in chunk order — so a run on N workers returns exactly what one process
 * :func:`add_cluster_arguments` — ``--workers N`` / ``--scheduler ADDR`` for CLI commands.
 """
 
+from typing import TYPE_CHECKING, Any
+
 from roscert.distributed._campaign import (
     DEFAULT_CHUNK,
     chunk_seeds,
@@ -25,8 +27,22 @@ from roscert.distributed._campaign import (
     unicycle_campaign_chunked,
 )
 from roscert.distributed._cli import add_cluster_arguments, cluster_target
-from roscert.distributed._region import Box, RegionResult, grid, prove_region
 from roscert.distributed._run import ProgressHook, cluster, probe, run_chunks, seed_ranges, worst
+
+if TYPE_CHECKING:
+    from roscert.distributed._region import Box, RegionResult, grid, prove_region
+
+# The region part needs the verifier (numpy, the kernel): loaded on first use, so that the CLI,
+# which adds the cluster options to every distributable command, starts fast.
+_REGION_NAMES = frozenset({"Box", "RegionResult", "grid", "prove_region"})
+
+
+def __getattr__(name: str) -> Any:
+    if name in _REGION_NAMES:
+        from roscert.distributed import _region
+
+        return getattr(_region, name)
+    raise AttributeError(f"module 'roscert.distributed' has no attribute {name!r}")
 
 __all__ = [
     "Box",
