@@ -11,6 +11,7 @@ file that cannot be read or written: an ``OSError`` is printed as one line namin
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import re
 import sys
@@ -21,7 +22,7 @@ from roscert.errors import InputError, RoscertError
 # Command modules, in the order `roscert --help` lists them.
 _COMMAND_MODULES: tuple[str, ...] = ("roscert.cli._dds", "roscert.cli._eval", "roscert.cli._run",
                                      "roscert.cli._certify", "roscert.cli._trace",
-                                     "roscert.cli._demo", "roscert.cli._icreate",
+                                     "roscert.cli._demo", "roscert.cli._params",
                                      "roscert.cli._check_cert")
 
 
@@ -77,6 +78,15 @@ def _plain_help(parser: argparse.ArgumentParser) -> None:
                 _plain_help(sub)
 
 
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null, so the interpreter's flush at exit does not fail again."""
+    import os
+
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -91,6 +101,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RoscertError as exc:
         sys.stderr.write(f"roscert: {type(exc).__name__}: {one_line(str(exc))}\n")
         return 1
+    except BrokenPipeError:  # `roscert … | head`: the reader left; nothing more to say
+        _quiet_stdout()
+        return 0
     except OSError as exc:  # a path the checks could not foresee (disk full, a file vanishing)
         where = f"{exc.filename}: " if exc.filename else ""
         sys.stderr.write(f"roscert: error: {one_line(where + str(exc.strerror or exc))}\n")

@@ -1,5 +1,4 @@
-"""``roscert certify icreate``, ``roscert simulate icreate`` (registered in ``cli._certify``) and
-``roscert params icreate`` (registered here, :func:`register`).
+"""``roscert certify icreate`` and ``roscert simulate icreate`` (registered in ``cli._certify``).
 
 Targets are ``X,Y`` in metres relative to the robot's start pose, each a decimal (``-1.5``,
 ``1e-3``) or a rational (``1/3``), read exactly. A target must be finite, non-zero and inside the
@@ -307,30 +306,3 @@ def campaign_text(camp: Any, cert: Any) -> str:
                f"{camp.spec_failures} failed CPS.check")
     return (f"{table}\n{camp.runs}{extra} {camp.plant} runs ({camp.engine} engine), {verdict} "
             f"[{camp.label}]; {camp.runs_per_second:,.0f} runs/s")
-
-
-# -- roscert params icreate ------------------------------------------------------------------------
-
-def _run_params(args: argparse.Namespace) -> int:
-    from roscert.robots.icreate import DEFAULT_PARAMS, params_json, params_toml
-
-    if args.json:
-        print_json(params_json(DEFAULT_PARAMS))
-    else:
-        sys.stdout.write(params_toml(DEFAULT_PARAMS))
-    return 0
-
-
-def register(subparsers: Any) -> None:
-    """``roscert params ROBOT``: print a robot example's default parameters."""
-    p = subparsers.add_parser("params", help="print an example's default parameters (TOML) to "
-                                             "start a --params file from")
-    robots = p.add_subparsers(dest="robot", metavar="ROBOT", required=True,
-                              parser_class=type(p))
-    ic = robots.add_parser("icreate", help="the iCreate's parameters (every key documented)",
-                           description="Print DEFAULT_PARAMS as a commented TOML file that "
-                                       "--params reads back (every key required).")
-    ic.add_argument("--json", action="store_true",
-                    help="print them as the certificate's params JSON instead")
-    ic.set_defaults(func=_run_params)
-

@@ -17,6 +17,7 @@ import importlib.machinery
 import importlib.util
 import sys
 import time
+from fractions import Fraction as Q
 from pathlib import Path
 from typing import Any
 
@@ -66,6 +67,8 @@ def add_certify_arguments(p: argparse.ArgumentParser) -> None:
                    "witness's) sequence diagram (SVG) and trajectories (PNG) here")
     p.add_argument("--mutant", action="store_true",
                    help="pair only: the coordinator that does not wait (refuted)")
+    p.add_argument("--params", metavar="FILE.toml",
+                   help="pair only: its parameters (start from `roscert params pair`)")
 
 
 class _PinnedLoader(importlib.machinery.SourceFileLoader):
@@ -182,9 +185,10 @@ def _certify_user(spec: str, system: Any) -> Any:
 
 
 def _pair_system(args: argparse.Namespace) -> Any:
-    from roscert.robots.pair import mutant_system, pair_system
+    from roscert.robots.pair import PairParams, load_params, pair_system
 
-    return mutant_system() if args.mutant else pair_system()
+    p = load_params(args.params) if getattr(args, "params", None) else PairParams()
+    return pair_system(p.icreate, wait=Q(0) if args.mutant else p.wait, clearance=p.clearance)
 
 
 def run_certify(args: argparse.Namespace) -> int:
@@ -199,6 +203,10 @@ def run_certify(args: argparse.Namespace) -> int:
         if args.mutant:
             raise InputError("--mutant is for the pair example", field="--mutant",
                              allowed="roscert certify pair --mutant")
+        if args.params:
+            raise InputError("--params is for the pair example (a user's CPS takes its "
+                             "parameters from its own file)", field="--params",
+                             allowed="roscert certify pair --params FILE.toml")
         where, source = origin(spec)
         system = load_system(spec, source=source)
     try:
@@ -234,6 +242,8 @@ def add_simulate_arguments(p: argparse.ArgumentParser) -> None:
                    help="how the plant picks inside the specs (default random)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0)")
     p.add_argument("--mutant", action="store_true", help="the coordinator that does not wait")
+    p.add_argument("--params", metavar="FILE.toml",
+                   help="the pair's parameters (start from `roscert params pair`)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
 
 

@@ -74,7 +74,13 @@ from roscert.robots.icreate._params import (
     TableMotorPrec,
     default_motor_prec,
 )
-from roscert.robots.icreate._paramsfile import load_params, params_from_toml, params_toml
+from roscert.robots.icreate._paramsfile import (
+    load_params,
+    params_from_mapping,
+    params_from_toml,
+    params_toml,
+    parse_toml,
+)
 from roscert.robots.icreate._program import (
     TARGETPOS,
     VELOCITY,
@@ -153,9 +159,11 @@ __all__ = [
     "paper_experiment",
     "params_from_json",
     "params_from_toml",
+    "params_from_mapping",
     "params_json",
     "params_sha256",
     "params_toml",
+    "parse_toml",
     "program_sha256",
     "robot_pure_program",
     "ros_example",

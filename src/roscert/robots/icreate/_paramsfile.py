@@ -41,7 +41,8 @@ KEYS: dict[str, str] = {
     "deliv_delay_var": "s, > 0 — every delivery delay is within this of the nominal one "
                        "(delivDelayVar)",
     "min_gap": "s, > 0 — events at one location are at least this far apart (network model)",
-    "motor_prec": "table — actuation accuracy per command (motorPrec), see MOTOR_PREC_KEYS",
+    "motor_prec": "table — actuation accuracy per command (motorPrec): its kind and that "
+                  "kind's keys, below",
 }
 """Every top-level key of a parameter file, with its unit and allowed range."""
 
@@ -135,11 +136,21 @@ def _motor_prec(raw: Any) -> Any:
 
 def params_from_toml(text: str, source: str = "<params>") -> ICreateParams:
     """Parse a parameter file's text (see the module notes); ``source`` names it in errors."""
+    return params_from_mapping(parse_toml(text, source, "roscert params icreate"), source)
+
+
+def parse_toml(text: str, source: str, printer: str) -> dict[str, Any]:
+    """``text`` parsed as TOML; an :class:`InputError` naming ``source`` if it is not (the
+    allowed form is what the command ``printer`` prints)."""
     try:
-        raw = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{source}: not valid TOML: {exc}", field="params",
-                         allowed="a TOML file as printed by `roscert params icreate`") from None
+                         allowed=f"a TOML file as printed by `{printer}`") from None
+
+
+def params_from_mapping(raw: Mapping[str, Any], source: str = "<params>") -> ICreateParams:
+    """Parameters from a parsed parameter file (every key of :data:`KEYS`, nothing else)."""
     try:
         _keys(raw, KEYS, "")
         values: dict[str, Any] = {"del_res": _integer(raw["del_res"], "del_res"),
@@ -174,14 +185,15 @@ def _toml_str(q: Fraction | int) -> str:
     return f"\"{Fraction(q)}\""
 
 
-def params_toml(params: ICreateParams = DEFAULT_PARAMS) -> str:
+def params_toml(params: ICreateParams = DEFAULT_PARAMS, *, header: bool = True) -> str:
     """The parameters as a commented TOML file that :func:`load_params` reads back to equal
     parameters (``motor_prec`` as ``wheels`` when it is a wheel model, else ``affine`` or
-    ``table``; a ``motor_prec`` given as an arbitrary function cannot be written)."""
+    ``table``; a ``motor_prec`` given as an arbitrary function cannot be written).
+    ``header=False`` leaves out the file's opening comment (for files that embed these keys)."""
     lines = ["# roscert iCreate parameters (spec §2.3; docs/icreate-bounds.md justifies the "
              "defaults).",
              "# Every key is required. Numbers are exact: integers or strings like \"1/2\" or "
-             "\"0.005\".", ""]
+             "\"0.005\".", ""] if header else []
     for k, doc in KEYS.items():
         if k == "motor_prec":
             continue

@@ -3,6 +3,15 @@ the CPS (:func:`pair_cps`), the certifiable system with its ``KeepApart`` proper
 (:func:`pair_system`), the coordinator that waits a certified time (:class:`Coordinator`,
 :func:`certified_wait`) and the mutant that does not (:func:`mutant_system`)."""
 
+from roscert.robots.pair._params import (
+    CERTIFIED,
+    PAIR_KEYS,
+    PairParams,
+    load_params,
+    params_from_toml,
+    params_json,
+    params_toml,
+)
 from roscert.robots.pair._system import (
     BASE_A,
     BASE_B,
@@ -32,6 +41,13 @@ from roscert.robots.pair._system import (
 )
 
 __all__ = [
+    "CERTIFIED",
+    "PAIR_KEYS",
+    "PairParams",
+    "load_params",
+    "params_from_toml",
+    "params_json",
+    "params_toml",
     "BASE_A",
     "BASE_B",
     "CLEARANCE",

@@ -16,6 +16,7 @@ from roscert.robots.train._params import (
     load_params,
     params_from_mapping,
 )
+from roscert.robots.train._paramsfile import params_toml
 from roscert.robots.train._program import MOTOR, PSENSOR, controller_program
 from roscert.robots.train._runs import (
     LATE,
@@ -76,6 +77,7 @@ __all__ = [
     "controller_program",
     "load_params",
     "params_from_mapping",
+    "params_toml",
     "proxsensor",
     "sensor_view",
     "train_cps",
