@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import io
 
+import pytest
+
 from roscert._progress import progress
 
 
@@ -47,3 +49,18 @@ def test_a_growing_total_is_followed() -> None:
         bar.update(20, 40)
     assert (bar.completed, bar.total) == (20, 40)
     assert "20/40" in out.getvalue()
+
+
+@pytest.mark.parametrize("columns", [40, 60, 100])
+def test_counts_are_never_cut_on_a_narrow_terminal(columns: int,
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    """rich shrank every column on a narrow terminal, the count too ("411/50…"): the count and
+    the times keep their width, the description is what gives way."""
+    monkeypatch.setenv("COLUMNS", str(columns))
+    buf = io.StringIO()
+    with progress(50, "certify region: splitting sub-boxes", stream=buf, enabled=True,
+                  unit="boxes") as bar:
+        bar.update(411, 5000)
+    last = buf.getvalue().split("\r")[-1]
+    assert "411/5000" in last and "boxes" in last and "0:00:00" in last
+    assert "certify region: splitting sub-boxes" in last or "…" in last

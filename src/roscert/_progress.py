@@ -30,6 +30,9 @@ class Progress:
         self._unit = unit
         self._bar: Any = None
         self._task: Any = None
+        self._console: Any = None
+        self._text: Any = None
+        self._count: Any = None
 
     def __enter__(self) -> Progress:
         if self.enabled:
@@ -42,15 +45,39 @@ class Progress:
                 TimeRemainingColumn,
             )
             from rich.progress import Progress as RichProgress
+            from rich.table import Column
 
             console = Console(file=self._stream, force_terminal=True)
-            self._bar = RichProgress(TextColumn("[bold]{task.description}"), BarColumn(),
-                                     MofNCompleteColumn(), TextColumn(self._unit),
-                                     TimeElapsedColumn(), TextColumn("ETA"),
-                                     TimeRemainingColumn(), console=console, transient=False)
+            self._console = console
+
+            def fixed(width: int) -> Column:
+                return Column(no_wrap=True, min_width=width)
+
+            # On a narrow terminal rich shrinks every column, numbers included ("411/50…"):
+            # the counts and times keep their width and the description gives way instead.
+            self._text = TextColumn("[bold]{task.description}", table_column=Column(
+                no_wrap=True, overflow="ellipsis"))
+            self._count = MofNCompleteColumn(table_column=fixed(3))
+            self._bar = RichProgress(self._text, BarColumn(table_column=Column(min_width=3)),
+                                     self._count, TextColumn(self._unit, table_column=fixed(
+                                         len(self._unit))),
+                                     TimeElapsedColumn(table_column=fixed(7)),
+                                     TextColumn("ETA", table_column=fixed(3)),
+                                     TimeRemainingColumn(table_column=fixed(7)), console=console,
+                                     transient=False)
+            self._fit()
             self._bar.__enter__()
             self._task = self._bar.add_task(self.description, total=self.total)
         return self
+
+    def _fit(self) -> None:
+        """Widths for the current total: the count column fits ``total/total``, the description
+        what is left of the terminal's width after the fixed columns and a short bar."""
+        digits = len(str(self.total)) if self.total is not None else 6
+        count = 2 * digits + 1
+        self._count.get_table_column().min_width = count
+        fixed = count + len(self._unit) + 7 + 3 + 7 + 6 + 10  # columns, separators, bar
+        self._text.get_table_column().max_width = max(8, self._console.width - fixed)
 
     def advance(self, n: int = 1) -> None:
         """``n`` more units are done."""
@@ -64,6 +91,7 @@ class Progress:
         self.completed = completed
         self.total = total
         if self._bar is not None:
+            self._fit()
             self._bar.update(self._task, completed=completed, total=total)
 
     def describe(self, description: str) -> None:

@@ -22,6 +22,9 @@ def test_demo_table_and_report(tmp_path: Path, capsys: pytest.CaptureFixture[str
                      "tightness", "X' (m)", "Y' (m)", "no run left the proved box [tested]",
                      f"report: {out_dir / 'index.html'}"):
         assert fragment in out, fragment
+    # each thing is said once ("proved the pose boxes: proved in 0.02 s", the campaign twice)
+    assert "proved in" not in out and out.count("no run left the proved box") == 1
+    assert out.count("tightness") == 2  # the column and the line that defines it
     # every tightness printed is a ratio >= 1 (nothing escaped) and close to 1 (a tight proof)
     rows = [ln for ln in out.splitlines() if ln.startswith(("x (m)", "y (m)", "θ (rad)"))]
     ratios = [float(ln.split()[-1]) for ln in rows[:3]]
@@ -63,7 +66,7 @@ def test_demo_as_installed_takes_seconds(tmp_path: Path) -> None:
                           cwd=tmp_path)
     seconds = time.monotonic() - t0
     assert proc.returncode == 0, proc.stderr
-    assert "20000 adversarial runs" in proc.stdout and (tmp_path / "r" / "index.html").exists()
+    assert "20000 + " in proc.stdout and "adversarial runs (vectorised engine)" in proc.stdout and (tmp_path / "r" / "index.html").exists()
     # the demo needs no ROS install and no cluster: neither rospy (Debian's ROS 1), Cyclone DDS
     # nor Dask is even imported
     check = subprocess.run([sys.executable, "-c",

@@ -39,7 +39,7 @@ def register(subparsers: Any) -> None:
 
 def run_demo(args: argparse.Namespace) -> int:
     from roscert._progress import progress
-    from roscert.cli._icreate import box_table, campaign_text
+    from roscert.cli._icreate import box_table, campaign_summary
     from roscert.robots.icreate import attack_and_report, certify_target
 
     check_runs(args.runs)
@@ -53,8 +53,8 @@ def run_demo(args: argparse.Namespace) -> int:
     say(f"roscert demo: the iCreate go-to-point program (ROSCoq icreateMoveToLoc) to {TARGET}")
     cert = certify_target(TARGET)
     w = cert.witness
-    say(f"  simulated and checked the nominal run ({w.source if w else 'no witness'}), proved "
-        f"the pose boxes: {cert.label} in {cert.seconds:.2f} s")
+    say(f"  simulated and checked the nominal run ({w.source if w else 'no witness'}); the pose "
+        f"boxes: {cert.label}, in {cert.seconds:.2f} s")
     total = args.exact_runs + args.runs
     with progress(total, "adversarial campaign", json_output=args.json, unit="runs") as bar:
         page, exact, floats = attack_and_report(
@@ -73,12 +73,9 @@ def run_demo(args: argparse.Namespace) -> int:
         return 0 if ok else 1
     print(f"  exact campaign: {exact.runs} adversarial simulator runs, every one checked by "
           f"CPS.check: {exact.escapes} left the proved boxes [{exact.label}]")
-    print(f"  vectorised campaign: {floats.runs} adversarial runs + {floats.directed_runs} "
-          f"directed, {floats.runs_per_second:,.0f} runs/s [{floats.label}]")
+    print(f"  vectorised campaign: {campaign_summary(floats)}")
     print()
     print(box_table(cert, tight))
-    print()
-    print(campaign_text(floats, cert))
     print()
     print("tightness = proved width at rest / the adversary's spread (1 = as tight as an "
           "admissible run gets); the paper's box holds at mt3 only")

@@ -300,9 +300,14 @@ def campaign_text(camp: Any, cert: Any) -> str:
                      "—" if t is None else f"{t:.4f}"])
     table = _text_table(["", "observed min", "observed max", f"rest box [{cert.label}]",
                          "tightness"], rows)
+    return f"{table}\n{campaign_summary(camp)}"
+
+
+def campaign_summary(camp: Any) -> str:
+    """One line: how many runs of which plant and engine, what they found, the label, the speed."""
     extra = f" + {camp.directed_runs} directed" if camp.directed_runs else ""
     verdict = ("no run left the proved box" if camp.ok else
                f"{camp.escapes} escaped, {camp.undecided} undecided, "
                f"{camp.spec_failures} failed CPS.check")
-    return (f"{table}\n{camp.runs}{extra} {camp.plant} runs ({camp.engine} engine), {verdict} "
+    return (f"{camp.runs}{extra} {camp.plant} runs ({camp.engine} engine), {verdict} "
             f"[{camp.label}]; {camp.runs_per_second:,.0f} runs/s")
