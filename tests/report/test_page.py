@@ -85,7 +85,8 @@ def test_page_shows_label_sha_params_numbers_versions() -> None:
     assert "0123456789abcdef" * 4 in html
     assert "delRes" in html and "1000" in html
     assert "(rad=1/100, theta=1/50)" in html
-    assert "[1.38, 1.45]" in html  # outward-rounded display of 69/50, 29/20
+    # outward-rounded display of 69/50, 29/20; each end is one unbreakable piece
+    assert "<span class='num'>[1.38,</span> <span class='num'>1.45]</span>" in html
     assert "python-flint" in html and "0.9.0" in html
     assert "1.5 s" in html
     # each number row carries its own label: the mt3 row is tested, not proved
@@ -93,6 +94,26 @@ def test_page_shows_label_sha_params_numbers_versions() -> None:
     assert "at rest" in html or ">rest<" in html
     assert "data:image/png;base64," in html
     assert "<svg" in html and "a &lt; b" in html and "rdf:RDF" not in html
+
+
+def test_numbers_can_break_only_after_the_comma_of_an_interval() -> None:
+    long = F(-883083, 10 ** 9)
+    row = NumberRow("pose at mt1", "mt1", "proved", (("Y'", (long, -long)),))
+    huge = F(4138576089278385 ** 5, 2361183241434822606848 ** 5)
+    html = render_html(page(numbers=[row], params={"slack": huge, "half": F(1, 2)}))
+    css = html.split("<style>", 1)[1].split("</style>", 1)[0]
+    # break-all (which split "0.00088308" from "3]" at 1,400 px) is left on hashes only
+    assert css.count("break-all") == 1 and ".hash{word-break:break-all}" in css
+    assert ".num{white-space:nowrap}" in css
+    assert ("<span class='num'>[-0.000883083,</span> <span class='num'>0.000883083]</span>"
+            in html)
+    assert "<span class='num'>1/2</span>" in html
+    # an exact rational too long for any column is not inlined (it could only overflow)
+    assert str(huge.numerator) not in html.split("<details>", 1)[0].replace(
+        f"title='{huge.numerator}/{huge.denominator}'", "")
+    assert "characters, in certificate.json" in html
+    # every table scrolls in its own box, so a wide one cannot widen the page
+    assert html.count("<div class='wide'><table>") == html.count("<table>") > 3
 
 
 def test_creation_time_is_the_certificates_or_flagged_missing() -> None:

@@ -48,7 +48,10 @@ h1{font-size:1.6em;margin:0 0 8px}h2{font-size:1.2em;margin:28px 0 8px;border-bo
 table{border-collapse:collapse;margin:6px 0;background:white}
 th,td{border:1px solid #d0d0d0;padding:4px 8px;text-align:left;vertical-align:top}
 th{background:#f0f0f0}code,.mono{font-family:"DejaVu Sans Mono",Menlo,Consolas,monospace;
- font-size:.92em;word-break:break-all}
+ font-size:.92em}
+.num{white-space:nowrap}
+.hash{word-break:break-all}
+.wide{max-width:100%;overflow-x:auto}
 .badge{display:inline-block;font-weight:700;letter-spacing:.04em;border-radius:4px;
  padding:2px 9px;font-size:.85em;white-space:nowrap}
 .badge-proved{background:#1b5e20;color:#fff;border:2px solid #1b5e20}
@@ -87,38 +90,57 @@ def _param_items(params: Any) -> list[tuple[str, Any]]:
                      field="params", allowed="mapping name -> value, or a dataclass")
 
 
+_EXACT_INLINE = 60
+"""Longest exact rational (characters) shown inline; a longer one would force its column wider
+than the page (numbers never wrap), so it is in the tooltip and certificate.json instead."""
+
+
+def _num(text: str) -> str:
+    """One number (or one end of an interval) that the browser may not break across lines."""
+    return f"<span class='num'>{esc(text)}</span>"
+
+
 def _value_cell(value: Any) -> str:
     if isinstance(value, (int, Fraction)) and not isinstance(value, bool):
         q = Fraction(value)
         exact = fmt_exact(q)
         shown = fmt_number(q)
         if shown != exact:
-            return f"{esc(shown)} <span class='exact mono'>= {esc(exact)}</span>"
+            if len(exact) > _EXACT_INLINE:
+                return (f"<span title='{esc(exact)}'>{_num(shown)} <span class='exact'>(exact: "
+                        f"{len(exact)} characters, in certificate.json)</span></span>")
+            return f"{_num(shown)} <span class='exact mono'>= {_num(exact)}</span>"
         if q.denominator != 1:
-            return f"{esc(exact)} <span class='exact'>≈ {float(q):.6g}</span>"
-        return esc(exact)
+            return f"{_num(exact)} <span class='exact'>≈ {_num(f'{float(q):.6g}')}</span>"
+        return _num(exact)
     return f"<span class='mono'>{esc(fmt_value(value, 300))}</span>"
 
 
 def _interval_cell(lo: Any, hi: Any) -> str:
+    """``[lo, hi]`` whose only line-break opportunity is the space after the comma."""
     shown = fmt_interval(lo, hi)
+    left, right = shown.split(", ", 1)  # fmt_interval's ends never contain ", "
+    body = f"{_num(left + ',')} {_num(right)}"
     qlo, qhi = to_exact(lo, "lo"), to_exact(hi, "hi")
     if qlo is not None and qhi is not None:
         exact = f"[{fmt_exact(qlo)}, {fmt_exact(qhi)}]"
         tip = exact if len(exact) <= 400 else "exact ends in certificate.json"
-        return f'<span class="mono" title="{esc(tip)}">{esc(shown)}</span>'
-    return f'<span class="mono">{esc(shown)}</span>'
+        return f'<span class="mono" title="{esc(tip)}">{body}</span>'
+    return f'<span class="mono">{body}</span>'
 
 
 def _numbers_table(rows: tuple[NumberRow, ...]) -> str:
     out = ["<table><tr><th>claim</th><th>label</th><th>instant</th><th>frame</th>"
            "<th>box</th><th>source</th></tr>"]
     for row in rows:
-        coords = "<br>".join(f"<b>{esc(k)}</b> ∈ {_interval_cell(iv.lo, iv.hi)}"
-                             for k, iv in row.coords)
+        # one coordinate a line, kept whole: the table is narrow enough for 1,000 px windows,
+        # and a narrower window scrolls the table rather than splitting an interval
+        coords = "<br>".join(f"<span class='num'><b>{esc(k)}</b> ∈ "
+                             f"{_interval_cell(iv.lo, iv.hi)}</span>" for k, iv in row.coords)
         when = esc(row.instant)
         if row.time is not None:
-            when += f"<br><span class='exact'>t ∈ {_interval_cell(row.time.lo, row.time.hi)} s</span>"
+            when += (f"<br><span class='exact num'>t ∈ "
+                     f"{_interval_cell(row.time.lo, row.time.hi)} s</span>")
         out.append(f"<tr><td>{esc(row.name)}</td><td>{badge(row.label)}</td>"
                    f"<td>{when}</td><td>{esc(row.frame)}</td><td>{coords}</td>"
                    f"<td>{esc(row.source)}</td></tr>")
@@ -233,7 +255,8 @@ def _sha_row(name: str, sha: str | None) -> str:
         return (f"<tr><th>{esc(name)}</th><td><b class='missing'>not recorded</b> — this "
                 "certificate cannot be matched to a program; a changed program would go "
                 "unnoticed</td></tr>")
-    return f"<tr><th>{esc(name)}</th><td class='mono'>{esc(sha)}</td></tr>"
+    # a hash is an identifier, not a number: it may break anywhere on a narrow screen
+    return f"<tr><th>{esc(name)}</th><td class='mono hash'>{esc(sha)}</td></tr>"
 
 
 def _table(t: Table) -> str:
@@ -312,7 +335,11 @@ def render_html(page: PageData) -> str:
         h.append("<h2>Certificate (certificate.json)</h2><details><summary>show JSON</summary>"
                  f"<pre>{esc(_certificate_text(page.certificate))}</pre></details>")
     h.append("</main></body></html>")
-    return "\n".join(h) + "\n"
+    # every table gets its own horizontal scroller: a table wider than the window (numbers never
+    # wrap) scrolls in place instead of widening the page; user text is escaped, so "<table"
+    # only ever comes from this module
+    return ("\n".join(h) + "\n").replace("<table>", "<div class='wide'><table>").replace(
+        "</table>", "</table></div>")
 
 
 def write_report(directory: str | os.PathLike[str], page_data: PageData) -> Path:
