@@ -145,3 +145,33 @@ def xml_char(c: str) -> bool:
     """The XML 1.0 ``Char`` production."""
     o = ord(c)
     return c in "\t\n\r" or 0x20 <= o <= 0xD7FF or 0xE000 <= o <= 0xFFFD or o >= 0x10000
+
+
+def labels(root: ET.Element) -> list[str]:
+    """The visible arrow labels (text drawn beside a message arrow), top to bottom."""
+    return ["".join(e.itertext()) for e in root.iter(f"{SVG}text")
+            if e.get("paint-order") == "stroke"]
+
+
+def test_velocity_commands_are_labelled_in_ros_words() -> None:
+    root = ET.fromstring(sequence_svg(icreate_trace()))
+    shown = labels(root)
+    # Polar2D's rad/theta (ROSCoq's names) read as radians to a ROS user: linear/angular with units
+    assert shown == ["targetpos: x=1 m, y=1 m",
+                     "icreate_cmd_vel: linear=0 m/s, angular=0.5 rad/s",
+                     "icreate_cmd_vel: linear=0 m/s, angular=0 rad/s",
+                     "icreate_cmd_vel: linear=0.1 m/s, angular=0 rad/s",
+                     "icreate_cmd_vel: linear=0 m/s, angular=0 rad/s"]
+    text = sequence_svg(icreate_trace())
+    assert "rad=" not in text and "theta=" not in text
+    # the full label fits between two neighbouring lifelines (about 6.1 px a character)
+    lanes = sorted(float(e.get("x1", "nan")) for e in by_class(root, "lifeline"))
+    assert max(len(s) for s in shown) * 6.1 < lanes[1] - lanes[0]
+
+
+def test_payload_numbers_without_a_short_decimal_stay_exact() -> None:
+    m = mk_imm_mesg(VEL, Polar2D(F(1, 3), F(-1, 8)))
+    tr = Trace([Event("ctl", 0, F(1), EventKind.SEND, m, start_index=0),
+                Event("base", 0, F(2), EventKind.RECEIVE, m, cause=EventRef("ctl", 0))])
+    assert labels(ET.fromstring(sequence_svg(tr))) == [
+        "icreate_cmd_vel: linear=1/3 m/s, angular=-0.125 rad/s"]

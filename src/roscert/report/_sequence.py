@@ -5,19 +5,29 @@ its exact time (the exact rational is in the event's tooltip); each receive whos
 send in the trace (ROSCoq ``causedBy``, spec §1.4/§1.7) gets an arrow from that send, labelled with
 the topic and the abbreviated payload. Events named by ``loe.Violation``s are drawn in red and the
 violations are listed under the diagram.
+
+Payloads are labelled in ROS words: a velocity command (ROSCoq ``Polar2D``, fields ``rad`` and
+``θ``; roscert sends a ``Polar2D`` only as a velocity command, ``geometry_msgs/Twist``
+``linear.x``/``angular.z``) reads ``linear=0.1 m/s, angular=0 rad/s``, a position (ROSCoq
+``Cart2D``, e.g. ``TARGETPOS``) ``x=1 m, y=1 m``. An exact value with a short decimal form is
+shown as that decimal (equal to it, as a ROS user types it: ``0.1``, not ``1/10``); others as
+``p/q`` or ``≈`` a decimal, as everywhere in the report.
 """
 
 from __future__ import annotations
 
 import hashlib
 from collections.abc import Iterable, Sequence
+from decimal import Decimal
 from fractions import Fraction
+from typing import Any
 
 from roscert.errors import InputError
+from roscert.geometry import Cart2D, Polar2D
 from roscert.loe import Event, EventRef, Loc, Trace, Violation
-from roscert.report._format import abbreviate, esc, fmt_exact, fmt_value
+from roscert.report._format import abbreviate, esc, fmt_exact, fmt_number, fmt_value
 
-_LANE = 230  # px between lifelines
+_LANE = (230, 340)  # px between lifelines: as much as the longest arrow label needs, within this
 _LEFT = 84  # px for the time axis
 _TOP = 56  # px for the location headers
 _BOTTOM = 28
@@ -28,11 +38,43 @@ _BLUE = "#1565c0"
 _CHAR_PX = 6.1  # approximate advance of one 10 px DejaVu Sans character
 
 
+def _ros_number(value: Any) -> str:
+    """A payload number as a ROS user writes it: ``0.1`` for ``1/10`` (an exact rational whose
+    decimal expansion ends within 8 significant digits), else :func:`fmt_number` (``1/3``,
+    ``≈0.333333``)."""
+    if isinstance(value, (int, Fraction)) and not isinstance(value, bool):
+        q = Fraction(value)
+        d = q.denominator
+        while d % 2 == 0:
+            d //= 2
+        while d % 5 == 0:
+            d //= 5
+        if d == 1:
+            text = format(Decimal(q.numerator) / Decimal(q.denominator), "f")
+            if len(text.replace("-", "").replace(".", "").lstrip("0")) <= 8:
+                return text
+    return fmt_number(value)
+
+
+def payload_text(payload: Any, max_len: int = 400) -> str:
+    """A message payload in ROS words (see the module notes), at most ``max_len`` characters:
+    ``Polar2D(rad, θ)`` → ``linear=… m/s, angular=… rad/s``; ``Cart2D(x, y)`` → ``x=… m, y=… m``;
+    anything else as :func:`roscert.report._format.fmt_value`."""
+    if isinstance(payload, Polar2D):
+        text = (f"linear={_ros_number(payload.rad)} m/s, "
+                f"angular={_ros_number(payload.theta)} rad/s")
+    elif isinstance(payload, Cart2D):
+        text = f"x={_ros_number(payload.x)} m, y={_ros_number(payload.y)} m"
+    else:
+        return fmt_value(payload, max_len)
+    return abbreviate(text, max_len)
+
+
 def _arrow_label(e: Event, chars: int) -> str:
     """``topic: payload`` in at most ``chars`` characters; the payload is cut first."""
     topic = e.message.topic.name
     room = max(chars - len(topic) - 2, 8)
-    return abbreviate(f"{topic}: {fmt_value(e.message.payload, room)}", max(chars, 12))
+    return abbreviate(f"{topic}: {payload_text(e.message.payload, room)}", max(chars, 12))
 
 
 def _nice_step(span: float, target_ticks: int = 8) -> float:
@@ -86,8 +128,13 @@ def sequence_svg(trace: Trace, *, violations: Iterable[Violation] = (),
     if len({str(loc) for loc in lanes}) != len(lanes):
         raise InputError("two locations have the same printed name", field="locations",
                          allowed="locations whose str() differ")
-    lane_x = {loc: _LEFT + _LANE // 2 + i * _LANE for i, loc in enumerate(lanes)}
     events = trace.by_time()
+    # lanes wide enough for the longest label (e.g. "VELOCITY: linear=0.1 m/s, angular=0 rad/s",
+    # 41 characters), so that a message is not cut; beyond the upper bound labels are abbreviated
+    longest = max((len(f"{e.message.topic.name}: {payload_text(e.message.payload)}")
+                   for e in events if e.is_receive), default=0)
+    lane = int(min(max(longest * _CHAR_PX + 24, _LANE[0]), _LANE[1]))
+    lane_x = {loc: _LEFT + lane // 2 + i * lane for i, loc in enumerate(lanes)}
     bad_refs: set[EventRef] = {r for v in viols for r in v.events}
 
     times = sorted({e.time for e in events})
@@ -106,7 +153,7 @@ def sequence_svg(trace: Trace, *, violations: Iterable[Violation] = (),
     def y_of(t: Fraction) -> float:
         return _TOP + 20 + float(t - t_lo) * scale
 
-    width = _LEFT + _LANE * max(len(lanes), 1) + 20
+    width = _LEFT + lane * max(len(lanes), 1) + 20
     legend_lines = [str(v) for v in viols]
     height = int(_TOP + 20 + axis_h + _BOTTOM + 18 * len(legend_lines) + (24 if viols else 0))
     digest = hashlib.sha256(
@@ -166,7 +213,7 @@ def sequence_svg(trace: Trace, *, violations: Iterable[Violation] = (),
         if not r.is_receive:
             continue
         s = trace.get(r.cause) if r.cause is not None else None
-        text = f"{r.message.topic.name}: {fmt_value(r.message.payload, 400)}"
+        text = f"{r.message.topic.name}: {payload_text(r.message.payload)}"
         if s is None or not s.is_send:
             # the sender is outside the trace (e.g. an external agent): a stub from the axis side
             x2, y2 = lane_x[r.loc], y_of(r.time)
@@ -207,7 +254,7 @@ def sequence_svg(trace: Trace, *, violations: Iterable[Violation] = (),
             x1, y1 = lane_x[s.loc], y_of(s.time)
             bad = s.ref in bad_refs
             colour = _RED if bad else "#78909c"
-            text = f"{s.message.topic.name}: {fmt_value(s.message.payload, 400)}"
+            text = f"{s.message.topic.name}: {payload_text(s.message.payload)}"
             out.append(f'<line class="stub{" violation" if bad else ""}" x1="{x1 + 6}" '
                        f'y1="{y1:.2f}" x2="{x1 + 50}" y2="{y1:.2f}" stroke="{colour}" '
                        f'stroke-dasharray="3,3"><title>{esc(text)} (no receive in trace)'
@@ -235,7 +282,7 @@ def _event_mark(e: Event, x: float, y: float, bad: bool) -> str:
     extra = f", start index {e.start_index}" if e.is_send else ""
     cause = f", cause {e.cause.loc}#{e.cause.index}" if e.cause is not None else ""
     tip = (f"{e.loc}#{e.index} {e.kind.value} at t={fmt_exact(e.time)} s{extra}{cause}\n"
-           f"{e.message.topic.name}: {fmt_value(e.message.payload, 400)}")
+           f"{e.message.topic.name}: {payload_text(e.message.payload)}")
     cls = "event violation" if bad else "event"
     r = 5 if bad else 4
     return (f'<circle class="{cls}" data-ref="{esc(e.loc)}#{e.index}" cx="{x}" cy="{y:.2f}" '
