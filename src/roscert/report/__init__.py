@@ -5,6 +5,9 @@ The report renders what it is given and computes no bound (design §2): boxes co
 
 * :func:`sequence_svg` — message-sequence diagram of a ``loe.Trace`` (SVG text);
 * :func:`trajectory_png`, :func:`position_time_png` — matplotlib plots (PNG bytes);
+  :func:`trajectory_figure` — the figure behind :func:`trajectory_png`, to inspect what is drawn;
+* :class:`PositionDensity` — where a vectorised campaign's runs ended, binned chunk by chunk on
+  a fixed grid (bounded memory), drawn by :func:`trajectory_png`;
 * :func:`write_report` / :func:`render_html` — the self-contained ``index.html`` of a
   certificate (:class:`PageData`), written atomically with ``certificate.json``;
 * :func:`page_from_certificate`, :func:`plot_boxes_from_certificate` — a page and drawable boxes
@@ -39,6 +42,7 @@ from roscert.report._certificates import (
     page_from_certificate,
     plot_boxes_from_certificate,
 )
+from roscert.report._density import PositionDensity
 from roscert.report._model import (
     LABELS,
     REFERENCE_LABEL,
@@ -55,7 +59,7 @@ from roscert.report._model import (
     normalize_label,
 )
 from roscert.report._page import LABEL_MEANING, render_html, write_report
-from roscert.report._plots import position_time_png, trajectory_png
+from roscert.report._plots import position_time_png, trajectory_figure, trajectory_png
 from roscert.report._sequence import sequence_svg
 
 __all__ = [
@@ -70,6 +74,7 @@ __all__ = [
     "Picture",
     "Polyline",
     "PlotBox",
+    "PositionDensity",
     "SampledPlanarPath",
     "SampledSignal",
     "Spread",
@@ -88,6 +93,7 @@ __all__ = [
     "rows_from_reach",
     "sequence_svg",
     "series_from_signal",
+    "trajectory_figure",
     "trajectory_from_path",
     "trajectory_png",
     "write_atomic",

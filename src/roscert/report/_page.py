@@ -67,7 +67,7 @@ th{background:#f0f0f0}code,.mono{font-family:"DejaVu Sans Mono",Menlo,Consolas,m
 .notes{background:#fff3e0;border-left:4px solid #ef6c00;padding:6px 12px}
 figure{margin:14px 0;background:white;border:1px solid #ddd;padding:8px;overflow-x:auto}
 figcaption{color:#444;font-size:.92em;margin-top:4px}
-img{max-width:100%;height:auto}
+img,figure>svg{max-width:100%;height:auto}
 pre{background:#f5f5f5;border:1px solid #ddd;padding:8px;overflow-x:auto;font-size:.85em}
 .exact{color:#777;font-size:.85em}
 .missing{color:#b71c1c}

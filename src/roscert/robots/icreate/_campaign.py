@@ -220,7 +220,10 @@ class ICreateCampaign:
       nothing about the certificate);
     * ``excess`` — instant → coordinate → the farthest any run went beyond a face (0: none);
     * ``float_steps`` / ``directed_steps`` — the rounded-term bounds of the tolerance;
-    * ``seconds`` — wall time; ``executions`` — the kept exact runs (for plots).
+    * ``seconds`` — wall time; ``executions`` — the kept exact runs (for plots);
+    * ``density`` — vectorised engine: where the runs ended at rest, a
+      :class:`roscert.report.PositionDensity` on a fixed grid around the proved box at rest
+      (target frame; bounded memory whatever ``runs``), drawn on the certificate page.
     """
 
     target: Cart2D[Fraction]
@@ -238,6 +241,7 @@ class ICreateCampaign:
     float_steps: int = 0
     directed_steps: int = 0
     executions: tuple[Any, ...] = field(default=(), repr=False, compare=False)
+    density: Any = field(default=None, repr=False, compare=False)
 
     @property
     def label(self) -> str:
@@ -396,6 +400,7 @@ def run_campaign(cert: ICreateCertificate, plant: str = "adversarial", runs: int
                                     seed=seed, chunk_size=chunk_size or DEFAULT_CHUNK,
                                     on_done=on_done, workers=workers, scheduler=scheduler)
     steps = _vectorised_steps(inputs)
+    density = _final_density(cert, plant, runs, res.x, res.y)
     vals = _float_coords(res.x, res.y, res.theta, cert.target)
     out_mask = np.zeros(runs, dtype=bool)
     extremes: dict[str, dict[str, tuple[float, float]]] = {"rest": {}}
@@ -432,7 +437,21 @@ def run_campaign(cert: ICreateCertificate, plant: str = "adversarial", runs: int
                 excess[inst][c] = max(excess[inst][c], f_lo - a, b - f_hi, 0.0)
     return ICreateCampaign(cert.target, plant, engine, runs, seed, extremes, escapes, 0, 0,
                            excess, time.perf_counter() - t0, directed_runs=n_directed,
-                           float_steps=steps, directed_steps=d_steps)
+                           float_steps=steps, directed_steps=d_steps, density=density)
+
+
+def _final_density(cert: ICreateCertificate, plant: str, runs: int, x: np.ndarray,
+                   y: np.ndarray) -> Any:
+    """Where the vectorised runs ended at rest (world ``x``, ``y`` in metres), binned on a grid
+    around the proved box at rest in the target frame (a picture, not a claim)."""
+    from roscert.report import PositionDensity, plot_box_from_pose_box
+
+    box = plot_box_from_pose_box(cert.final_box, label="tested", frame="target",
+                                 reference=(cert.target.x, cert.target.y))
+    d = PositionDensity.around(box, runs, name=f"final positions at rest of {runs} "
+                                               f"vectorised {plant} runs")
+    d.add(x, y)
+    return d
 
 
 # -- the certificate page ------------------------------------------------------------------------
@@ -473,11 +492,14 @@ def write_certificate_report(directory: str | Path, cert: ICreateCertificate, *,
                              allowed=", ".join(_RUN_KINDS))
         lines.append(polyline_from_execution(ex, kind=_RUN_KINDS[kind]))
     title = f"go to ({cert.target.x}, {cert.target.y}): runs and proved boxes"
-    pictures = [Picture("Trajectories of the witness and the campaign's exact runs, the proved "
-                        "boxes at rest and at mt3 (target frame), the paper's mt3 box and the "
-                        "target",
+    densities = [c.density for c in campaigns if c.density is not None]
+    where = (", where the vectorised campaign's runs ended (shaded)" if densities else "")
+    pictures = [Picture("Trajectories of the witness and the campaign's exact runs"
+                        f"{where}, the proved boxes at rest and at mt3 (target frame), the "
+                        "paper's mt3 box and the target; the right panel magnifies the corner "
+                        "where the rest and mt3 boxes differ most",
                         trajectory_png(lines, boxes, paper_box=paper, target=target,
-                                       title=title))]
+                                       title=title, densities=densities))]
     if w is not None and w.execution is not None:
         pictures.append(Picture("Messages of the witness run (EXTERNALCMD → SWNODE → "
                                 "MOVABLEBASE)", sequence_svg(w.execution.trace), "svg"))
