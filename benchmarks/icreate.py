@@ -354,7 +354,7 @@ def region_table(quick: bool) -> None:
     t = time.perf_counter()
     point_max = 0.0
     for p in pts:
-        fb = certify_target(p, witness=None).final_box
+        fb = certify_target(p, witness=False).final_box
         dx = max(abs(float(fb.x.lo - p[0])), abs(float(fb.x.hi - p[0])))
         dy = max(abs(float(fb.y.lo - p[1])), abs(float(fb.y.hi - p[1])))
         point_max = max(point_max, math.hypot(dx, dy))

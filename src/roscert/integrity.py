@@ -28,6 +28,7 @@ naming the field.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import json
 import re
@@ -295,8 +296,7 @@ def _pair_rerun(mutant: Any) -> dict[str, Any]:
 
     system = mutant_system() if mutant else pair_system()
     system.validate()
-    cert = system.certify()
-    cert.origin = {"kind": "pair", "mutant": mutant}
+    cert = dataclasses.replace(system.certify(), origin={"kind": "pair", "mutant": mutant})
     return cert.to_json()
 
 
@@ -342,7 +342,8 @@ def _file_rerun(inputs: Any) -> dict[str, Any]:
     if not isinstance(cert, SystemCertificate):
         raise InputError(f"{spec}: certify() now returns a {type(cert).__name__}",
                          field="origin", allowed="a CertifiableSystem")
-    cert.origin = {"kind": "file", "path": path, "name": name, "sha256": digest}
+    cert = dataclasses.replace(cert, origin={"kind": "file", "path": path, "name": name,
+                                             "sha256": digest})
     return cert.to_json()
 
 

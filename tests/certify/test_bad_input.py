@@ -123,7 +123,7 @@ def test_loading_errors_name_the_file(tmp_path: Path, capsys: pytest.CaptureFixt
     assert main(["certify", f"{f}:NOPE"]) == 2
     assert "has no 'NOPE'" in capsys.readouterr().err
     assert main(["certify", f"{f}:cps"]) == 2   # a CPS is not a certifiable system
-    assert "without certify()" in capsys.readouterr().err
+    assert "is a CPS, not a CertifiableSystem" in capsys.readouterr().err
     broken = tmp_path / "broken.py"
     broken.write_text("raise ValueError('oops')\n")
     assert main(["certify", f"{broken}:SYSTEM"]) == 2

@@ -129,8 +129,8 @@ def test_output_directories_are_checked_before_the_work(tmp_path: Path,
 @pytest.mark.parametrize("source, fragment", [
     ("import sys\nsys.exit(3)\n", "SystemExit"),
     ("class S:\n    def certify(self):\n        raise ValueError('inner')\nSYS = S()\n",
-     "certify() raised ValueError: inner (at"),
-    ("class S:\n    def certify(self):\n        return 42\nSYS = S()\n", "without label"),
+     "SYS is a S, not a CertifiableSystem"),
+    ("class S:\n    def certify(self):\n        return 42\nSYS = S()\n", "not a CertifiableSystem"),
 ])
 def test_a_users_file_that_misbehaves(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                       source: str, fragment: str) -> None:

@@ -15,7 +15,7 @@ SRC = Path(roscert.__file__).resolve().parent
 KERNEL = SRC / "verify" / "_kernel"
 
 
-PUBLIC = {"Claim", "Proved", "Witness"}
+PUBLIC = {"Claim", "Proved", "Witness", "checked_witness"}
 
 
 def _offences(path: Path) -> list[str]:

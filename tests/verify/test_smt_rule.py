@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import functools
 from fractions import Fraction as F
+from typing import Any
 
 import pytest
 
 from roscert.errors import InputError, VerificationError
-from roscert.verify import Proved, SmtQuery, Witness, prove_invariant
+from roscert.verify import Proved, SmtQuery, Witness, checked_witness, prove_invariant
 
 # |x| <= 2 is inductive for x' = x/2 from x0 = 2 (init, step, bound): three obligations
 DECL = "(declare-const x Real)(declare-const x2 Real)"
@@ -21,8 +23,21 @@ OBS = [
 ]
 
 
+@functools.cache
+def _run() -> tuple[Any, Any]:
+    """A real checked execution (the iCreate's nominal run) to carry the test poses."""
+    from roscert.geometry import Cart2D
+    from roscert.robots.icreate import DEFAULT_PARAMS, icreate_cps
+    from roscert.sim import simulate
+
+    cps = icreate_cps(Cart2D(F(1), F(1)), DEFAULT_PARAMS)
+    return cps, simulate(cps, "nominal")
+
+
 def _witness(x: F, ok: bool = True) -> Witness:
-    return Witness("test run", {"check": () if ok else ("broken",)}, {"max x": (x, F(0), F(0))})
+    cps, ex = _run()
+    return checked_witness(cps, ex, "test run", extra={"check": () if ok else ("broken",)},
+                           poses={"max x": (x, F(0), F(0))})
 
 
 def test_all_unsat_gives_a_kernel_proof_labelled_by_its_witness() -> None:

@@ -621,7 +621,7 @@ class Attacker:
 
 def kernel_boxes(target: tuple[Fraction, Fraction], params: ICreateParams) -> Boxes:
     """The kernel's boxes for ``target`` (via the public ``certify_target``), as exact balls."""
-    cert = certify_target(target, params, witness=None)
+    cert = certify_target(target, params, witness=False)
     return {name: {c: (arb(_r(iv.lo)), arb(_r(iv.hi))) for c, iv in box.coordinates().items()}
             for name, box in cert.proof.claim.boxes.items()}
 
@@ -863,7 +863,7 @@ def test_receive_intervals_contain_every_admissible_timing() -> None:
 
 
 def _real_proof() -> Proved[Any]:
-    return certify_target((Q(1), Q(1)), witness=None).proof
+    return certify_target((Q(1), Q(1)), witness=False).proof
 
 
 def test_proved_cannot_be_subclassed() -> None:
@@ -995,7 +995,7 @@ def test_region_bound_covers_targets_inside_it() -> None:
     every adversarial rest pose is within the region's proved distance and target-frame errors,
     and the single-target certificate's target-frame box fits inside them."""
     region = (Q(1), Q(9, 8), Q(1, 2), Q(5, 8))
-    cert = certify_region(*region, witness=None, tolerance=Q(1, 40))
+    cert = certify_region(*region, witness=False, tolerance=Q(1, 40))
     assert cert.status == "converged" and not cert.failures
     assert cert.distance is not None and cert.xp_err is not None and cert.yp_err is not None
     dist, xe, ye = cert.distance, cert.xp_err, cert.yp_err
@@ -1023,7 +1023,7 @@ def test_region_bound_covers_targets_inside_it() -> None:
         res = Attacker(spec, boxes, rng, on_pose=within).run(steps=4, sweeps=0,
                                                              instants=("rest",))
         assert res.escapes == [], (target, res.escapes[:2])
-        single = certify_target(target, witness=None).final_box
+        single = certify_target(target, witness=False).final_box
         assert single.xp is not None and single.yp is not None
         with ctx.workprec(96):
             assert single.xp.lo >= lower_q_of(norm + arb(_r(xe.lo)))

@@ -22,6 +22,7 @@ The pipeline of :meth:`CertifiableSystem.certify`:
 
 from __future__ import annotations
 
+import builtins
 import dataclasses
 import functools
 import sys
@@ -58,12 +59,15 @@ from roscert.verify import (
     UnicycleSchedule,
     Witness,
     binding,
+    checked_witness,
     cps_message_flow,
     cps_schedules,
+    prove_all,
+    prove_coordinate_bound,
+    prove_keep_apart,
     prove_reach,
     prove_sweep,
     q_str,
-    separation_bound,
 )
 
 Q = Fraction
@@ -207,21 +211,27 @@ class Robot:
 
 @dataclass(frozen=True)
 class PropertyProof:
-    """A property's verdict from the proved tubes: ``holds`` iff ``margin`` (a proved lower
-    bound, metres) is ≥ 0; ``numbers`` for the report; ``proof`` the kernel result it rests
-    on."""
+    """What a kernel property rule found from the proved tubes: ``margin`` (a proved lower bound,
+    metres; ``≥ 0`` iff proved), ``numbers`` for the report, ``basis`` the kernel result the
+    margin rests on (a tube or a separation) and ``proof`` the kernel's result for the **whole**
+    property (``None``: not implied). Only the pipeline makes one, from a kernel rule."""
 
-    holds: bool
     margin: Fraction
     numbers: Mapping[str, str]
-    proof: Proved[Any]
+    basis: Proved[Any]
+    proof: Proved[Any] | None
+
+    @property
+    def holds(self) -> bool:
+        return self.proof is not None
 
 
 class Property(Protocol):
     """What a certifiable system must satisfy at **every** time: ``robots`` it talks about,
-    ``describe``, ``prove`` from the robots' proved swept tubes, and ``margin_at`` — an exact
-    interval containing the margin (metres; negative = violated) on a concrete run at time
-    ``t``."""
+    ``describe``, and ``margin_at`` — an exact interval containing the margin (metres; negative =
+    violated) on a concrete run at time ``t``. The kernel's rules (:class:`StaysBelow`,
+    :class:`StaysAbove`, :class:`KeepApart`, :class:`AllOf` of them) can be **proved**; any other
+    class with these methods is only falsified (label **tested** or **refuted**)."""
 
     @property
     def name(self) -> str: ...
@@ -231,22 +241,25 @@ class Property(Protocol):
 
     def describe(self) -> str: ...
 
-    def prove(self, tubes: Mapping[Loc, Proved[SweptTube]], robots: Mapping[Loc, Robot]
-              ) -> PropertyProof: ...
-
     def margin_at(self, execution: Execution, robots: Mapping[Loc, Robot], t: Fraction
                   ) -> tuple[Fraction, Fraction]: ...
 
 
-@dataclass(frozen=True)
-class StaysBelow:
-    """The robot's body never passes ``bound`` (metres) along the world ``axis`` (``"x"`` or
-    ``"y"``): ``centre + radius ≤ bound`` at every time (e.g. a wall)."""
+class _Rule:
+    """A kernel property rule: final (a subclass could override how it is evaluated)."""
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        if cls.__module__ != __name__:
+            raise TypeError(f"{cls.__name__}: the kernel's property rules cannot be subclassed; "
+                            f"write your own property class (it can be tested or refuted)")
+        super().__init_subclass__(**kwargs)
+
+
+@dataclass(frozen=True)
+class _CoordinateRule(_Rule):
     robot: Loc
     bound: Fraction
     axis: str = "x"
-    name: str = "StaysBelow"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "bound", exact_rational(self.bound, "property.bound", SpecError))
@@ -254,40 +267,52 @@ class StaysBelow:
             raise SpecError(f"property axis {self.axis!r}", field="property.axis",
                             allowed="'x' or 'y'")
 
+    _below = True
+
+    @property
+    def name(self) -> str:
+        return type(self).__name__
+
     @property
     def robots(self) -> tuple[Loc, ...]:
         return (self.robot,)
 
     def describe(self) -> str:
-        return f"{self.robot}: {self.axis} + radius <= {q_str(self.bound)} m at every time"
-
-    def prove(self, tubes: Mapping[Loc, Proved[SweptTube]], robots: Mapping[Loc, Robot]
-              ) -> PropertyProof:
-        r = robots[self.robot]
-        tube = tubes[self.robot]
-        ex, ey = tube.claim.extent(r.placement)
-        top = (ex if self.axis == "x" else ey).hi
-        margin = self.bound - (top + r.radius)
-        return PropertyProof(margin >= 0, margin,
-                             {f"sup {self.axis}": q_str(top), "margin_m": q_str(margin)}, tube)
+        rel = "+ radius <=" if self._below else "- radius >="
+        return f"{self.robot}: {self.axis} {rel} {q_str(self.bound)} m at every time"
 
     def margin_at(self, execution: Execution, robots: Mapping[Loc, Robot], t: Fraction
                   ) -> tuple[Fraction, Fraction]:
         r = robots[self.robot]
         x, y = r.world_enclose(execution.physics, t)
         c = x if self.axis == "x" else y
-        return self.bound - r.radius - _hi(c), self.bound - r.radius - _lo(c)
+        if self._below:
+            return self.bound - r.radius - _hi(c), self.bound - r.radius - _lo(c)
+        return _lo(c) - r.radius - self.bound, _hi(c) - r.radius - self.bound
 
 
 @dataclass(frozen=True)
-class KeepApart:
+class StaysBelow(_CoordinateRule):
+    """The robot's body never passes ``bound`` (metres) along the world ``axis`` (``"x"`` or
+    ``"y"``): ``centre + radius ≤ bound`` at every time (e.g. a wall). A kernel rule."""
+
+
+@dataclass(frozen=True)
+class StaysAbove(_CoordinateRule):
+    """The robot's body stays above ``bound`` (metres) along the world ``axis``:
+    ``centre − radius ≥ bound`` at every time. A kernel rule."""
+
+    _below = False
+
+
+@dataclass(frozen=True)
+class KeepApart(_Rule):
     """Two robots' bodies never come closer than ``clearance`` (metres): the distance of their
-    centres is at least ``radius_a + radius_b + clearance`` at every time."""
+    centres is at least ``radius_a + radius_b + clearance`` at every time. A kernel rule."""
 
     a: Loc
     b: Loc
     clearance: Fraction
-    name: str = "KeepApart"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "clearance",
@@ -295,6 +320,10 @@ class KeepApart:
         if self.a == self.b:
             raise SpecError("KeepApart needs two different robots", field="property.b",
                             allowed=f"a robot other than {self.a!r}")
+
+    @property
+    def name(self) -> str:
+        return "KeepApart"
 
     @property
     def robots(self) -> tuple[Loc, ...]:
@@ -308,22 +337,6 @@ class KeepApart:
         """The least admissible centre distance, metres."""
         return robots[self.a].radius + robots[self.b].radius + self.clearance
 
-    def prove(self, tubes: Mapping[Loc, Proved[SweptTube]], robots: Mapping[Loc, Robot]
-              ) -> PropertyProof:
-        ra, rb = robots[self.a], robots[self.b]
-        sep = separation_bound(tubes[self.a], ra.placement, tubes[self.b], rb.placement)
-        need = self.required(robots)
-        min_sq = sep.claim.min_sq
-        d_lo = _lo(_ball(min_sq).sqrt())     # a rational ≤ the proved minimum distance
-        margin = d_lo - need                 # rounded down; `holds` is decided exactly
-        ta, tb = sep.claim.closest
-        return PropertyProof(min_sq >= need * need, margin,
-                             {"min_centre_distance_sq_m2": q_str(min_sq),
-                              "min_centre_distance_m_at_least": q_str(d_lo),
-                              "required_centre_distance_m": q_str(need),
-                              "closest_times_s": f"{ta} / {tb}",
-                              "piece_pairs": str(sep.claim.pairs)}, sep)
-
     def margin_at(self, execution: Execution, robots: Mapping[Loc, Robot], t: Fraction
                   ) -> tuple[Fraction, Fraction]:
         ax, ay = robots[self.a].world_enclose(execution.physics, t)
@@ -333,29 +346,118 @@ class KeepApart:
         return _lo(d) - need, _hi(d) - need
 
 
-@dataclass
+@dataclass(frozen=True)
+class AllOf(_Rule):
+    """Every one of ``parts`` holds at every time (the margin is the least of theirs). A kernel
+    rule when every part is one; otherwise only tested or refuted."""
+
+    parts: tuple[Any, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "parts", tuple(self.parts))
+        if not self.parts:
+            raise SpecError("AllOf needs at least one property", field="property.parts",
+                            allowed="one or more properties")
+
+    @property
+    def name(self) -> str:
+        return "AllOf"
+
+    @property
+    def robots(self) -> tuple[Loc, ...]:
+        return tuple(dict.fromkeys(loc for p in self.parts for loc in p.robots))
+
+    def describe(self) -> str:
+        return "all of: " + "; ".join(p.describe() for p in self.parts)
+
+    def margin_at(self, execution: Execution, robots: Mapping[Loc, Robot], t: Fraction
+                  ) -> tuple[Fraction, Fraction]:
+        ms = [p.margin_at(execution, robots, t) for p in self.parts]
+        return min(m[0] for m in ms), min(m[1] for m in ms)
+
+
+def is_kernel_rule(prop: Any) -> bool:
+    """Whether ``prop`` is one of the kernel's property rules (so it can be **proved**)."""
+    if type(prop) is AllOf:
+        return all(is_kernel_rule(p) for p in prop.parts)
+    return type(prop) in (StaysBelow, StaysAbove, KeepApart)
+
+
+def _rule_proof(prop: Any, tubes: Mapping[Loc, Proved[SweptTube]], robots: Mapping[Loc, Robot]
+                ) -> PropertyProof:
+    """The kernel's rule for ``prop`` (:func:`is_kernel_rule` must hold)."""
+    if type(prop) in (StaysBelow, StaysAbove):
+        r = robots[prop.robot]
+        below = type(prop) is StaysBelow
+        proof, margin = prove_coordinate_bound(tubes[prop.robot], str(prop.robot), r.placement,
+                                               r.radius, prop.axis, prop.bound, below=below)
+        ex, ey = tubes[prop.robot].claim.extent(r.placement)
+        iv = ex if prop.axis == "x" else ey
+        key = f"{'sup' if below else 'inf'} {prop.axis}"
+        return PropertyProof(margin, {key: q_str(iv.hi if below else iv.lo),
+                                      "margin_m": q_str(margin)}, tubes[prop.robot], proof)
+    if type(prop) is KeepApart:
+        ra, rb = robots[prop.a], robots[prop.b]
+        whole, sep = prove_keep_apart(str(prop.a), tubes[prop.a], ra.placement, ra.radius,
+                                      str(prop.b), tubes[prop.b], rb.placement, rb.radius,
+                                      prop.clearance)
+        need = prop.required(robots)
+        min_sq = sep.claim.min_sq
+        d_lo = _lo(_ball(min_sq).sqrt())     # a rational ≤ the proved minimum distance
+        ta, tb = sep.claim.closest
+        return PropertyProof(d_lo - need,    # rounded down; the rule decides exactly
+                             {"min_centre_distance_sq_m2": q_str(min_sq),
+                              "min_centre_distance_m_at_least": q_str(d_lo),
+                              "required_centre_distance_m": q_str(need),
+                              "closest_times_s": f"{ta} / {tb}",
+                              "piece_pairs": str(sep.claim.pairs)}, sep, whole)
+    assert type(prop) is AllOf
+    parts = [_rule_proof(p, tubes, robots) for p in prop.parts]
+    conj = prove_all([p.proof for p in parts if p.proof is not None]) \
+        if all(p.holds for p in parts) else None
+    numbers = {f"{i}.{k}": v for i, p in enumerate(parts) for k, v in p.numbers.items()}
+    return PropertyProof(min(p.margin for p in parts), numbers, parts[0].basis, conj)
+
+
+@dataclass(frozen=True)
 class SystemCertificate(Bound):
-    """What :meth:`CertifiableSystem.certify` established. ``label``: ``proved`` (kernel proof
-    and a passing witness), ``refuted`` (a counterexample run, **checked**), ``vacuous`` (no
-    execution found, or conflicting specs: ``conflicts``), ``unknown`` (neither proved nor
-    refuted)."""
+    """What :func:`certify_system` established. ``label`` is computed, never stored (design §3):
+    ``vacuous`` (conflicting specs or no execution: ``conflicts``; or a kernel proof without a
+    passing witness), ``proved`` (the kernel's result for the whole property — only a kernel
+    rule gives one — with the pipeline's own passing witness attached: ``attached``),
+    ``refuted`` (a checked counterexample run), ``tested`` (a property that is not a kernel rule:
+    ``falsifier_runs`` runs found no violation), ``unknown`` (neither proved nor refuted)."""
 
     system: str
     property: str
-    label: str
-    conflicts: list[str] = field(default_factory=list)
+    conflicts: tuple[str, ...] = ()
     proof: PropertyProof | None = None
-    schedules: dict[str, UnicycleSchedule] = field(default_factory=dict)
+    attached: Proved[Any] | None = None
+    schedules: Mapping[str, UnicycleSchedule] = field(default_factory=dict)
     witness: Witness | None = None
     witness_execution: Execution | None = None
     counterexample: Execution | None = None
     counterexample_at: Fraction | None = None
     counterexample_margin: tuple[Fraction, Fraction] | None = None
     shrink_steps: int = 0
+    kernel_rule: bool = True
+    falsifier_runs: int = 0
     reason: str = ""
     binding: dict[str, Any] = field(default_factory=dict)
     origin: dict[str, Any] | None = None
     seconds: dict[str, float] = field(default_factory=dict)
+
+    @builtins.property   # the field ``property`` shadows the builtin in this class body
+    def label(self) -> str:
+        if self.conflicts:
+            return "vacuous"
+        if self.attached is not None:
+            return self.attached.label   # the kernel's: proved only with a passing witness
+        if self.counterexample is not None:
+            return "refuted"
+        if not self.kernel_rule and self.falsifier_runs > 0:
+            return "tested"
+        return "unknown"
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready data (exact rationals as ``p/q``). ``binding``
@@ -372,9 +474,16 @@ class SystemCertificate(Bound):
             out["conflicts"] = list(self.conflicts)
         if self.reason:
             out["reason"] = self.reason
+        if not self.kernel_rule:
+            out["falsifier"] = {"label": "tested" if self.counterexample is None else "refuted",
+                                "strategy": "nominal run, then roscert.sim.search_extreme "
+                                            "(adversarial plants, least margin)",
+                                "runs": self.falsifier_runs,
+                                "note": "not a kernel property rule: it can be tested or "
+                                        "refuted, never proved"}
         if self.proof is not None:
             out["proof"] = {"label": "proved" if self.proof.holds else "not proved",
-                            "method": self.proof.proof.method,
+                            "method": (self.proof.proof or self.proof.basis).method,
                             "margin_m": q_str(self.proof.margin), **dict(self.proof.numbers)}
         if self.schedules:
             out["receive_times"] = {str(loc): [[q_str(c.receive.lo), q_str(c.receive.hi)]
@@ -470,6 +579,11 @@ class CertifiableSystem:
     sample_step: Fraction = Q(1, 4)
     params: Mapping[str, Any] | None = None
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        # a subclass could override validate/_witness/_refute and so steer the pipeline
+        raise TypeError("CertifiableSystem cannot be subclassed: build one and pass it to "
+                        "certify_system")
+
     def _robots(self) -> dict[Loc, Robot]:
         return {r.loc: r for r in self.robots}
 
@@ -547,60 +661,9 @@ class CertifiableSystem:
 
     def certify(self, *, refute: bool = True, search_budget: int = 30,
                 shrink_budget: int = 40) -> SystemCertificate:
-        """Validate, prove, witness, and (if the proof fails) refute (module doc)."""
-        t_all = time.perf_counter()
-        program, specs = self.source_modules()
-        cert = SystemCertificate(self.name, self.property.describe(), "unknown",
-                                 binding=binding(program, specs, self.params_json()))
-        v = self.validate()
-        cert.seconds["validate"] = time.perf_counter() - t_all
-        if v.conflicts:
-            cert.label = "vacuous"
-            cert.conflicts = [str(c) for c in v.conflicts]
-            cert.reason = "the specs admit no execution; nothing was verified"
-            return cert
-        robots = self._robots()
-        t0 = time.perf_counter()
-        schedules = cps_schedules(self.cps, [r.loc for r in self.robots], flow=v.flow)
-        cert.schedules = {str(k): s for k, s in schedules.items()}
-        tubes: dict[Loc, Proved[SweptTube]] = {}
-        for loc, s in schedules.items():
-            rest = s.commands[-1].receive.hi + s.reaction_time
-            n = int(rest / self.sample_step)
-            samples = [self.sample_step * k for k in range(1, n + 1)]
-            tubes[loc] = prove_sweep(prove_reach(s, samples=samples))
-        pp = self.property.prove(tubes, robots)
-        cert.proof = pp
-        cert.seconds["prove"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        w, wex, infeasible = self._witness(schedules, robots, pp)
-        cert.seconds["witness"] = time.perf_counter() - t0
-        if infeasible is not None:
-            cert.label = "vacuous"
-            cert.conflicts = [infeasible]
-            cert.reason = "the simulator found no execution of these specs"
-            return cert
-        cert.witness, cert.witness_execution = w, wex
-        if pp.holds:
-            assert w is not None
-            try:
-                attached = pp.proof.with_witness(w)
-            except RoscertError as exc:
-                cert.label, cert.reason = "unknown", str(exc)
-                return cert
-            cert.label = attached.label
-            if cert.label == "vacuous":
-                cert.reason = "no witness execution passed every check"
-            cert.seconds["total"] = time.perf_counter() - t_all
-            return cert
-        if refute:
-            t0 = time.perf_counter()
-            self._refute(cert, robots, search_budget, shrink_budget)
-            cert.seconds["refute"] = time.perf_counter() - t0
-        if cert.counterexample is None:
-            cert.reason = "the proved margin is negative and no counterexample was found"
-        cert.seconds["total"] = time.perf_counter() - t_all
-        return cert
+        """:func:`certify_system` of this system."""
+        return certify_system(self, refute=refute, search_budget=search_budget,
+                              shrink_budget=shrink_budget)
 
     def params_json(self) -> dict[str, Any]:
         """The certificate's ``params``: ``sample_step``, each robot's placement and radius, the
@@ -633,21 +696,20 @@ class CertifiableSystem:
             _collect(obj, specs, set(), 0)
         return list(prog.values()), list(specs.values())
 
-    def _witness(self, schedules: Mapping[Loc, UnicycleSchedule], robots: Mapping[Loc, Robot],
-                 pp: PropertyProof) -> tuple[Witness | None, Execution | None, str | None]:
+    def _witness(self, schedules: Mapping[Loc, UnicycleSchedule], robots: Mapping[Loc, Robot]
+                 ) -> tuple[Witness | None, str | None]:
+        """The pipeline's own witness: the simulator's nominal run, ``CPS.check`` (run by the
+        kernel's :func:`~roscert.verify.checked_witness`), every robot receiving all its commands
+        and the property's margin at every sampled instant; or why no run exists."""
         from roscert.sim import InfeasibleRun, simulate
 
         try:
             ex = simulate(self.cps, "nominal")
         except InfeasibleRun as exc:
-            return None, None, str(exc)
-        rep = self.cps.check(ex)
-        checks: dict[str, tuple[str, ...]] = {
-            f"CPS.check {k}": tuple(str(x) for x in vs) for k, vs in rep.violations.items()}
+            return None, str(exc)
         missing = [f"{loc} received {len(ex.trace.at(loc))} of {len(s.commands)} commands"
                    for loc, s in schedules.items()
                    if len([e for e in ex.trace.at(loc) if e.is_receive]) != len(s.commands)]
-        checks["exercises"] = tuple(missing)
         bad: list[str] = []
         poses: dict[str, tuple[Any, Any, Any]] = {}
         ts = _sample_times(ex, self.sample_step, Q(1))
@@ -655,24 +717,18 @@ class CertifiableSystem:
             lo, _ = self.property.margin_at(ex, robots, t)
             if lo < 0:
                 bad.append(f"margin may be < 0 at t = {t}")
-        if isinstance(self.property, KeepApart):
+        for loc in self.property.robots:   # world poses, for the coordinate rules
+            for t in ts[::4]:
+                poses[f"{loc}@{t}"] = (*robots[loc].world_enclose(ex.physics, t), Q(0))
+        if type(self.property) is KeepApart:
             ra, rb = robots[self.property.a], robots[self.property.b]
             for t in ts[::4]:
                 poses[f"a@{t}"] = (*ra.world_enclose(ex.physics, t), Q(0))
                 poses[f"b@{t}"] = (*rb.world_enclose(ex.physics, t), Q(0))
-        else:
-            for loc in self.property.robots:
-                path = robots[loc].position(ex.physics)
-                for t in ts[::4]:
-                    if isinstance(path, PiecewisePolynomial):
-                        poses[f"t={t}"] = (path.enclose(t), Q(0), Q(0))
-                    else:
-                        x, y = path.enclose(t)
-                        poses[f"t={t}"] = (x, y, Q(0))
-        checks["property"] = tuple(bad[:5])
         src = (f"roscert.sim nominal plant, checked by CPS.check; property checked at "
                f"{len(ts)} sampled instants")
-        return Witness(src, checks, poses, ex), ex, None
+        return checked_witness(self.cps, ex, src, poses=poses,
+                               extra={"exercises": missing, "property": bad[:5]}), None
 
     def _violation(self, ex: Execution, robots: Mapping[Loc, Robot]
                    ) -> tuple[Fraction, tuple[Fraction, Fraction]] | None:
@@ -689,8 +745,11 @@ class CertifiableSystem:
         return min(self.property.margin_at(ex, robots, t)[1]
                    for t in _sample_times(ex, self.sample_step, Q(1)))
 
-    def _refute(self, cert: SystemCertificate, robots: Mapping[Loc, Robot], search_budget: int,
-                shrink_budget: int) -> None:
+    def _refute(self, robots: Mapping[Loc, Robot], search_budget: int, shrink_budget: int
+                ) -> tuple[_Refutation | None, int]:
+        """The falsifier: the nominal run, then an adversarial search for the least margin; a
+        run that passes ``CPS.check`` and certainly breaks the property is shrunk. Returns it
+        (or ``None``) and the number of runs tried."""
         from roscert.sim import InfeasibleRun, NominalPlant, Schedule, search_extreme, shrink
 
         def fails(ex: Execution) -> bool:
@@ -698,14 +757,16 @@ class CertifiableSystem:
 
         base: Callable[[], Any] = NominalPlant
         sched, ex = Schedule.of(self.cps, NominalPlant())
+        runs = 1
         if not fails(ex):
             try:
                 res = search_extreme(self.cps, lambda e: self._min_margin(e, robots),
                                      budget=search_budget, maximize=False)
             except InfeasibleRun:
-                return
+                return None, runs
+            runs += res.evaluations
             if not fails(res.execution):
-                return
+                return None, runs
             from roscert.sim import AdversarialPlant, Objective
 
             def base_fn() -> Any:
@@ -714,15 +775,87 @@ class CertifiableSystem:
             base = base_fn
             sched, ex = Schedule.of(self.cps, base(), base=base)
             if not fails(ex):
-                return
+                return None, runs
         sr = shrink(sched, fails, budget=shrink_budget)
         final = sr.execution if sr.execution is not None else ex
         found = self._violation(final, robots)
         assert found is not None
-        cert.counterexample = final
-        cert.counterexample_at, cert.counterexample_margin = found
-        cert.shrink_steps = sr.steps
-        cert.label = "refuted"
+        return _Refutation(final, found[0], found[1], sr.steps), runs
+
+
+@dataclass(frozen=True)
+class _Refutation:
+    execution: Execution
+    at: Fraction
+    margin: tuple[Fraction, Fraction]
+    steps: int
+
+
+def certify_system(system: CertifiableSystem, *, refute: bool = True, search_budget: int = 30,
+                   shrink_budget: int = 40) -> SystemCertificate:
+    """The certification pipeline for a user's system (module doc): validate, run the program
+    (message flow and schedules), the kernel's property rule (only :func:`is_kernel_rule`
+    properties), the pipeline's own witness, the falsifier, the label, the binding. Nothing a
+    caller supplies can set the label."""
+    if not isinstance(system, CertifiableSystem):
+        raise SpecError(f"certify_system needs a CertifiableSystem, not a "
+                        f"{type(system).__name__}", field="system",
+                        allowed="a roscert.certify.CertifiableSystem")
+    t_all = time.perf_counter()
+    seconds: dict[str, float] = {}
+    program, specs = system.source_modules()
+    base = SystemCertificate(system.name, system.property.describe(),
+                             binding=binding(program, specs, system.params_json()),
+                             kernel_rule=is_kernel_rule(system.property), seconds=seconds)
+    v = system.validate()
+    seconds["validate"] = time.perf_counter() - t_all
+    if v.conflicts:
+        return dataclasses.replace(base, conflicts=tuple(str(c) for c in v.conflicts),
+                                   reason="the specs admit no execution; nothing was verified")
+    robots = system._robots()
+    t0 = time.perf_counter()
+    schedules = cps_schedules(system.cps, [r.loc for r in system.robots], flow=v.flow)
+    base = dataclasses.replace(base, schedules={str(k): s for k, s in schedules.items()})
+    pp: PropertyProof | None = None
+    if base.kernel_rule:
+        tubes: dict[Loc, Proved[SweptTube]] = {}
+        for loc, s in schedules.items():
+            rest = s.commands[-1].receive.hi + s.reaction_time
+            n = int(rest / system.sample_step)
+            samples = [system.sample_step * k for k in range(1, n + 1)]
+            tubes[loc] = prove_sweep(prove_reach(s, samples=samples))
+        pp = _rule_proof(system.property, tubes, robots)
+        seconds["prove"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    w, infeasible = system._witness(schedules, robots)
+    seconds["witness"] = time.perf_counter() - t0
+    if infeasible is not None:
+        return dataclasses.replace(base, proof=pp, conflicts=(infeasible,),
+                                   reason="the simulator found no execution of these specs")
+    assert w is not None
+    base = dataclasses.replace(base, proof=pp, witness=w, witness_execution=w.execution)
+    if pp is not None and pp.proof is not None:
+        try:
+            attached = pp.proof.with_witness(w)
+        except RoscertError as exc:
+            return dataclasses.replace(base, reason=str(exc))
+        seconds["total"] = time.perf_counter() - t_all
+        reason = "" if attached.label == "proved" else "no witness execution passed every check"
+        return dataclasses.replace(base, attached=attached, reason=reason)
+    found: _Refutation | None = None
+    runs = 0
+    if refute:
+        t0 = time.perf_counter()
+        found, runs = system._refute(robots, search_budget, shrink_budget)
+        seconds["refute"] = time.perf_counter() - t0
+    seconds["total"] = time.perf_counter() - t_all
+    if found is not None:
+        return dataclasses.replace(base, counterexample=found.execution,
+                                   counterexample_at=found.at, counterexample_margin=found.margin,
+                                   shrink_steps=found.steps, falsifier_runs=runs)
+    reason = ("the proved margin is negative and no counterexample was found" if pp is not None
+              else f"not a kernel property rule: {runs} falsifier runs found no violation")
+    return dataclasses.replace(base, falsifier_runs=runs, reason=reason)
 
 
 def write_pictures(cert: SystemCertificate, system: CertifiableSystem, out_dir: Path

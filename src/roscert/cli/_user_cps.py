@@ -2,17 +2,19 @@
 ``roscert simulate pair`` (the two-robot example); registered in ``cli._certify``.
 
 ``FILE.py:NAME`` — the file is loaded with :mod:`importlib` from its location (this runs the
-user's own file, at their request) and ``NAME`` is read from it. The documented protocol
-(``docs/tutorial.md``): an object with ``certify()`` returning a result with ``label``,
-``summary()`` and ``to_json()``, and optionally ``validate()`` (called first; its errors are bad
-input) — :class:`roscert.certify.CertifiableSystem` is the ready-made one. Bad input (missing
-file, missing name, an ill-formed CPS, a property that cannot be evaluated) is one line naming
-the file and the field, exit code 2; a proved result exits 0, anything else 1.
+user's own file, at their request) and ``NAME`` is read from it: a
+:class:`roscert.certify.CertifiableSystem` (``docs/tutorial.md``). The command runs the
+certification pipeline (:func:`roscert.certify.certify_system`) on it itself, so the label
+printed is the pipeline's: no object's own ``certify()`` can print PROVED. Bad input (missing
+file, missing name, not a CertifiableSystem, an ill-formed CPS, a property that cannot be
+evaluated) is one line naming the file and the field, exit code 2; a proved result exits 0,
+anything else 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.machinery
 import importlib.util
 import sys
@@ -109,15 +111,16 @@ def load_system(spec: str, *, source: bytes | None = None) -> Any:
         # bad input, one line
         raise InputError(f"{path_s} failed to load: {_raised(exc)}",
                          field="system", allowed="a file that runs without error") from exc
+    from roscert.certify import CertifiableSystem
+
     if not hasattr(module, name):
-        found = [k for k, v in vars(module).items() if callable(getattr(v, "certify", None))
-                 and not isinstance(v, type)]
+        found = [k for k, v in vars(module).items() if isinstance(v, CertifiableSystem)]
         raise InputError(f"{path_s} has no {name!r}", field="system",
                          allowed=", ".join(found) or "a name bound to a CertifiableSystem")
     obj = getattr(module, name)
-    if not callable(getattr(obj, "certify", None)):
-        raise InputError(f"{path_s}:{name} is a {type(obj).__name__} without certify()",
-                         field="system", allowed="an object with certify() (CertifiableSystem)")
+    if not isinstance(obj, CertifiableSystem):
+        raise InputError(f"{path_s}:{name} is a {type(obj).__name__}, not a CertifiableSystem",
+                         field="system", allowed="a roscert.certify.CertifiableSystem")
     return obj
 
 
@@ -160,25 +163,24 @@ def _raised(exc: BaseException) -> str:
 
 
 def _certify_user(spec: str, system: Any) -> Any:
-    """``system.validate()`` (if any) then ``system.certify()`` for a ``FILE.py:NAME`` object;
-    an error raised by the user's code, or a result that is not a certificate, is bad input
-    (one line naming the file, the exception and where it was raised)."""
+    """The pipeline (:func:`roscert.certify.certify_system`) on a ``FILE.py:NAME``
+    :class:`~roscert.certify.CertifiableSystem`; an error raised by the user's code (a handler,
+    a physical model, a property) is bad input (one line naming the file, the exception and
+    where it was raised)."""
+    from roscert.certify import CertifiableSystem, certify_system
+
+    if not isinstance(system, CertifiableSystem):
+        raise InputError(f"{spec} is a {type(system).__name__}, not a CertifiableSystem",
+                         field="system", allowed="a roscert.certify.CertifiableSystem")
     try:
-        if callable(getattr(system, "validate", None)):
-            system.validate()
-        cert = system.certify()
+        system.validate()
+        return certify_system(system)
     except RoscertError:
         raise
     except (Exception, SystemExit) as exc:  # noqa: BLE001 — the user's code
-        raise InputError(f"{spec}: certify() raised {_raised(exc)}", field="system",
-                         allowed="a system whose validate()/certify() return normally") from exc
-    missing = [a for a in ("label", "summary", "to_json") if not hasattr(cert, a)]
-    if missing:
-        raise InputError(f"{spec}: certify() returned a {type(cert).__name__} without "
-                         f"{', '.join(missing)}", field="system",
-                         allowed="a certificate with label, summary() and to_json() "
-                                 "(SystemCertificate)")
-    return cert
+        raise InputError(f"{spec}: certification raised {_raised(exc)}", field="system",
+                         allowed="a system whose handlers, models and property run normally"
+                         ) from exc
 
 
 def _pair_system(args: argparse.Namespace) -> Any:
@@ -218,7 +220,8 @@ def run_certify(args: argparse.Namespace) -> int:
     from roscert.certify import CertifiableSystem, SystemCertificate, write_pictures
 
     if isinstance(cert, SystemCertificate):  # how roscert check-cert rebuilds the system
-        cert.origin = {"kind": "pair", "mutant": bool(args.mutant)} if spec == "pair" else where
+        cert = dataclasses.replace(cert, origin={"kind": "pair", "mutant": bool(args.mutant)}
+                                   if spec == "pair" else where)
     files: list[str] = []
     if args.out:
 

@@ -2,7 +2,14 @@
 
 * :class:`Proved` — a claim established for all behaviours its specs allow; only the kernel
   (``roscert.verify._kernel``, see ``docs/trusted-base.md``) can create one. Its ``label`` is
-  ``"proved"`` once a passing :class:`Witness` execution is attached, ``"vacuous"`` before.
+  ``"proved"`` once a passing :class:`Witness` execution is attached, ``"vacuous"`` before;
+  a witness is made only by :func:`checked_witness` (which runs ``CPS.check`` itself).
+* The closed set of property rules (each a kernel result for the whole property):
+  :func:`prove_coordinate_bound` (``StaysBelow``/``StaysAbove`` at every time →
+  :class:`CoordinateBound`), :func:`prove_keep_apart` (:class:`KeepApartBound`),
+  :func:`prove_all` (:class:`AllClaims`), :func:`prove_region_cover` (the leaves tile the region,
+  checked in the kernel; the bound is their maximum → :class:`RegionCover`, leaves
+  :class:`LeafBox`); pose boxes at instants are :func:`prove_reach`'s claim itself.
 * Unicycle reachability (the iCreate's, reusable for any robot with unicycle kinematics):
   :class:`VelocityCommand`, :class:`UnicycleSchedule`, :func:`prove_reach` → :class:`UnicycleReach`
   with :class:`PoseBox` per instant (``"rest"``, or the receipt of a command such as ``"mt3"``).
@@ -53,13 +60,24 @@ from roscert.verify._check_run import (
 )
 from roscert.verify._cps_reach import Delivery, MessageFlow, cps_message_flow, cps_schedules
 from roscert.verify._format import interval_json, q_str
-from roscert.verify._kernel._proved import Claim, Proved, Witness
+from roscert.verify._kernel._proved import Claim, Proved, Witness, checked_witness
 from roscert.verify._kernel._reach import (
     PoseBox,
     UnicycleReach,
     UnicycleSchedule,
     VelocityCommand,
     prove_reach,
+)
+from roscert.verify._kernel._rules import (
+    AllClaims,
+    CoordinateBound,
+    KeepApartBound,
+    LeafBox,
+    RegionCover,
+    prove_all,
+    prove_coordinate_bound,
+    prove_keep_apart,
+    prove_region_cover,
 )
 from roscert.verify._kernel._smt import (
     ALLOWED_SOLVERS,
@@ -169,6 +187,16 @@ __all__ = [
     "UnicycleSchedule",
     "VelocityCommand",
     "Witness",
+    "checked_witness",
+    "AllClaims",
+    "CoordinateBound",
+    "KeepApartBound",
+    "LeafBox",
+    "RegionCover",
+    "prove_all",
+    "prove_coordinate_bound",
+    "prove_keep_apart",
+    "prove_region_cover",
     "changes_to_envelope",
     "interval_json",
     "prove_reach",

@@ -14,7 +14,7 @@ from flint import arb
 
 import roscert.robots.icreate as icreate_pkg
 from roscert.agents import EnvelopePhase, QInterval
-from roscert.errors import VerificationError
+from roscert.errors import InputError, VerificationError
 from roscert.physics import PiecewisePolynomial
 from roscert.robots.icreate import (
     DEFAULT_PARAMS,
@@ -27,7 +27,7 @@ from roscert.robots.icreate import (
     program_sha256,
 )
 from roscert.sim import AdversarialPlant, NominalPlant, Objective, RandomPlant, simulate
-from roscert.verify import PoseBox, Witness
+from roscert.verify import PoseBox, Witness, checked_witness
 
 TARGETS = [(1, 1), (-1, 1), (-1, -1), (3, 4), (Q(1, 10), -2)]
 _CACHE: dict[Any, ICreateCertificate] = {}
@@ -56,17 +56,47 @@ def test_certificate_is_proved_with_a_checked_witness() -> None:
     assert c.seconds < 5
 
 
+def _nominal() -> tuple[Any, Any]:
+    from roscert.geometry import Cart2D
+    from roscert.robots.icreate import icreate_cps
+    from roscert.sim import simulate
+
+    cps = icreate_cps(Cart2D(Q(1), Q(1)), DEFAULT_PARAMS)
+    return cps, simulate(cps, "nominal")
+
+
 def test_without_a_witness_the_result_is_vacuous() -> None:
-    assert certify_target((1, 1), witness=None).label == "vacuous"
-    assert certify_target((1, 1), witness=lambda t, p: None).label == "vacuous"
-    failing = Witness("broken run", {"network": ("a delivery took too long",)}, {})
-    assert certify_target((1, 1), witness=lambda t, p: failing).label == "vacuous"
+    bare = certify_target((1, 1), witness=False)
+    assert bare.label == "vacuous"
+    # no caller-supplied witness: the pipeline runs its own or none
+    with pytest.raises(InputError, match="witness"):
+        certify_target((1, 1), witness=lambda t, p: None)  # type: ignore[arg-type]
+    cps, ex = _nominal()
+    failing = checked_witness(cps, ex, "broken run",
+                              extra={"delivery": ("a delivery took too long",)})
+    assert not failing.ok and bare.proof.with_witness(failing).label == "vacuous"
+
+
+def test_a_hand_made_witness_is_refused() -> None:
+    """Issue 11: ``Witness("made up", {"nothing": ()}).ok`` made a vacuous proof "proved"."""
+    with pytest.raises(VerificationError, match="checked_witness"):
+        Witness("made up", {"nothing": ()})
+    forged = object.__new__(Witness)
+    for name, value in (("_source", "made up"), ("_checks", {"nothing": ()}),
+                        ("_poses", {}), ("_execution", None)):
+        object.__setattr__(forged, name, value)
+    assert not forged.ok
+    bare = certify_target((1, 1), witness=False)
+    with pytest.raises(VerificationError, match="checked_witness"):
+        bare.proof.with_witness(forged)
 
 
 def test_a_witness_outside_the_box_is_an_alarm() -> None:
-    far = Witness("bogus", {"all": ()}, {"rest": (arb(5), arb(5), arb(0))})
+    cps, ex = _nominal()
+    far = checked_witness(cps, ex, "bogus", poses={"rest": (arb(5), arb(5), arb(0))})
+    assert far.ok
     with pytest.raises(VerificationError, match="contradicts"):
-        certify_target((1, 1), witness=lambda t, p: far)
+        certify_target((1, 1), witness=False).proof.with_witness(far)
 
 
 def test_json_exact_and_outward() -> None:

@@ -69,7 +69,7 @@ def test_sampled_targets_stay_within_the_region_bound(region: ICreateRegionCerti
         leaf_cmds = res.proof.claim.reach.schedule.commands
         assert leaf_cmds[0].angular == exact[0][1].theta        # the same sign branch
         # the point certificate's rest box meets the disc the region proves
-        point = certify_target((x, y), P, witness=None).final_box
+        point = certify_target((x, y), P, witness=False).final_box
         nx = min(max(x, point.x.lo), point.x.hi) - x
         ny = min(max(y, point.y.lo), point.y.hi) - y
         assert nx * nx + ny * ny <= c.distance ** 2
@@ -89,7 +89,7 @@ def test_sampled_targets_stay_within_the_region_bound(region: ICreateRegionCerti
 
 def test_excluded_boxes_are_reported_not_dropped() -> None:
     c = certify_region(F(-1, 2), F(1, 2), F(0), F(1, 2), P, min_radius=F(1, 5), splits=2,
-                       tolerance=F(1, 5), witness=None)
+                       tolerance=F(1, 5), witness=False)
     assert c.label == "vacuous" and not c.failures and c.excluded
     r2 = F(1, 25)
     for box, reason in c.excluded:
@@ -135,8 +135,8 @@ def test_bad_input_names_the_field(kwargs: dict[str, F], field: str) -> None:
 
 def test_same_result_on_two_dask_workers() -> None:
     args = (F(1), F(2), F(-1, 2), F(1, 2))
-    one = certify_region(*args, P, splits=2, tolerance=F(1, 10), witness=None)
-    two = certify_region(*args, P, splits=2, tolerance=F(1, 10), witness=None, workers=2)
+    one = certify_region(*args, P, splits=2, tolerance=F(1, 10), witness=False)
+    two = certify_region(*args, P, splits=2, tolerance=F(1, 10), witness=False, workers=2)
     a, b = one.to_json(), two.to_json()
     a.pop("seconds")
     b.pop("seconds")

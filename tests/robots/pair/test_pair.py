@@ -21,7 +21,7 @@ from roscert.robots.pair import (
     pair_system,
 )
 from roscert.sim import make_plant, simulate
-from roscert.verify import Separation
+from roscert.verify import KeepApartBound, Proved, Separation
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +35,9 @@ def test_pair_is_proved_with_a_checked_witness(proved: tuple[CertifiableSystem,
     _, cert = proved
     assert cert.label == "proved"
     assert cert.proof is not None and cert.proof.holds and cert.proof.margin > 0
-    assert isinstance(cert.proof.proof.claim, Separation)
+    assert isinstance(cert.proof.basis.claim, Separation)
+    assert isinstance(cert.attached, Proved) and isinstance(cert.attached.claim, KeepApartBound)
+    assert cert.attached.claim.separation == cert.proof.basis.claim
     assert cert.witness is not None and cert.witness.ok
     assert set(cert.schedules) == {BASE_A, BASE_B}
     # B's first command arrives after A's last stop is obeyed (the coordinator's certified wait)
@@ -55,7 +57,7 @@ def test_proved_bound_holds_on_random_and_adversarial_runs(
         proved: tuple[CertifiableSystem, SystemCertificate]) -> None:
     s, cert = proved
     assert cert.proof is not None
-    sep = cert.proof.proof.claim
+    sep = cert.proof.basis.claim
     robots = {r.loc: r for r in s.robots}
     for plant, seed in (("random", 1), ("random", 2), ("adversarial", 3), ("adversarial", 4)):
         ex = simulate(s.cps, make_plant(plant, seed=seed))

@@ -43,7 +43,6 @@ from roscert.robots.icreate._campaign import (
 from roscert.robots.icreate._certify import (
     EVENTS,
     ICreateCertificate,
-    WitnessProvider,
     certify_target,
     params_json,
     params_sha256,
@@ -126,7 +125,6 @@ __all__ = [
     "PaperBounds",
     "PaperBox",
     "TableMotorPrec",
-    "WitnessProvider",
     "adversarial_spread",
     "attack_and_report",
     "certify_region",

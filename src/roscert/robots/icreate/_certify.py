@@ -5,7 +5,6 @@ witness execution, compare with the paper's box (design §3, §3a)."""
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from fractions import Fraction
 from typing import Any
@@ -25,6 +24,7 @@ from roscert.verify import (
     UnicycleReach,
     Witness,
     binding,
+    checked_witness,
     interval_json,
     json_sha256,
     library_versions,
@@ -37,9 +37,6 @@ from roscert.verify import (
 Q = Fraction
 
 SCHEMA = "roscert.icreate-certificate/1"
-
-WitnessProvider = Callable[[Cart2D[Fraction], ICreateParams], Witness | None]
-"""Produces a witness execution for a target (``None``: none could be found → ``vacuous``)."""
 
 PROPERTY = ("for every behaviour HwAgent, SwSemantics and accDelDelay allow, the pose at rest lies "
             "in final_box and the pose at each receive instant mt1-mt3 in its event box (world "
@@ -115,17 +112,15 @@ def sim_witness(target: Cart2D[Fraction], params: ICreateParams) -> Witness | No
         ex = simulate(cps, "nominal")
     except InfeasibleRun:
         return None
-    rep = cps.check(ex)
-    checks = {name: tuple(str(v) for v in vs) for name, vs in rep.violations.items()}
     recvs = [e for e in ex.trace.at(MOVABLEBASE) if e.is_receive]
-    checks["exercises"] = () if len(recvs) == 4 else (
-        f"the robot received {len(recvs)} of the 4 commands",)
-    poses: dict[str, tuple[Any, Any, Any]] = {}
+    exercises = () if len(recvs) == 4 else (f"the robot received {len(recvs)} of the 4 commands",)
+    poses: dict[str, tuple[Any, Any, Any]] = {"target": (target.x, target.y, Q(0))}
     if len(recvs) == 4:
         for name, k in EVENTS.items():
             poses[name] = ex.physics.pose(recvs[k].time)
         poses["rest"] = ex.physics.pose(recvs[3].time + params.reac_time)
-    return Witness("roscert.sim nominal plant, checked by CPS.check", checks, poses, ex)
+    return checked_witness(cps, ex, "roscert.sim nominal plant, checked by CPS.check",
+                           extra={"exercises": exercises}, poses=poses)
 
 
 @dataclass(frozen=True)
@@ -221,7 +216,7 @@ class ICreateCertificate(Bound):
 
 
 def certify_target(target: Cart2D[Fraction] | tuple[Any, Any], params: ICreateParams | None = None,
-                   *, witness: WitnessProvider | None = sim_witness,
+                   *, witness: bool = True,
                    tolerance: Fraction = Fraction(1, 10**4), budget: int = 20000
                    ) -> ICreateCertificate:
     """Certify the go-to-point program for ``target`` (metres, relative to the start pose).
@@ -229,11 +224,15 @@ def certify_target(target: Cart2D[Fraction] | tuple[Any, Any], params: ICreatePa
     Checks every hypothesis of spec §2.5 (:class:`~roscert.errors.AssumptionError` names the
     broken one), runs the program on exact reals, proves pose boxes at ``mt1``–``mt3`` and at
     rest for **all** behaviours ``HwAgent``, ``SwSemantics`` and the network model allow
-    (:func:`roscert.verify.prove_reach`), attaches a witness from ``witness`` (default: the
-    simulator's nominal run, checked by ``CPS.check``; ``None`` → label ``vacuous``), and
-    evaluates the paper's box for comparison.
+    (:func:`roscert.verify.prove_reach`), attaches its own witness (:func:`sim_witness`: the
+    simulator's nominal run, checked by ``CPS.check``; ``witness=False`` skips it → label
+    ``vacuous``; no caller-made witness is accepted), and evaluates the paper's box for
+    comparison.
     """
     start = time.perf_counter()
+    if not isinstance(witness, bool):
+        raise InputError(f"witness is a {type(witness).__name__}", field="witness",
+                         allowed="True or False (the pipeline runs its own witness)")
     if params is None:
         from roscert.robots.icreate._params import DEFAULT_PARAMS
 
@@ -242,8 +241,8 @@ def certify_target(target: Cart2D[Fraction] | tuple[Any, Any], params: ICreatePa
     params.check_target(tgt)
     cmds, schedule = schedule_for(tgt, params)
     proof = prove_reach(schedule, events=EVENTS, rest=True, tolerance=tolerance, budget=budget)
-    if witness is not None:
-        w = witness(tgt, params)
+    if witness:
+        w = sim_witness(tgt, params)
         if w is not None:
             proof = proof.with_witness(w)
     pb = paper_bounds(tgt, params)

@@ -144,7 +144,7 @@ def paper_experiment(params: ICreateParams = DEFAULT_PARAMS, *, name: str = "def
         rest = cert.final_box.coordinates()
         paper = cert.paper_box.coordinates()
         same = all(
-            {k: certify_target(target, params.replace(delay=d), witness=None)
+            {k: certify_target(target, params.replace(delay=d), witness=False)
              .final_box.coordinates()[k] for k in point} == {k: rest[k] for k in point}
             for d in SHIM_DELAYS)
         rows.append(ExperimentRow(

@@ -8,8 +8,11 @@ decide splits the box at ``y = 0``), its delays become intervals of rationals, t
 the rest box for the interval schedule (:func:`~roscert.verify.prove_reach`) and then bounds the
 error against the box of targets (:func:`~roscert.verify.prove_target_error`). Boxes that touch
 the disc ``|t| < min_radius`` (``nztp`` excludes the origin) are refined towards it and reported,
-never dropped. The region's bound is the maximum over the leaves' kernel results; tasks run in
-this process or on Dask (:func:`roscert.distributed.run_chunks`) with the same result.
+never dropped. Tasks run in this process or on Dask (:func:`roscert.distributed.run_chunks`)
+with the same result. A Dask worker returns only data (no kernel result crosses processes): the
+coordinator's kernel proves every final leaf again from its box, and the kernel's region-cover
+rule (:func:`~roscert.verify.prove_region_cover`) checks that the leaves tile the region and
+takes the maximum over all of them.
 """
 
 from __future__ import annotations
@@ -27,24 +30,23 @@ from roscert.agents import QInterval
 from roscert.errors import BranchUndecided, InputError, RoscertError
 from roscert.geometry import Cart2D
 from roscert.robots.icreate import _params, _program, _region_schedule, _specs
-from roscert.robots.icreate._certify import (
-    WitnessProvider,
-    params_json,
-    sim_witness,
-)
+from roscert.robots.icreate._certify import params_json, sim_witness
 from roscert.robots.icreate._params import ICreateParams
 from roscert.robots.icreate._region_schedule import schedule_for_box
 from roscert.verify import (
     Bound,
+    LeafBox,
     Outcome,
     Proved,
     RegionBox,
+    RegionCover,
     Search,
     TargetError,
     binding,
     branch_and_bound,
     interval_json,
     prove_reach,
+    prove_region_cover,
     prove_target_error,
     q_str,
 )
@@ -62,6 +64,9 @@ TOLERANCE = Q(1, 100)
 SPEC_MODULES = (_params, _specs, _region_schedule)
 """The modules a region certificate's ``specs_sha256`` names (as the target certificate's, with
 the box instantiation ``_region_schedule`` for ``_schedule``)."""
+
+REACH_BUDGET = 4000
+"""Most bisections of one sub-box's reachability proof (:func:`prove_box`'s default)."""
 
 Progress = Callable[[int, int], None]
 """``progress(done, total)``: sub-box evaluations finished and scheduled so far (the total grows
@@ -88,38 +93,49 @@ def _touches_disc(box: RegionBox, radius: Fraction) -> tuple[bool, bool]:
 @dataclass(frozen=True)
 class BoxResult:
     """A proved sub-box: the program's delay intervals (seconds) and the kernel's
-    :class:`~roscert.verify.TargetError` proof (which holds the rest box)."""
+    :class:`~roscert.verify.TargetError` proof (which holds the rest box); ``proof`` is ``None``
+    in a result that came from another process (the coordinator proves it again)."""
 
     delays: tuple[QInterval, ...]
-    proof: Proved[TargetError]
+    proof: Proved[TargetError] | None
+
+
+def _prove_leaf(box: RegionBox, params: ICreateParams, reach_budget: int
+                ) -> tuple[tuple[QInterval, ...], Proved[TargetError]]:
+    """The program on ``box`` and the kernel's error proof for its targets (raises
+    :class:`~roscert.errors.BranchUndecided` when the program branches inside the box)."""
+    (xlo, xhi), (ylo, yhi) = box.bounds
+    cmds, schedule = schedule_for_box((xlo, xhi), (ylo, yhi), box.hi_open[1], params)
+    reach = prove_reach(schedule, events={}, rest=True, tolerance=_reach_tolerance(box),
+                        budget=reach_budget)
+    err = prove_target_error(reach, QInterval(xlo, xhi), QInterval(ylo, yhi), "rest")
+    return tuple(d for d, _ in cmds), err
 
 
 def prove_box(box: RegionBox, params: ICreateParams, min_radius: Fraction,
-              min_excluded_width: Fraction, reach_budget: int = 4000) -> Outcome[BoxResult]:
+              min_excluded_width: Fraction, reach_budget: int = REACH_BUDGET, *,
+              keep_proof: bool = True) -> Outcome[BoxResult]:
     """One branch-and-bound task (module-level so Dask workers can import it): the
-    :class:`~roscert.verify.Outcome` for the targets of ``box`` (axes x, y in metres)."""
+    :class:`~roscert.verify.Outcome` for the targets of ``box`` (axes x, y in metres).
+    ``keep_proof=False`` (a worker in another process): the payload holds no kernel result."""
     meets, inside = _touches_disc(box, min_radius)
     if meets:
         return Outcome("excluded", reason=f"touches |t| < {min_radius} m (nztp)",
                        refine=not inside and box.max_width > min_excluded_width)
-    (xlo, xhi), (ylo, yhi) = box.bounds
+    ylo, yhi = box.bounds[1]
     try:
-        cmds, schedule = schedule_for_box((xlo, xhi), (ylo, yhi), box.hi_open[1], params)
+        delays, err = _prove_leaf(box, params, reach_budget)
     except BranchUndecided as exc:
         at: tuple[int, Fraction] | None = None
         if exc.field in ("sign", "atan2") and ylo < 0 <= yhi:
             at = (1, Q(0))   # QSign(y, ·): y = 0 goes with y > 0
         return Outcome("split", reason=f"program branch undecided: {exc}", split_at=at)
-    try:
-        reach = prove_reach(schedule, events={}, rest=True, tolerance=_reach_tolerance(box),
-                            budget=reach_budget)
-        err = prove_target_error(reach, QInterval(xlo, xhi), QInterval(ylo, yhi), "rest")
     except (RoscertError, ArithmeticError) as exc:
         return Outcome("failed", reason=f"{type(exc).__name__}: {exc}", refine=True)
     c = err.claim
     # refine for the worst of the three bounds, so the X'/Y' hulls end up as tight as the distance
     value = max(c.distance, -c.xp_err.lo, c.xp_err.hi, -c.yp_err.lo, c.yp_err.hi)
-    return Outcome("proved", value=value, payload=BoxResult(tuple(d for d, _ in cmds), err))
+    return Outcome("proved", value=value, payload=BoxResult(delays, err if keep_proof else None))
 
 
 def _rational(value: Any, name: str) -> Fraction:
@@ -139,9 +155,11 @@ def _box_json(box: RegionBox) -> dict[str, Any]:
 class ICreateRegionCertificate(Bound):
     """The result of :func:`certify_region`.
 
-    * ``label`` — ``"proved"``: every sub-box outside the excluded zone has a kernel proof and a
-      passing witness execution is attached (to the worst sub-box); ``"vacuous"``: all proved
-      but no witness; ``"unknown"``: some sub-box is not proved (``failures`` says which, why);
+    * ``label`` — computed from ``cover`` (the kernel's region-cover result: the leaves tile the
+      region and the bound is the maximum over all of them): ``"proved"``: every sub-box outside
+      the excluded zone has a kernel proof and the pipeline's witness (for the worst sub-box's
+      centre) passed; ``"vacuous"``: no witness; ``"unknown"``: some sub-box is not proved
+      (``failures`` says which, why);
     * ``distance`` — proved upper bound (metres) of ``|rest position − target|`` over every
       target of the region outside the ``excluded`` boxes and every behaviour the specs allow;
     * ``xp_err``, ``yp_err`` — proved hull of ``X' − |t|`` and ``Y'`` at rest in each target's
@@ -177,16 +195,21 @@ class ICreateRegionCertificate(Bound):
     search: dict[str, int]
     binding: dict[str, Any]
     seconds: float
+    cover: Proved[RegionCover] | None = None
 
     @property
     def label(self) -> str:
-        if self.failures or self.worst is None:
+        if self.cover is None:
             return "unknown"
-        return self.worst[1].label
+        claim = self.cover.claim
+        excluded = {(b.bounds, b.hi_open) for b, _ in self.excluded}
+        if any(((x[:2], y[:2]), (x[2], y[2])) not in excluded for x, y in claim.unproved):
+            return "unknown"   # a leaf is unproved for another reason than the excluded disc
+        return self.cover.label
 
     @property
     def witness(self) -> Any:
-        return None if self.worst is None else self.worst[1].witness
+        return None if self.cover is None else self.cover.witness
 
     def excluded_radius(self) -> Fraction:
         """A rational ``r`` such that every excluded box lies within ``|t| ≤ r`` (squared distances
@@ -264,9 +287,14 @@ class ICreateRegionCertificate(Bound):
             "seconds": round(self.seconds, 6),
         }
         if leaves:
-            out["leaves"] = [{**_box_json(b), "distance": q_str(r.proof.claim.distance)}
+            out["leaves"] = [{**_box_json(b), "distance": q_str(_leaf_distance(r))}
                              for b, r in self.proofs]
         return out
+
+
+def _leaf_distance(r: BoxResult) -> Fraction:
+    assert r.proof is not None   # the coordinator proved every leaf it keeps
+    return r.proof.claim.distance
 
 
 def _isqrt_ceil(n: Fraction) -> int:
@@ -285,7 +313,7 @@ def certify_region(xmin: Fraction | int, xmax: Fraction | int, ymin: Fraction | 
                    ymax: Fraction | int, params: ICreateParams | None = None, *,
                    min_radius: Fraction | int = MIN_RADIUS, tolerance: Fraction = TOLERANCE,
                    budget: int = 3000, splits: int = 8, batch: int = 32,
-                   witness: WitnessProvider | None = sim_witness,
+                   witness: bool = True,
                    workers: int | None = None, scheduler: str | None = None, client: Any = None,
                    progress: Progress | None = None) -> ICreateRegionCertificate:
     """Certify the go-to-point program for every target ``t`` of ``[xmin, xmax] × [ymin, ymax]``
@@ -296,11 +324,14 @@ def certify_region(xmin: Fraction | int, xmax: Fraction | int, ymin: Fraction | 
     ``splits`` — initial sub-boxes per axis; ``tolerance`` — refine until the worst sub-box's
     bound is within this (metres) of the bound for the single target at its centre;
     ``budget`` — most sub-box evaluations; ``batch`` — most splits per round (fixed, so the
-    result does not depend on the workers); ``witness`` — a provider for one target (the worst
-    sub-box's centre; ``None`` → ``vacuous``); ``workers``/``scheduler``/``client`` — run the
+    result does not depend on the workers); ``witness`` — run the pipeline's own witness for one
+    target (the worst sub-box's centre; ``False`` → ``vacuous``); ``workers``/``scheduler``/``client`` — run the
     tasks on a Dask cluster (:func:`roscert.distributed.cluster`); ``progress(done, total)``.
     """
     start = time.perf_counter()
+    if not isinstance(witness, bool):
+        raise InputError(f"witness is a {type(witness).__name__}", field="witness",
+                         allowed="True or False (the pipeline runs its own witness)")
     if params is None:
         from roscert.robots.icreate._params import DEFAULT_PARAMS
 
@@ -333,12 +364,13 @@ def certify_region(xmin: Fraction | int, xmax: Fraction | int, ymin: Fraction | 
 
     cells = grid(((x0, x1), (y0, y1)), per_axis)
     initial = [_half_open(c, (x1, y1)) for c in cells]
-    task = functools.partial(prove_box, params=params, min_radius=r,
-                             min_excluded_width=r / 2)
     # the smallest box worth splitting: far below any useful tolerance, far above arb's noise
     min_width = Q(1, 2**20)
     target = cluster(scheduler, workers) if client is None else contextlib.nullcontext(client)
     with target as cl:
+        # a worker in another process returns data only: no kernel result is transported
+        task = functools.partial(prove_box, params=params, min_radius=r,
+                                 min_excluded_width=r / 2, keep_proof=cl is None)
         mapper = functools.partial(run_chunks, client=cl)
         search: Search[BoxResult] = branch_and_bound(
             task, initial, tolerance=tol, budget=budget, batch=batch, min_width=min_width,
@@ -356,29 +388,39 @@ def _half_open(cell: tuple[tuple[Fraction, Fraction], ...], top: tuple[Fraction,
 
 def _certificate(search: Search[BoxResult], params: ICreateParams,
                  region: tuple[QInterval, QInterval], radius: Fraction, tol: Fraction,
-                 witness: WitnessProvider | None, start: float, settings: dict[str, int]
+                 witness: bool, start: float, settings: dict[str, int]
                  ) -> ICreateRegionCertificate:
-    proofs = [(b, o.payload) for b, o in search.of_kind("proved") if o.payload is not None]
     excluded = [(b, o.reason) for b, o in search.of_kind("excluded")]
     failures = [(b, o.reason) for b, o in search.leaves if o.kind in ("failed", "split")]
+    proofs: list[tuple[RegionBox, BoxResult]] = []
+    leaves: list[LeafBox] = []
+    for b, o in search.leaves:
+        res = o.payload if o.kind == "proved" else None
+        if res is not None and res.proof is None:   # from a worker: prove it here again
+            res = BoxResult(*_prove_leaf(b, params, REACH_BUDGET))
+        if res is not None:
+            proofs.append((b, res))
+        (xlo, xhi), (ylo, yhi) = b.bounds
+        leaves.append(LeafBox((xlo, xhi, b.hi_open[0]), (ylo, yhi, b.hi_open[1]),
+                              None if res is None else res.proof))
     distance = xp_err = yp_err = None
     worst: tuple[RegionBox, Proved[TargetError]] | None = None
+    cover: Proved[RegionCover] | None = None
     if proofs:
-        # the region's bound: the maximum of the kernel's per-box results
-        distance = max(res.proof.claim.distance for _, res in proofs)
-        xp_err = QInterval(min(res.proof.claim.xp_err.lo for _, res in proofs),
-                           max(res.proof.claim.xp_err.hi for _, res in proofs))
-        yp_err = QInterval(min(res.proof.claim.yp_err.lo for _, res in proofs),
-                           max(res.proof.claim.yp_err.hi for _, res in proofs))
-        wb, wo = search.worst or (None, None)
-        if wb is not None and wo is not None and wo.payload is not None:
-            proof = wo.payload.proof
-            if witness is not None:
+        # the region's bound: the kernel's cover rule (tiling checked, maximum over all leaves)
+        cover = prove_region_cover((region[0].lo, region[0].hi), (region[1].lo, region[1].hi),
+                                   leaves)
+        distance, xp_err, yp_err = cover.claim.distance, cover.claim.xp_err, cover.claim.yp_err
+        wb = search.worst[0] if search.worst is not None else None
+        wp = next((r.proof for b, r in proofs if b == wb), None)
+        if wb is not None and wp is not None:
+            if witness:
                 cx, cy = _centre(wb)
-                w = witness(Cart2D(cx, cy), params)
+                w = sim_witness(Cart2D(cx, cy), params)
                 if w is not None:
-                    proof = proof.with_witness(w)
-            worst = (wb, proof)
+                    cover = cover.with_witness(w)
+                    wp = wp.with_witness(w)
+            worst = (wb, wp)
     ref = None
     if search.reference is not None:
         ref = (search.reference[0], search.reference[1].value)
@@ -386,7 +428,7 @@ def _certificate(search: Search[BoxResult], params: ICreateParams,
         region, radius, params, distance, xp_err, yp_err, worst, ref, tuple(proofs),
         tuple(excluded), tuple(failures), search.status, tol, search.evaluations, search.rounds,
         settings, binding([_program], SPEC_MODULES, params_json(params)),
-        time.perf_counter() - start)
+        time.perf_counter() - start, cover)
 
 
 __all__ = ["MIN_RADIUS", "SCHEMA", "TOLERANCE", "BoxResult", "ICreateRegionCertificate", "Progress", "certify_region",

@@ -33,6 +33,7 @@ from roscert.robots.train._runs import (
     find_counterexample,
     simulate_run,
 )
+from roscert.robots.train._specs import train_cps
 from roscert.sim import InfeasibleRun
 from roscert.verify import (
     Bound,
@@ -43,6 +44,7 @@ from roscert.verify import (
     TrainAutomaton,
     Witness,
     binding,
+    checked_witness,
     json_sha256,
     library_versions,
     prove_invariant,
@@ -86,9 +88,10 @@ def property_text(params: TrainParams) -> str:
 class TrainCertificate(Bound):
     """What :func:`certify` established, with the label of every claim (design §3).
 
-    ``verdict`` — ``proved`` (the kernel's :class:`~roscert.verify.Proved` bound with a passing
-    witness, and ``TrainSafe`` implied), ``vacuous`` (a proof but no witness), ``refuted`` (a
-    checked counterexample), ``unknown`` (neither); ``excursion`` — the exact reachability
+    ``verdict`` (computed, never stored) — ``proved`` (the kernel's
+    :class:`~roscert.verify.Proved` bound with a passing witness, and ``TrainSafe`` part of its
+    claim), ``vacuous`` (a proof but no witness), ``refuted`` (a checked counterexample),
+    ``unknown`` (neither); ``excursion`` — the exact reachability
     computation; ``proof`` — the kernel's result (``None`` if the SMT rule refused);
     ``answers`` — every solver answer (tagged); ``witness`` — the witness run;
     ``campaign``/``counterexample`` — the tested / refuting runs; ``seconds`` — phase →
@@ -98,7 +101,6 @@ class TrainCertificate(Bound):
     (:data:`SPEC_MODULES`) and the parameters."""
 
     params: TrainParams
-    verdict: Verdict
     excursion: Excursion
     proof: Proved[InvariantBound] | None = None
     answers: tuple[SmtAnswer, ...] = ()
@@ -129,6 +131,20 @@ class TrainCertificate(Bound):
         """All obligations ``unsat`` by ``solver`` (``None`` if it was not asked)."""
         ans = [a for a in self.answers if a.solver == solver]
         return None if not ans else all(a.proves for a in ans)
+
+    @property
+    def verdict(self) -> Verdict:
+        """The label, computed from the kernel result (design §3): ``refuted`` with a checked
+        counterexample; the proof's ``proved``/``vacuous`` when ``TrainSafe`` is part of the
+        kernel's claim (else ``unknown``); ``unknown`` without a proof."""
+        if self.counterexample is not None:
+            return "refuted"
+        if self.proof is None:
+            return "unknown"
+        if self.proof.label == "vacuous":
+            return "vacuous"
+        safe = dict(self.proof.claim.properties).get("TrainSafe")
+        return "proved" if safe is not None and safe <= self.params.safe_pos else "unknown"
 
     def to_json(self) -> dict[str, Any]:
         """The certificate as JSON-ready data (rationals as ``p/q`` strings)."""
@@ -264,15 +280,14 @@ def _run_json(r: TrainRun, events: bool = False) -> dict[str, Any]:
 def _witness(run: TrainRun) -> Witness:
     """The kernel :class:`~roscert.verify.Witness` of a run: its ``CPS.check`` plus "exercises"
     (the train moves and both alert sensors sent); poses are ``(posX, 0, 0)`` at its extremes."""
-    rep = run.check()
-    checks = {name: tuple(str(v) for v in vs) for name, vs in rep.violations.items()}
-    checks["exercises"] = () if set(run.sides_reached) == {"left", "right"} and \
+    exercises = () if set(run.sides_reached) == {"left", "right"} and \
         run.max_pos != run.min_pos else (
         f"the train reached the alert zones {list(run.sides_reached)}, not both",)
     zero = Fraction(0)
-    return Witness(f"roscert.sim {run.plant} plant, checked by CPS.check", checks,
-                   {"max posX": (run.max_pos, zero, zero), "min posX": (run.min_pos, zero, zero)},
-                   run.execution)
+    return checked_witness(
+        train_cps(run.params, horizon=run.horizon), run.execution,
+        f"roscert.sim {run.plant} plant, checked by CPS.check", extra={"exercises": exercises},
+        poses={"max posX": (run.max_pos, zero, zero), "min posX": (run.min_pos, zero, zero)})
 
 
 def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
@@ -283,7 +298,7 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
     model = params.safety_model()
     exc = worst_case_excursion(model)
     ns["reachability"] = time.perf_counter_ns() - t0
-    cert = TrainCertificate(params, "unknown", exc, seconds=ns, settings={
+    cert = TrainCertificate(params, exc, seconds=ns, settings={
         "campaign_runs": campaign_runs, "seed": seed, "cross_check": cross_check,
         "shrink_budget": shrink_budget})
     # checked: a witness that the specs admit a moving, alerting train
@@ -297,8 +312,6 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
         t0 = time.perf_counter_ns()
         cert.counterexample = find_counterexample(params, shrink_budget=shrink_budget, seed=seed)
         ns["counterexample"] = time.perf_counter_ns() - t0
-        if cert.counterexample is not None:
-            cert.verdict = "refuted"
         return cert
     assert exc.sup_pos is not None
     # proved: the kernel's SMT rule on the invariant for the exact bound; TrainSafe (|posX| <=
@@ -321,9 +334,6 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
         t0 = time.perf_counter_ns()
         cert.campaign = adversarial_search(params, campaign_runs, seed=seed)
         ns["campaign"] = time.perf_counter_ns() - t0
-    if cert.proof is not None:
-        label = cert.proof.label
-        cert.verdict = "vacuous" if label == "vacuous" else ("proved" if safe else "unknown")
     return cert
 
 
