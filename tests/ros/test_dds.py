@@ -647,8 +647,10 @@ def test_run_tunes_for_timing_after_setup_unless_no_tune(
 
     monkeypatch.setattr(roscert.ros, "LiveLoop", loop)
     monkeypatch.setattr(roscert.ros, "tune_for_timing", lambda: calls.append(True))
-    assert main(["run", "icreate", "--dds", "--duration", "0.2"]) == 0
+    # no goal came: exit 3 (goal not reached), never "assumptions held"
+    assert main(["run", "icreate", "--dds", "--duration", "0.2"]) == 3
     assert calls == [False, True]
-    assert main(["run", "icreate", "--dds", "--duration", "0.2", "--no-tune"]) == 0
+    assert main(["run", "icreate", "--dds", "--duration", "0.2", "--no-tune"]) == 3
     assert calls == [False, True, False]
-    assert "assumptions held" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "no goal was run" in out and "assumptions held" not in out

@@ -1,22 +1,37 @@
-"""``roscert run EXAMPLE --ros1|--dds [--sim-robot] [--record FILE] [--trace FILE] [--no-tune]``: run
-a certified controller live on ROS 1 (a running ``roscore`` at ``ROS_MASTER_URI``) or on the ROS 2
-wire (``--dds``: Cyclone DDS on loopback, ``ROS_DOMAIN_ID``), all nodes in this process. After
-set-up it applies ``roscert.ros.tune_for_timing()`` (process-wide; ``--no-tune`` skips it).
+"""``roscert run EXAMPLE --ros2|--ros1|--dds [--sim-robot] [--cert CERT.json] [--record FILE]
+[--trace FILE] [--ros-args …]``: run a certified controller live, all its nodes in this process —
+on ROS 2 (``--ros2``: an rclpy node; ``ROS_DOMAIN_ID``; on this machine only unless
+``ROS_AUTOMATIC_DISCOVERY_RANGE`` or a Fast DDS profile says otherwise), on ROS 1 (``--ros1``: a
+running ``roscore`` at ``ROS_MASTER_URI``) or on the hand-made Cyclone DDS wire (``--dds``; it does
+not exchange nav_msgs/Odometry with rclpy nodes, see docs/ros-mapping.md).
 
-Then drive it from any ROS tool, e.g.::
+Goals come on ``/goal_pose`` (RViz2's "2D Goal Pose") and ``/move_base_simple/goal``, e.g.::
 
-    rostopic pub -1 /move_base_simple/goal geometry_msgs/PoseStamped \\
-        '{header: {frame_id: map}, pose: {position: {x: 1.0, y: 1.0}, orientation: {w: 1.0}}}'
+    ros2 topic pub -1 /goal_pose geometry_msgs/msg/PoseStamped \\
+        '{header: {frame_id: map}, pose: {position: {x: 1.0, y: 1.0}}}'
 
-or, with ``--dds``, from a ROS 2 node or ``roscert dds pub``::
+A goal that does not convert (NaN, inf, a frame other than map/odom), that the certificate does
+not cover, or that arrives while the program for the previous one runs (``--goal-policy
+reject``; ``preempt`` stops the robot and starts the program for the new goal) is rejected in one
+line; the controller stays alive. With ``--cert`` one goal is run — the certificate covers one goal
+from the start pose — and the run ends by itself once the robot is at rest.
 
-    roscert dds pub /move_base_simple/goal geometry_msgs/PoseStamped \\
-        '{"header": {"frame_id": "map"}, "pose": {"position": {"x": 1.0, "y": 1.0}}}'
+SIGINT, SIGTERM, SIGHUP, an internal error or a lost peer (the ROS master, the robot's odometry)
+all end the run the same way: zero velocity first, then the trace and bag are written and the
+temporary files removed. The run ends in one line (goal reached or not, the monitor's verdict, the
+number of events). Exit status: 0 goal reached (with --cert: the final pose in the certificate's
+rest box) and the assumptions held; 1 certificate void (an assumption broke); 3 goal not reached
+(none run, cut short, or outside the rest box); 69 a peer was lost; 70 internal error; 128+N ended
+by signal N (SIGINT 130, SIGTERM 143, SIGHUP 129) with the goal not reached.
+
+ROS 2 parameters (``--ros-args -p NAME:=VALUE``): ``cert`` (the certificate file, as --cert) and
+``goal_policy`` (reject, preempt).
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
 import time
 from fractions import Fraction
 from typing import Any
@@ -31,17 +46,31 @@ MAX_RATE = Fraction(1000)
 MAX_CALIBRATION = Fraction(10)
 """Largest driver velocity factor ``--calibration`` (a calibration, not a different robot)."""
 
+EXIT_OK = 0
+EXIT_VOID = 1
+EXIT_NOT_REACHED = 3
+EXIT_PEER_LOST = 69   # sysexits EX_UNAVAILABLE
+EXIT_INTERNAL = 70    # sysexits EX_SOFTWARE
+MASTER_PROBE_PERIOD = 1.0
+"""Seconds between two ROS master liveness probes of a ``--ros1`` run."""
+SETTLE = Fraction(1, 4)
+"""Seconds after the rest instant a ``--cert`` run waits for odometry before it ends."""
+
 
 def register(sub: Any) -> None:
-    p = sub.add_parser("run", help="run an example's controller live on ROS 1 or ROS 2 (DDS)",
+    p = sub.add_parser("run", help="run an example's controller live on ROS 2, ROS 1 or the "
+                                   "Cyclone DDS wire",
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("example", choices=["icreate"], help="the example CPS")
     backend = p.add_mutually_exclusive_group(required=True)
+    backend.add_argument("--ros2", action="store_true",
+                         help="a ROS 2 node (rclpy from PyPI, roscert[ros2]); ROS_DOMAIN_ID")
     backend.add_argument("--ros1", action="store_true",
                          help="use ROS 1 (rospy) against ROS_MASTER_URI")
     backend.add_argument("--dds", action="store_true",
-                         help="use the ROS 2 wire: Cyclone DDS on loopback only "
-                              "(CYCLONEDDS_URI, ROS_DOMAIN_ID; see docs/ros-mapping.md)")
+                         help="the hand-made ROS 2 wire: Cyclone DDS on loopback only "
+                              "(CYCLONEDDS_URI, ROS_DOMAIN_ID; no /odom to rclpy nodes, see "
+                              "docs/ros-mapping.md)")
     p.add_argument("--sim-robot", action="store_true",
                    help="also run a simulated robot (/cmd_vel in, /odom out)")
     p.add_argument("--plant", default="nominal", help="simulated robot's plant (nominal, random)")
@@ -49,6 +78,13 @@ def register(sub: Any) -> None:
     p.add_argument("--params", metavar="FILE.toml",
                    help="the example's parameters (TOML, as `roscert params icreate` prints "
                         "them); run with the certificate's parameters to check-trace the run")
+    p.add_argument("--cert", metavar="CERT.json",
+                   help="run under this certificate (roscert certify icreate --target X,Y "
+                        "--json): its parameters, only its target accepted, /odom covariance "
+                        "from its rest box, goal reached = final pose in the rest box")
+    p.add_argument("--goal-policy", choices=["reject", "preempt"], default=None,
+                   help="a goal while the previous program runs: reject it (default) or "
+                        "preempt (stop, then run the program for the new goal)")
     p.add_argument("--record", metavar="FILE",
                    help="bag: *.bag, *.mcap, or a rosbag2 directory (with the trace on "
                         "/roscert/trace, so `roscert check-trace FILE` can read it)")
@@ -56,7 +92,8 @@ def register(sub: Any) -> None:
                    help="stream the roscert trace to FILE as JSON Lines, and the odometry beside "
                         "it (FILE.odom.jsonl), crash-safely as the run goes")
     p.add_argument("--duration", type=float, default=0.0,
-                   help=f"stop after this many seconds, 0..{MAX_DURATION} (0: run until Ctrl-C)")
+                   help=f"stop after this many seconds, 0..{MAX_DURATION} (0: run until Ctrl-C, "
+                        "or with --cert until the goal is done)")
     p.add_argument("--rate", default="10",
                    help=f"driver keep-alive rate, Hz (rational, 0 < rate <= {MAX_RATE})")
     p.add_argument("--calibration", default="1",
@@ -66,6 +103,10 @@ def register(sub: Any) -> None:
     p.add_argument("--no-tune", action="store_true",
                    help="skip roscert.ros.tune_for_timing() (0.5 ms GIL switch interval, "
                         "gc.freeze()) after setup; see docs/ros-mapping.md, timing section")
+    p.add_argument("--ros-args", nargs=argparse.REMAINDER, dest="ros_args", default=None,
+                   metavar="ARG",
+                   help="--ros2: the standard ROS 2 arguments, last on the line: -r __node:=NAME, "
+                        "-r __ns:=/NS, -r cmd_vel:=TOPIC, -p cert:=FILE, -p goal_policy:=preempt")
     p.set_defaults(func=_run)
 
 
@@ -100,7 +141,7 @@ def _ros1_transport() -> Any:
     return Ros1Transport("roscert_run")
 
 
-def _icreate(params_file: str | None) -> Any:
+def _icreate(params: Any) -> Any:
     """The iCreate example's live pieces from :mod:`roscert.robots.icreate`'s public API."""
     import roscert.robots.icreate as ic
 
@@ -108,23 +149,132 @@ def _icreate(params_file: str | None) -> Any:
     if factory is None:
         raise InputError("roscert.robots.icreate does not provide ros_example() yet",
                          field="example", allowed="an example exposing ros_example() -> RosExample")
-    return factory(ic.load_params(params_file) if params_file else None)
+    return factory(params)
+
+
+class RunCertificate:
+    """What a live run takes from an iCreate target certificate: its parameters, its target
+    (the one goal admitted), its rest box (world ``x``, ``y``, ``theta``, exact) and ``reac_time``.
+    Refused with an :class:`InputError` when the installed program or the certificate's
+    parameters differ from what it was made for (the ``programHash`` check of check-trace)."""
+
+    def __init__(self, path: str) -> None:
+        from roscert.geometry import Cart2D
+        from roscert.robots.icreate import load_certificate, params_from_json
+        from roscert.robots.icreate._check_run import _box, _program_check, _rat
+
+        self.path = path
+        self.data = load_certificate(path)
+        self.params = params_from_json(self.data.get("params", {}))
+        tgt = self.data.get("target")
+        if not isinstance(tgt, list) or len(tgt) != 2:
+            raise InputError(f"{path}: certificate target must be [x, y]", field="target",
+                             allowed="two rationals")
+        self.target = Cart2D(_rat(tgt[0], "target"), _rat(tgt[1], "target"))
+        self.box = _box(self.data)
+        bad = _program_check(self.data, self.params, self.target).findings
+        if bad:
+            raise InputError(f"{path}: {bad[0].reason}", field="--cert",
+                             allowed="a certificate made for the installed program")
+
+    def goal_check(self, goal: Any) -> str | None:
+        """``None`` for the certified target, else why the goal is refused."""
+        if goal == self.target:
+            return None
+        return (f"goal ({float(goal.x):g}, {float(goal.y):g}) is not the certificate's target "
+                f"({float(self.target.x):g}, {float(self.target.y):g})")
+
+    def covariance(self) -> list[float]:
+        from roscert.ros._convert import box_covariance
+
+        return box_covariance(self.box["x"], self.box["y"], self.box["theta"])
+
+    def in_rest_box(self, x: Fraction, y: Fraction) -> bool:
+        (xlo, xhi), (ylo, yhi) = self.box["x"], self.box["y"]
+        return xlo <= x <= xhi and ylo <= y <= yhi
+
+
+class _RosLog(logging.Handler):
+    """roscert's warnings and errors during a run: to stderr and to the ROS log (``/rosout``).
+    ``ros`` is a callable ``(levelno, text)`` that logs through the middleware's own logger, which
+    prints to stderr itself (rclpy, rospy); without one the line goes to stderr here."""
+
+    def __init__(self, ros: Any = None) -> None:
+        super().__init__(logging.WARNING)
+        self.ros = ros
+
+    def emit(self, record: logging.LogRecord) -> None:
+        import sys
+
+        try:
+            text = record.getMessage().splitlines()[0] if record.getMessage() else record.msg
+            if self.ros is not None:
+                self.ros(record.levelno, str(text))
+            else:
+                level = "error" if record.levelno >= logging.ERROR else "warning"
+                sys.stderr.write(f"roscert: {level}: {text}\n")
+                sys.stderr.flush()
+        except Exception:  # noqa: BLE001 — logging must never break the run
+            self.handleError(record)
+
+
+def _ros2_logger(transport: Any) -> Any:
+    logger = transport.logger
+
+    def log(level: int, text: str) -> None:
+        # two call sites: rclpy fixes a call site's severity at its first call
+        if level >= logging.ERROR:
+            logger.error(text)
+        else:
+            logger.warning(text)
+    return log
+
+
+def _ros1_logger() -> Any:
+    import rospy
+
+    def log(level: int, text: str) -> None:
+        (rospy.logerr if level >= logging.ERROR else rospy.logwarn)(text)
+    return log
+
+
+class _Signals:
+    """SIGINT, SIGTERM and SIGHUP set :attr:`received` instead of killing the process, so the
+    run ends through its stop sequence; :meth:`restore` puts the previous handlers back."""
+
+    def __init__(self) -> None:
+        import signal
+
+        self.received: int | None = None
+        self._old: dict[int, Any] = {}
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            self._old[sig] = signal.signal(sig, self._on)
+
+    def _on(self, signum: int, _frame: Any) -> None:
+        if self.received is None:
+            self.received = signum
+
+    def restore(self) -> None:
+        import signal
+
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
 
 
 def _run(args: argparse.Namespace) -> int:
     import math
 
-    import roscert.ros
     from roscert._io import check_output_path
     from roscert.cli._args import check_seed
-    from roscert.ros import LiveLoop, MonitorBounds
-    from roscert.ros._bag import RecordingTransport
     from roscert.sim import make_plant
 
     # Every input is checked before connecting: a bad one fails at once, not after the run.
     if not (math.isfinite(args.duration) and 0 <= args.duration <= MAX_DURATION):
         raise InputError(f"--duration = {args.duration} is out of range", field="--duration",
                          allowed=f"seconds 0..{MAX_DURATION} (0: until Ctrl-C)")
+    if args.ros_args is not None and not args.ros2:
+        raise InputError("--ros-args is for a ROS 2 node", field="--ros-args",
+                         allowed="only with --ros2")
     check_seed(args.seed)
     rate, calibration = _q(args.rate, "--rate", MAX_RATE), _q(args.calibration, "--calibration",
                                                                MAX_CALIBRATION)
@@ -134,37 +284,174 @@ def _run(args: argparse.Namespace) -> int:
         check_output_path(args.trace, "--trace")
     if args.record:
         check_output_path(args.record, "--record", must_not_exist=True)
-    ex = _icreate(args.params)
-    dds: Any = None
-    transport: Any
-    if args.dds:
+    cert = RunCertificate(args.cert) if args.cert else None
+    if cert is not None and args.params:
+        raise InputError("--params is taken from the certificate", field="--params",
+                         allowed="only without --cert")
+    inner: Any
+    ros_log: Any = None
+    if args.ros2:
+        from roscert.ros._ros2 import Ros2Transport
+
+        inner = Ros2Transport("roscert_run", args=["--ros-args", *(args.ros_args or [])])
+        ros_log = _ros2_logger(inner)
+    elif args.dds:
         from roscert.ros._dds import connect
 
-        transport = dds = connect("roscert_run")
+        inner = connect("roscert_run")
     else:
-        transport = _ros1_transport()
-    if args.record:
-        transport = RecordingTransport(transport)
-    loop = LiveLoop(transport, ex.agent, target_topic=ex.target_topic,
-                    velocity_topic=ex.velocity_topic,
-                    actuator=ex.actuator if args.sim_robot else None, plant=plant,
-                    bounds=MonitorBounds(delivery=ex.delivery, odometry=box),
-                    rate_hz=rate, calibration=calibration, trace_file=args.trace)
-    if not args.no_tune:
-        # after setup: gc.freeze() then covers every start-up object (nodes, subscriptions)
-        roscert.ros.tune_for_timing()
-    print("roscert: running; publish a goal on /move_base_simple/goal", flush=True)
-    t_end = time.monotonic() + args.duration if args.duration > 0 else None
+        inner = _ros1_transport()
+        ros_log = _ros1_logger()
     try:
-        while t_end is None or time.monotonic() < t_end:
-            time.sleep(0.05)
-            loop.poll()
-    except KeyboardInterrupt:
-        pass
+        return _run_on(args, inner, ros_log, cert, plant, box, rate, calibration)
     finally:
-        loop.close()
-        if dds is not None:
-            dds.close()  # deleting the writers waits for the final zero Twist to be acknowledged
+        inner.close()
+
+
+def _run_on(args: argparse.Namespace, inner: Any, ros_log: Any, cert: RunCertificate | None,
+            plant: Any, box: Any, rate: Fraction, calibration: Fraction) -> int:
+    import logging.handlers
+    import queue
+    import sys
+
+    import roscert.ros
+    from roscert.ros import LiveLoop, MonitorBounds
+    from roscert.ros._bag import RecordingTransport
+
+    # the middleware's logger is slow (rclpy: 1-5 ms a line, 50 ms the first): the control
+    # threads only queue a record, one thread of the listener's writes them out
+    records: queue.SimpleQueue[logging.LogRecord] = queue.SimpleQueue()
+    handler = logging.handlers.QueueHandler(records)
+    handler.setLevel(logging.WARNING)
+    listener = logging.handlers.QueueListener(records, _RosLog(ros_log))
+    listener.start()
+    rlog = logging.getLogger("roscert")
+    rlog.addHandler(handler)
+    log = logging.getLogger("roscert.run")
+    signals = _Signals()
+    loop: Any = None
+    transport: Any = inner
+    try:
+        policy = args.goal_policy
+        if args.ros2:
+            p_cert, p_policy = inner.parameter("cert"), inner.parameter("goal_policy")
+            if p_cert is not None:
+                if cert is not None and str(p_cert) != args.cert:
+                    raise InputError(f"--cert {args.cert} and -p cert:={p_cert} differ",
+                                     field="cert", allowed="one certificate")
+                cert = cert or RunCertificate(str(p_cert))
+            if p_policy is not None:
+                if policy is not None and str(p_policy) != policy:
+                    raise InputError(f"--goal-policy {policy} and -p goal_policy:={p_policy} "
+                                     "differ", field="goal_policy", allowed="one policy")
+                policy = str(p_policy)
+        params = cert.params if cert is not None else None
+        if params is None and args.params:
+            from roscert.robots.icreate import load_params
+
+            params = load_params(args.params)
+        ex = _icreate(params)
+        if args.record:
+            transport = RecordingTransport(inner)
+        loop = LiveLoop(transport, ex.agent, target_topic=ex.target_topic,
+                        velocity_topic=ex.velocity_topic,
+                        actuator=ex.actuator if args.sim_robot else None, plant=plant,
+                        bounds=MonitorBounds(delivery=ex.delivery, odometry=box),
+                        rate_hz=rate, calibration=calibration, trace_file=args.trace,
+                        goal_check=cert.goal_check if cert is not None else None,
+                        goal_policy=policy or "reject", one_goal=cert is not None,
+                        odom_covariance=cert.covariance() if cert is not None else None)
+        if not args.no_tune:
+            # after setup: gc.freeze() then covers every start-up object (nodes, subscriptions)
+            roscert.ros.tune_for_timing()
+        resolve = getattr(inner, "resolved_name", None)
+        goal_topics = " or ".join(resolve(b) if resolve else b.ros_name
+                                  for b in loop.goal_bindings)
+        what = (f"the certified target ({cert.target.x}, {cert.target.y})" if cert is not None
+                else "a goal")
+        print(f"roscert: running; publish {what} on {goal_topics}", flush=True)
+        ended, internal = _watch(args, loop, inner, cert, signals)
+    except InputError:
+        signals.restore()
+        if loop is not None:
+            loop.discard()
+        if isinstance(transport, RecordingTransport):
+            transport.discard()
+        rlog.removeHandler(handler)
+        listener.stop()
+        raise
+    except Exception as exc:  # noqa: BLE001 — the robot is stopped before anything else
+        log.error("internal error: %s: %s", type(exc).__name__, exc)
+        ended, internal = "internal error", exc
+    finally:
+        signals.restore()
+        if loop is not None:
+            loop.close()  # zero velocity first
+    try:
+        return _finish(args, loop, transport, cert, ended, internal, signals.received)
+    finally:
+        if loop is not None:
+            loop.discard()
+        if isinstance(transport, RecordingTransport):
+            transport.discard()
+        rlog.removeHandler(handler)
+        listener.stop()  # writes out what is queued
+        sys.stdout.flush()
+
+
+def _watch(args: argparse.Namespace, loop: Any, inner: Any, cert: RunCertificate | None,
+           signals: _Signals) -> tuple[str, BaseException | None]:
+    """Poll the loop until the run ends; returns why it ended (and the internal error, if any)."""
+    t_end = time.monotonic() + args.duration if args.duration > 0 else None
+    probe = getattr(inner, "master_lost", None)
+    next_probe = time.monotonic() + MASTER_PROBE_PERIOD
+    while True:
+        if signals.received is not None:
+            import signal
+
+            return f"signal {signal.Signals(signals.received).name}", None
+        if t_end is not None and time.monotonic() >= t_end:
+            return "--duration", None
+        time.sleep(0.05)
+        loop.poll()
+        if loop.lost is not None:
+            return "peer lost", None
+        if probe is not None and time.monotonic() >= next_probe:
+            next_probe = time.monotonic() + MASTER_PROBE_PERIOD
+            why = probe()
+            if why is not None:
+                loop.robot_lost(why)
+                return "peer lost", None
+        if loop.runner.failed is not None:
+            return "controller failed", None
+        if cert is not None and _at_rest(loop, cert):
+            return "goal done", None
+
+
+def _rest_time(loop: Any, cert: RunCertificate) -> Fraction | None:
+    """Event time after which the robot is at rest: the controller's last send, plus the
+    delivery bound, plus ``reacTime``; ``None`` while its program runs."""
+    if not loop.goal_done:
+        return None
+    last = loop.last_send_time()
+    if last is None:
+        return None
+    d = loop.monitor.bounds.delivery
+    return Fraction(last + (d.hi if d is not None else 0) + cert.params.reac_time)
+
+
+def _at_rest(loop: Any, cert: RunCertificate) -> bool:
+    rest = _rest_time(loop, cert)
+    odo = loop.last_odometry
+    return rest is not None and odo is not None and odo[0] >= rest + SETTLE
+
+
+def _finish(args: argparse.Namespace, loop: Any, transport: Any, cert: RunCertificate | None,
+            ended: str, internal: BaseException | None, signum: int | None) -> int:
+    """Write the outputs and print the one-line outcome; returns the exit status."""
+    if loop is None:
+        print(f"roscert: run not started ({ended}); 0 events", flush=True)
+        return EXIT_INTERNAL
     trace = loop.trace()  # read back from the file the loop streamed it to
     if args.trace:
         from roscert.loe import write_jsonl
@@ -179,9 +466,47 @@ def _run(args: argparse.Namespace) -> int:
                                     *trace_bag_messages(trace, wall_epoch_ns(loop.clock))])
         print(f"roscert: {n} messages recorded to {args.record}")
     v = loop.verdict()
-    print(f"roscert: {len(trace)} events; monitor: "
-          f"{'assumptions held' if v.valid else 'CERTIFICATE VOID: ' + str(v.first)}")
-    if loop.last_odometry is not None:
-        s = loop.last_odometry[1]
-        print(f"roscert: final odometry x = {float(s.x):.4f} m, y = {float(s.y):.4f} m")
-    return 0 if v.valid else 1
+    odo = loop.last_odometry
+    goal = loop.goals[-1].goal if loop.goals else None
+    reached = False
+    if goal is None:
+        outcome = f"no goal was run ({loop.goals_rejected} rejected)"
+    elif not loop.goal_done:
+        outcome = f"goal ({float(goal.x):g}, {float(goal.y):g}) not reached: the program was " \
+                  f"cut short ({ended})"
+    elif cert is not None:
+        rest = _rest_time(loop, cert)
+        if odo is None or rest is None or odo[0] < rest:
+            outcome = f"goal ({float(goal.x):g}, {float(goal.y):g}) not reached: the run ended " \
+                      f"({ended}) before the robot was at rest"
+        elif cert.in_rest_box(odo[1].x, odo[1].y):
+            reached = True
+            outcome = f"goal ({float(goal.x):g}, {float(goal.y):g}) reached: final pose " \
+                      f"({float(odo[1].x):.4f}, {float(odo[1].y):.4f}) m in the certificate's " \
+                      "rest box"
+        else:
+            outcome = f"goal ({float(goal.x):g}, {float(goal.y):g}) NOT reached: final pose " \
+                      f"({float(odo[1].x):.4f}, {float(odo[1].y):.4f}) m outside the " \
+                      "certificate's rest box"
+    else:
+        reached = True
+        where = (f"final pose ({float(odo[1].x):.4f}, {float(odo[1].y):.4f}) m"
+                 if odo is not None else "no odometry")
+        outcome = f"goal ({float(goal.x):g}, {float(goal.y):g}): program completed, {where} " \
+                  "(no --cert: not checked against a rest box)"
+    if not v.valid:
+        monitor = f"CERTIFICATE VOID: {v.first}"
+    elif not reached or not trace:
+        monitor = "no breach seen, but the run is incomplete"
+    else:
+        monitor = "assumptions held"
+    print(f"roscert: {outcome}; monitor: {monitor}; {len(trace)} events", flush=True)
+    if internal is not None:
+        return EXIT_INTERNAL
+    if loop.lost is not None:
+        return EXIT_PEER_LOST
+    if not v.valid:
+        return EXIT_VOID
+    if reached:
+        return EXIT_OK
+    return 128 + signum if signum is not None else EXIT_NOT_REACHED

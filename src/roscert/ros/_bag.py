@@ -280,6 +280,7 @@ class RecordingTransport:
         self.spool = Path(spool)
         self._writer = JsonlAppender(self.spool, header_line=_WIRE_HEADER, encode=_wire_to_json,
                                      recover=_recover_wire, replace=True, background=True)
+        self._writer_closed = False
         self.recorded = 0
         self._seen: set[tuple[str | None, str, int | None]] = set()
         self._seen_order: deque[tuple[str | None, str, int | None]] = deque()
@@ -330,9 +331,19 @@ class RecordingTransport:
         return self.inner.wait_for_subscribers(binding, count, timeout)
 
     def close(self) -> None:
-        """Close ``inner`` and the spool (still readable through :attr:`messages`)."""
+        """Close ``inner`` and the spool (still readable through :attr:`messages`). Idempotent."""
         self.inner.close()
-        self._writer.close()
+        if not self._writer_closed:
+            self._writer_closed = True
+            self._writer.close()
+
+    def discard(self) -> None:
+        """Close, then remove the temporary spool directory (when this object made it): the
+        end of a run, once the bag is written. Idempotent."""
+        self.close()
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
 
     def write(self, path: str | Path) -> int:
         """Write everything recorded so far to ``path`` (format by extension)."""

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -210,23 +210,32 @@ def quaternion_to_yaw(q: Mapping[str, float]) -> float:
 
 
 def odometry_sample(resolution: int | None = None, *, frame_id: str = "odom",
-                    child_frame_id: str = "base_link") -> Codec:
-    """``nav_msgs/Odometry`` ↔ :class:`OdomSample`. Covariances are written as zeros (unknown) and
-    ignored when read; only the planar components are used."""
+                    child_frame_id: str = "base_link",
+                    pose_covariance: Sequence[float] | None = None) -> Codec:
+    """``nav_msgs/Odometry`` ↔ :class:`OdomSample`. The pose covariance is written as
+    ``pose_covariance`` (36 floats, row-major over x, y, z, roll, pitch, yaw; e.g.
+    :func:`box_covariance` of a certificate's box) or zeros (unknown); the twist covariance as
+    zeros. Covariances are ignored when read; only the planar components are used."""
+    if pose_covariance is not None:
+        pose_cov = [rational_to_float(v, field="pose_covariance") for v in pose_covariance]
+        if len(pose_cov) != 36:
+            raise InputError(f"pose_covariance has {len(pose_cov)} entries", field="pose_covariance",
+                             allowed="36 floats (6x6 row-major)")
+    else:
+        pose_cov = [0.0] * 36
 
     def to_ros(s: OdomSample) -> dict[str, Any]:
-        zeros = [0.0] * 36
         return {"header": {"stamp": ns_to_stamp(s.stamp_ns), "frame_id": frame_id},
                 "child_frame_id": child_frame_id,
                 "pose": {"pose": {"position": _vec(rational_to_float(s.x, field="x"),
                                                    rational_to_float(s.y, field="y")),
                                   "orientation": yaw_to_quaternion(
                                       rational_to_float(s.theta, field="theta"))},
-                         "covariance": zeros},
+                         "covariance": list(pose_cov)},
                 "twist": {"twist": {"linear": _vec(x=rational_to_float(s.v, field="v")),
                                     "angular": _vec(z=rational_to_float(s.omega,
                                                                         field="omega"))},
-                          "covariance": list(zeros)}}
+                          "covariance": [0.0] * 36}}
 
     def from_ros(d: RosData) -> OdomSample:
         pose = d["pose"]["pose"]
@@ -242,6 +251,21 @@ def odometry_sample(resolution: int | None = None, *, frame_id: str = "odom",
             stamp_to_ns(d["header"]["stamp"]))
 
     return Codec("nav_msgs/Odometry", to_ros, from_ros)
+
+
+def box_covariance(x: tuple[Fraction, Fraction], y: tuple[Fraction, Fraction],
+                   theta: tuple[Fraction, Fraction] | None = None) -> list[float]:
+    """A diagonal pose covariance (36 floats) from a box: the variance of x, y (m²) and yaw
+    (rad²) is the squared half-width of the box's interval, i.e. one standard deviation spans
+    the box. A box is a hard bound, not a distribution: this tells ROS 2 consumers (RViz2,
+    filters) how far the pose may be from the value, in the one form ``nav_msgs/Odometry``
+    has. z, roll and pitch are exact (0) for a planar robot."""
+    cov = [0.0] * 36
+    for i, iv in ((0, x), (1, y), (5, theta)):
+        if iv is not None:
+            half = (iv[1] - iv[0]) / 2
+            cov[7 * i] = rational_to_float(half * half, field="covariance")
+    return cov
 
 
 def _require_zero(v: float, name: str) -> None:

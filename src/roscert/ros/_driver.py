@@ -51,6 +51,8 @@ CMD_VEL = Topic("CMD_VEL", Polar2D)
 
 HEARTBEAT = Topic("HEARTBEAT", dict)
 
+_SHUTDOWN = "driver shutdown"
+
 
 def heartbeat_codec() -> Codec:
     """``std_msgs/Header`` carrying the sender's monotonic stamp and its location name."""
@@ -188,12 +190,21 @@ class DriverAdapter:
             if first:
                 self.stopped_reason = reason
             self._current = Polar2D(Fraction(0), Fraction(0))
+        self._send(Polar2D(Fraction(0), Fraction(0)))  # zero velocity first, then the words
         if first:
-            _log.warning("driver %s stops the robot: %s", self.loc, reason)
-        self._send(Polar2D(Fraction(0), Fraction(0)))
-        if first:
+            # the normal end of a run is not a warning
+            _log.log(logging.INFO if reason == _SHUTDOWN else logging.WARNING,
+                     "driver %s stops the robot: %s", self.loc, reason)
             for fn in list(self._stop_listeners):
                 fn(reason)
+
+    def halt(self, reason: str) -> None:
+        """Publish zero velocity now and repeat it, *without* latching a stop: the next
+        command is obeyed (a goal policy ends one program before starting the next)."""
+        with self._lock:
+            self._current = Polar2D(Fraction(0), Fraction(0))
+        self._send(Polar2D(Fraction(0), Fraction(0)))
+        _log.warning("driver %s halts the robot: %s", self.loc, reason)
 
     def add_stop_listener(self, fn: Callable[[str], None]) -> None:
         """Call ``fn(reason)`` once, when a stop is first latched (after the zero Twist went out)."""
@@ -211,7 +222,7 @@ class DriverAdapter:
 
     def close(self) -> None:
         """Stop the robot (zero Twist) and stop repeating."""
-        self.stop("driver shutdown")
+        self.stop(_SHUTDOWN)
         self._sched.stop()
         # rospy publishes asynchronously: give the zero Twist time to leave before unregistering
         threading.Event().wait(0.1)

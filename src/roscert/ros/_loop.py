@@ -19,17 +19,18 @@ and :attr:`LiveLoop.odometry` read the files back (for the end-of-run outputs).
 
 from __future__ import annotations
 
+import logging
 import os
 import tempfile
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
 from roscert.agents import QInterval, SoftwareAgent
-from roscert.errors import SpecError
+from roscert.errors import InputError, SpecError
 from roscert.loe import Event, EventRef, JsonlTraceWriter, Topic, Trace, recover_jsonl
 from roscert.physics import VelocityActuator
 from roscert.ros._bag_trace import (
@@ -59,6 +60,8 @@ from roscert.ros._runner import (
 from roscert.ros._simrobot import ODOM, SimRobot
 from roscert.sim import Plant
 
+_log = logging.getLogger("roscert.ros.loop")
+
 SENDS_KEPT = 1024
 """How many :class:`~roscert.ros.NodeRunner` send records a :class:`LiveLoop` keeps
 (``runner.sends``; ``runner.send_count`` counts all, ``runner.add_send_listener`` sees all)."""
@@ -69,10 +72,29 @@ class LoopNames:
     """ROS names of the loop (defaults as in ``docs/ros-mapping.md``)."""
 
     goal: str = "/move_base_simple/goal"
+    goal_aliases: tuple[str, ...] = ("/goal_pose",)
+    """Further goal topics, read as ``goal`` is (RViz2's "2D Goal Pose" publishes ``/goal_pose``)."""
     velocity: str = "/icreate_vel"
     cmd_vel: str = "/cmd_vel"
     odom: str = "/odom"
     heartbeat: str = "/roscert/heartbeat"
+
+
+GOAL_POLICIES = ("reject", "preempt")
+"""What a :class:`LiveLoop` does with a goal that arrives while the controller is still running
+the program for the previous one: ``reject`` it (one logged line; the running program goes on),
+or ``preempt`` — stop the robot (zero velocity, not latched), abandon the running program's
+remaining commands, reset the controller and start it on the new goal."""
+
+
+@dataclass(frozen=True, slots=True)
+class GoalRecord:
+    """One admitted goal: its payload (``Cart2D``, metres), when it arrived (event time, s) and
+    the sender's name (``None`` when the transport cannot tell)."""
+
+    goal: Any
+    arrival: Fraction
+    sender: str | None
 
 
 class LiveLoop:
@@ -86,6 +108,17 @@ class LiveLoop:
     ``(trace_file)``, and is removed at :meth:`close` if no sample came); ``horizon`` — seconds
     of event time the recorder and the monitor remember per event (for linking receives to sends
     and matching delivery delays; at least the delivery bound).
+
+    Goals: every goal topic (``names.goal`` and ``names.goal_aliases``) goes through one gate
+    before the controller sees it. A goal is rejected — one warning line on the
+    ``roscert.ros.loop`` logger, counted in :attr:`goals_rejected`, the controller stays alive —
+    when it does not convert (NaN or ±∞, an unknown frame), when ``goal_check(goal)`` returns a
+    reason (e.g. outside a certificate's target or region), when ``one_goal`` is set and a goal
+    was already admitted (a certificate covers one goal from the start pose), or, with
+    ``goal_policy="reject"``, while the previous program runs (:data:`GOAL_POLICIES`).
+    ``odom_covariance`` is the pose covariance the simulated robot's ``/odom`` carries;
+    ``odom_timeout`` (seconds) — from the first admitted goal on, a gap in odometry longer than
+    this (or none at all) stops the robot and is reported as a lost robot (:attr:`lost`).
     """
 
     def __init__(self, transport: Transport, agent: SoftwareAgent[Any], *,
@@ -97,12 +130,29 @@ class LiveLoop:
                  on_event: Callable[[Any], None] | None = None,
                  trace_file: str | os.PathLike[str] | None = None,
                  odometry_file: str | os.PathLike[str] | None = None,
-                 horizon: Fraction | int = 10) -> None:
+                 horizon: Fraction | int = 10,
+                 goal_check: Callable[[Any], str | None] | None = None,
+                 goal_policy: str = "reject", one_goal: bool = False,
+                 odom_covariance: Sequence[float] | None = None,
+                 odom_timeout: Fraction | None = Fraction(1)) -> None:
         if (actuator is None) != (plant is None):
             raise SpecError("a simulated robot needs both actuator and plant",
                             field="plant", allowed="both or neither")
+        if goal_policy not in GOAL_POLICIES:
+            raise InputError(f"goal policy {goal_policy!r} is not known", field="goal_policy",
+                             allowed=", ".join(GOAL_POLICIES))
         self.transport = transport
         self.clock = Clock(transport.now_ns)
+        self.goal_policy = goal_policy
+        self._goal_check = goal_check
+        self._one_goal = one_goal
+        self._goal_lock = threading.Lock()
+        self.goals: list[GoalRecord] = []
+        self.goals_rejected = 0
+        self.lost: str | None = None
+        self._odom_timeout_ns = (None if odom_timeout is None
+                                 else round(Fraction(odom_timeout) * NS_PER_S))
+        self._last_odom_ns: int | None = None
         self._spool: tempfile.TemporaryDirectory[str] | None = None
         if trace_file is None:
             self._spool = tempfile.TemporaryDirectory(prefix="roscert-run-")
@@ -136,13 +186,19 @@ class LiveLoop:
         # any fail-safe stop (controller lost, handler failure, bad command) voids the run too
         self.driver.add_stop_listener(self._on_driver_stop)
         self.robot = (SimRobot(transport, actuator, plant, clock=self.clock, cmd_vel=names.cmd_vel,
-                               odom=names.odom) if actuator is not None and plant is not None
-                      else None)
+                               odom=names.odom, pose_covariance=odom_covariance)
+                      if actuator is not None and plant is not None else None)
         self._odom_b = bind(ODOM, names.odom, odometry_sample())
         transport.subscribe(self._odom_b, self._on_odom)
         self.runner = NodeRunner(agent, transport, [goal_b, vel_b], loc="SWNODE",
                                  recorder=self.recorder, on_failure=self._on_failure,
-                                 sends_kept=SENDS_KEPT)
+                                 sends_kept=SENDS_KEPT, external=(target_topic,))
+        self._goal_b = goal_b
+        self.target_topic = target_topic
+        self.goal_bindings = [replace(goal_b, ros_name=name)
+                              for name in dict.fromkeys((names.goal, *names.goal_aliases))]
+        for gb in self.goal_bindings:
+            transport.subscribe(gb, self._on_goal)
         self.heartbeat = Heartbeat(self.runner, hb_b)
         self.runner.wait_for_subscribers(velocity_topic, 1, 10.0)
 
@@ -193,6 +249,55 @@ class LiveLoop:
             return  # a normal shutdown, or the monitor's own stop
         self.monitor.fail("controllerAlive", self._now(), f"driver stopped the robot: {reason}")
 
+    # -- goals ----------------------------------------------------------------------------------
+
+    def _reject(self, reason: str, info: ReceiveInfo) -> None:
+        self.goals_rejected += 1
+        who = f" from {info.sender}" if info.sender else ""
+        _log.warning("goal rejected%s: %s", who, reason)
+
+    def _on_goal(self, data: RosData, info: ReceiveInfo) -> None:
+        """The goal gate (class docstring): admit, reject or preempt."""
+        try:
+            goal = self._goal_b.from_ros(data)
+        except (InputError, KeyError, TypeError, ValueError) as exc:
+            self._reject(str(exc), info)
+            return
+        reason = self._goal_check(goal) if self._goal_check is not None else None
+        if reason is not None:
+            self._reject(reason, info)
+            return
+        with self._goal_lock:
+            if self._closing or self.runner.failed is not None:
+                self._reject("the controller has stopped", info)
+                return
+            if self._one_goal and self.goals:
+                self._reject("the certificate covers one goal from the start pose, and one was "
+                             "already run (start a new run from the start pose)", info)
+                return
+            busy = not self.runner.idle
+            if busy and self.goal_policy == "reject":
+                self._reject("the program for the previous goal is still running "
+                             "(goal policy reject)", info)
+                return
+            self.goals.append(GoalRecord(goal, self.clock.to_time(info.arrival_ns), info.sender))
+            if busy:
+                self.runner.restart(self.target_topic, data, info,
+                                    before=lambda: self.driver.halt("goal preempted"))
+                _log.warning("goal (%s, %s) preempts the running program: the robot is stopped "
+                             "first (goal policy preempt)", float(goal.x), float(goal.y))
+            else:
+                self.runner.inject(self.target_topic, data, info)
+
+    @property
+    def goal_done(self) -> bool:
+        """A goal was admitted and the controller has sent every command of its program."""
+        return bool(self.goals) and self.runner.idle and self.runner.failed is None
+
+    def last_send_time(self) -> Fraction | None:
+        """Event time (s) of the controller's latest send, or ``None``."""
+        return self.runner.sends[-1].event.time if self.runner.sends else None
+
     def _on_odom(self, data: RosData, info: ReceiveInfo) -> None:
         s = self._odom_b.from_ros(data)
         t = self.clock.to_time(info.arrival_ns)
@@ -200,6 +305,7 @@ class LiveLoop:
             if self._files_open:
                 self._odom_w.on_sample(t, s)
                 self._last_odom = (t, s)
+                self._last_odom_ns = info.arrival_ns
                 self.odometry_count += 1
         self.monitor.on_odometry(t, s)
 
@@ -207,6 +313,14 @@ class LiveLoop:
         """Let the monitor look for overdue deliveries, including a message waiting in the
         controller's inbox beyond the delivery bound (call periodically)."""
         now = self.transport.now_ns()
+        # from the first goal on, odometry must keep coming (a robot that never reports is lost)
+        last = self._last_odom_ns
+        if last is None and self.goals:
+            last = self.clock.to_ns(self.goals[0].arrival)
+        if (self._odom_timeout_ns is not None and last is not None and self.lost is None
+                and now - last > self._odom_timeout_ns):
+            self.robot_lost(f"no odometry for {(now - last) / NS_PER_S:.3f} s (more than "
+                            f"{self._odom_timeout_ns / NS_PER_S:g} s)")
         self.recorder.release_held(self.clock.to_time(max(now, self.clock.epoch_ns)))
         self.monitor.poll(self.clock.to_time(max(now, self.clock.epoch_ns)))
         d = self.monitor.bounds.delivery
@@ -219,6 +333,14 @@ class LiveLoop:
                                   f"a message has waited {float(waited) * 1e3:.3f} ms in the "
                                   f"controller's inbox, beyond the delivery bound "
                                   f"{float(d.hi) * 1e3:.3f} ms")
+
+    def robot_lost(self, reason: str) -> None:
+        """A peer the run depends on is gone (the robot's odometry stopped, the ROS master
+        died): stop the robot (zero velocity, latched) and void the run. First call counts."""
+        if self.lost is not None:
+            return
+        self.lost = reason
+        self.driver.stop(f"peer lost: {reason}")
 
     def trace(self) -> Trace:
         """The run's trace so far, read back from :attr:`trace_file` (plus receives still waiting
@@ -245,6 +367,15 @@ class LiveLoop:
             self._odom_w.close()
             if self.odometry_count == 0:
                 self.odometry_file.unlink(missing_ok=True)
+
+
+    def discard(self) -> None:
+        """:meth:`close`, then remove the temporary directory the loop streamed to when no
+        ``trace_file`` was given (the end of a run, once its outputs are written). Idempotent."""
+        self.close()
+        if self._spool is not None:
+            self._spool.cleanup()
+            self._spool = None
 
 
 @dataclass(frozen=True)

@@ -96,6 +96,9 @@ def from_native(msg: Any) -> dict[str, Any]:
     return out
 
 
+_PROBE_TIMEOUT_S = 0.5  # seconds a liveness probe of the master may take
+
+
 class Ros1Transport:
     """The process's ROS 1 node (rospy) as a :class:`~roscert.ros._runner.Transport`.
 
@@ -220,6 +223,21 @@ class Ros1Transport:
             p.unregister()
         self._subs.clear()
         self._pubs.clear()
+
+    def master_lost(self, timeout: float = _PROBE_TIMEOUT_S) -> str | None:
+        """``None`` while the ROS master answers within ``timeout`` seconds and still knows this
+        node (``lookupNode``), else why not: rospy does not notice a lost master, and a restarted
+        master does not know the node, so a live run must stop."""
+        uri = master_uri()
+        proxy = xmlrpc.client.ServerProxy(uri, transport=_TimeoutTransport(timeout))
+        try:
+            reply: Any = proxy.lookupNode(self.identity, self.identity)
+        except (OSError, xmlrpc.client.Error, ValueError, LookupError, TypeError) as exc:
+            return f"ROS master at {uri} does not answer ({type(exc).__name__}: {exc})"
+        if not isinstance(reply, (list, tuple)) or not reply or reply[0] != 1:
+            return (f"ROS master at {uri} no longer knows node {self.identity} (was it "
+                    "restarted?)")
+        return None
 
     def shutdown(self, reason: str = "roscert done") -> None:
         """Close and shut the process's rospy node down (irreversible for this process)."""

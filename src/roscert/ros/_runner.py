@@ -696,6 +696,9 @@ class NodeRunner(Generic[S]):
     converted and, on a :class:`PreparingTransport`, built into the wire message when its block is
     scheduled; a send is recorded at the instant its publish call begins (:class:`SendRecord`).
 
+    Topics in ``external`` are not subscribed to: their owner checks each message and hands the
+    admitted ones over with :meth:`inject` (e.g. a :class:`~roscert.ros.LiveLoop`'s goal gate).
+
     :attr:`sends` holds the :class:`SendRecord` of every send, or of the last ``sends_kept`` ones
     (a live run's memory must not grow with its length); :attr:`send_count` counts them all and
     :meth:`add_send_listener` sees each one.
@@ -706,7 +709,7 @@ class NodeRunner(Generic[S]):
                  recorder: TraceRecorder | None = None,
                  on_failure: Callable[[BaseException], None] | None = None,
                  spin_ns: int = 2_000_000, realtime: bool = True,
-                 sends_kept: int | None = None) -> None:
+                 sends_kept: int | None = None, external: Iterable[Topic] = ()) -> None:
         by_topic = {b.topic: b for b in bindings}
         for t in (*agent.subscribes, *agent.publishes):
             if t not in by_topic:
@@ -723,6 +726,7 @@ class NodeRunner(Generic[S]):
         self._inbox_lock = threading.Lock()
         self._busy = False
         self._pending = 0
+        self._tasks: list[_Task] = []  # the scheduled sends of the block being processed
         self._failed: BaseException | None = None
         self._closed = False
         self._proc_ns = round(agent.proc_time * NS_PER_S)
@@ -746,9 +750,10 @@ class NodeRunner(Generic[S]):
         for t in agent.publishes:
             transport.advertise(by_topic[t])
             self.recorder.expect_sends(transport.identity, by_topic[t].ros_name)
+        skip = frozenset(external)
         for t in agent.subscribes:
-            b = by_topic[t]
-            transport.subscribe(b, self._make_callback(t))
+            if t not in skip:
+                transport.subscribe(by_topic[t], self._make_callback(t))
 
     # -- public -------------------------------------------------------------------------------
 
@@ -795,6 +800,28 @@ class NodeRunner(Generic[S]):
     def inject(self, topic: Topic, data: RosData, info: ReceiveInfo) -> None:
         """Deliver a message as if it came from the transport (used by bag replay)."""
         self._enqueue(topic, data, info)
+
+    def restart(self, topic: Topic, data: RosData, info: ReceiveInfo,
+                before: Callable[[], None] | None = None) -> None:
+        """Abandon the block being processed — its sends not yet made are dropped, the inbox
+        is cleared and the handler state is reset to ``agent.initial_state`` — then call
+        ``before()`` (e.g. stop the robot) and deliver the message as :meth:`inject` does. All
+        of it runs on the scheduler thread, between two sends, so no send is half made."""
+        def run(_now: int) -> None:
+            with self._inbox_lock:
+                self._inbox.clear()
+                for task in self._tasks:
+                    task.cancel()
+                self._tasks.clear()
+                self._pending = 0
+                self._busy = False
+                self._state = self.agent.initial_state
+            if before is not None:
+                before()
+            self._enqueue(topic, data, info)
+
+        if not self._closed and self._failed is None:
+            self.scheduler.call_soon(run)
 
     def close(self) -> None:
         """Stop the scheduler; pending sends are dropped. Does not close the transport."""
@@ -849,6 +876,7 @@ class NodeRunner(Generic[S]):
         base = Fraction(now) + self._proc_ns
         acc = Fraction(0)
         self._pending = len(outs)
+        self._tasks.clear()
         for i, m in enumerate(outs):
             acc += m.delay
             due = round(base + acc * NS_PER_S)
@@ -856,7 +884,8 @@ class NodeRunner(Generic[S]):
             # convert and build the wire message now: fail before sending, and keep the work
             # out of the due instant
             prepared = self._prepare(b, b.to_ros(m.payload))
-            self.scheduler.call_at(due, self._make_send(due, i, m, b, prepared, recv.ref))
+            self._tasks.append(
+                self.scheduler.call_at(due, self._make_send(due, i, m, b, prepared, recv.ref)))
 
     def _make_send(self, due: int, i: int, m: Message, b: TopicBinding, prepared: Any,
                    cause: EventRef) -> Callable[[int], None]:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
+from collections.abc import Sequence
 from fractions import Fraction
 from typing import Any
 
@@ -50,14 +51,16 @@ class SimRobot:
     """Live unicycle plant obeying ``actuator`` (``reacTime``, ``motorPrec``), choices by ``plant``.
 
     ``clock`` is the run's event clock (time 0 = the robot at rest at the origin). ``cmd_vel`` and
-    ``odom`` are the ROS names; ``rate_hz`` the odometry rate (exact rational, Hz).
+    ``odom`` are the ROS names; ``rate_hz`` the odometry rate (exact rational, Hz);
+    ``pose_covariance`` the covariance each ``/odom`` carries (see :func:`~roscert.ros.odometry_sample`).
     :attr:`commands` holds the last :data:`COMMANDS_KEPT` new commands ``(tm, cmd)``,
     :attr:`command_count` counts them all.
     """
 
     def __init__(self, transport: Transport, actuator: VelocityActuator, plant: Plant, *,
                  clock: Clock, cmd_vel: str = "/cmd_vel", odom: str = "/odom",
-                 rate_hz: Fraction | int = 20) -> None:
+                 rate_hz: Fraction | int = 20,
+                 pose_covariance: Sequence[float] | None = None) -> None:
         if len(actuator.signals) != 2:
             raise InputError("the simulated robot needs a (linear, angular) actuator",
                              field="actuator.signals", allowed="two signals: linear, angular")
@@ -79,7 +82,7 @@ class SimRobot:
         self._target: Any = actuator.initial_cmd
         self.commands: deque[tuple[Fraction, Polar2D[Fraction]]] = deque(maxlen=COMMANDS_KEPT)
         self.command_count = 0
-        self._odom = bind(ODOM, odom, odometry_sample())
+        self._odom = bind(ODOM, odom, odometry_sample(pose_covariance=pose_covariance))
         self._twist = bind(TWIST_IN, cmd_vel, twist_polar2d())
         transport.advertise(self._odom)
         transport.subscribe(self._twist, self._on_twist)
