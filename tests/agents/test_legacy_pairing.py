@@ -26,27 +26,33 @@ def _trace(*rows: tuple[str, str, bool | int]) -> list[Event]:
     return evs
 
 
-def test_receives_within_proc_time_are_both_answered() -> None:
-    # two right alerts 1/5 s apart, each answered inside its own window (t_r, t_r + 1/2):
-    # send 21/20 answers the receive at 1, send 13/10 the receive at 6/5
+def test_receives_within_proc_time_are_both_answered_one_at_a_time() -> None:
+    # two right alerts 1/5 s apart, each answered inside its own window (t_r, t_r + 1/2) before
+    # the next receive: send 21/20 answers the receive at 1, send 13/10 the receive at 6/5
     evs = _trace(("r", "1", True), ("r", "6/5", True), ("s", "21/20", -1), ("s", "13/10", -1))
     evs = sorted(evs, key=lambda e: e.time)
     evs = [Event("c", i, e.time, e.kind, e.message, e.start_index) for i, e in enumerate(evs)]
     assert [(e.kind, e.time) for e in evs] == [(R, 1), (S, F(21, 20)), (R, F(6, 5)),
                                                (S, F(13, 10))]
     assert check_sw_semantics_legacy(CTRL, evs, "c") == []
-    # both sends after both receives, each inside both windows: still a valid pairing
+
+
+def test_an_interleaved_run_is_refused() -> None:
+    # recv, recv, send, send: each send is inside some window, but the second receive happens
+    # while the answer to the first is pending — one message at a time (SwSemantics' blocks,
+    # docs/train.md) refuses it
     both = _trace(("r", "1", True), ("r", "11/10", True), ("s", "6/5", -1), ("s", "13/10", -1))
-    assert check_sw_semantics_legacy(CTRL, both, "c") == []
+    vs = check_sw_semantics_legacy(CTRL, both, "c")
+    assert vs and {v.axiom for v in vs} == {"possibleDeqSendOncePair"}
+    assert "one message at a time" in vs[0].reason and vs[0].events == (both[0].ref, both[1].ref)
 
 
-def test_one_send_cannot_answer_two_receives() -> None:
-    evs = _trace(("r", "1", True), ("r", "11/10", True), ("s", "6/5", -1))
-    vs = check_sw_semantics_legacy(CTRL, evs, "c")
-    assert len(vs) == 1 and vs[0].axiom == "possibleDeqSendOncePair"
-    assert vs[0].events[0].index == 1   # the second receive is the unanswered one
-    # a second send after the second window closed does not rescue it
-    late = _trace(("r", "1", True), ("r", "11/10", True), ("s", "6/5", -1), ("s", "8/5", -1))
+def test_a_send_outside_its_window_is_refused() -> None:
+    late = _trace(("r", "1", True), ("s", "8/5", -1))
     vs = check_sw_semantics_legacy(CTRL, late, "c")
-    assert {v.axiom for v in vs} == {"possibleDeqSendOncePair"} and len(vs) == 2
-    assert {v.events[0].index for v in vs} == {1, 3}   # unanswered receive, unpaired send
+    assert len(vs) == 1 and "does not answer" in vs[0].reason
+    wrong = _trace(("r", "1", True), ("s", "6/5", 1))   # a right alert is answered with -1
+    assert len(check_sw_semantics_legacy(CTRL, wrong, "c")) == 1
+    unanswered = _trace(("r", "1", True))
+    assert len(check_sw_semantics_legacy(CTRL, unanswered, "c")) == 1
+    assert check_sw_semantics_legacy(CTRL, unanswered, "c", until=F(5, 4)) == []   # not yet due

@@ -139,9 +139,11 @@ def test_legacy_single_send() -> None:
     assert check_sw_semantics_legacy(ctrl, [r0, s0, r1, s1], "c") == []
     late = dataclasses.replace(s1, time=F(11))  # t_send < t_recv + procTime is strict
     vs = check_sw_semantics_legacy(ctrl, [r0, s0, r1, late], "c")
-    assert {v.axiom for v in vs} == {"possibleDeqSendOncePair"} and len(vs) == 2
+    # one violation: the send after the receive does not answer it (one message at a time)
+    assert {v.axiom for v in vs} == {"possibleDeqSendOncePair"} and len(vs) == 1
+    assert vs[0].events == (r1.ref, late.ref) and "does not answer" in vs[0].reason
     wrong = dataclasses.replace(s0, message=mk_imm_mesg(MOTOR, F(1)))
-    assert len(check_sw_semantics_legacy(ctrl, [r0, wrong, r1, s1], "c")) == 2
+    assert len(check_sw_semantics_legacy(ctrl, [r0, wrong, r1, s1], "c")) == 1
     assert check_sw_semantics_legacy(ctrl, [r0, s0, r1], "c", until=F(21, 2)) == []
     assert len(check_sw_semantics_legacy(ctrl, [r0, s0, r1], "c")) == 1
 

@@ -12,7 +12,6 @@ first local event is never a send (``SwFirstMessageIsNotASend``).
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Sequence
 from fractions import Fraction
 from typing import Any
@@ -108,12 +107,15 @@ def check_sw_semantics_legacy(agent: SoftwareAgent[Any], local_events: Sequence[
     """Check the 2015 software-node semantics of the train example, built on
     ``possibleDeqSendOncePair`` (``src/CPSUtils.v``): a receive at ``nd`` and a send at ``ns > nd``
     pair when ``t_recv < t_send < t_recv + procTime`` and the send's message list equals the
-    handler's output (state threaded through earlier receives). Every send needs a paired
-    receive; every receive with non-empty output needs a paired send; a receive pairs with one
-    send (receives may overlap: two alerts less than ``procTime`` apart are answered by two
-    sends, in either window order that fits). A send event carries one
-    message, so a handler answering with more than one message cannot satisfy this semantics.
-    ``until`` (seconds): receives later than ``until − procTime`` are not yet due.
+    handler's output (state threaded through earlier receives).
+
+    **One message at a time** (the block structure of HEAD's ``SwSemantics``, spec §1.6: "no
+    receive can be interleaved while outputs are pending"; ``docs/train.md``): the answer to a
+    receive is the next event at the location, so a receive while an earlier receive's answer is
+    pending is a violation — a burst of input waits, and the wait is delivery time. Every send
+    needs the receive just before it; every receive with non-empty output needs its send. A send
+    event carries one message, so a handler answering with more than one message cannot satisfy
+    this semantics. ``until`` (seconds): receives later than ``until − procTime`` are not yet due.
 
     Violations are reported as ``"possibleDeqSendOncePair"``.
     """
@@ -122,42 +124,38 @@ def check_sw_semantics_legacy(agent: SoftwareAgent[Any], local_events: Sequence[
     name = "possibleDeqSendOncePair"
     out: list[Violation] = []
     state = agent.initial_state
-    # Receives whose answer may still come (within procTime), with their single output message.
-    open_: deque[tuple[Event, Message, bool]] = deque()
-
-    def expire(now: Fraction | None) -> None:
-        while open_ and (now is None or open_[0][0].time + P <= now):
-            r, m, answered = open_.popleft()
-            if not answered and (until is None or r.time + P <= until):
-                out.append(Violation(name, (r.ref,),
-                                     f"no send of {m!r} in ({r.time}, {r.time + P}) s"))
+    pending: tuple[Event, Message] | None = None   # the receive whose answer is due next
 
     for e in local_events:
-        expire(e.time)
         if e.kind is EventKind.RECEIVE:
+            if pending is not None:
+                r, m = pending
+                out.append(Violation(name, (r.ref, e.ref),
+                                     f"receive at {e.time} s while the answer {m!r} to the "
+                                     f"receive at {r.time} s is pending (one message at a time)"))
             state, outs = agent.step(state, e.message)
+            pending = None
             if len(outs) > 1:
                 out.append(Violation(name, (e.ref,),
                                      f"handler produced {len(outs)} messages; a legacy send "
                                      "carries one"))
             elif outs:
-                open_.append((e, outs[0], False))
+                pending = (e, outs[0])
             continue
-        # Each receive is answered by one send: pair with the earliest still-unanswered receive
-        # whose window holds the send. All windows have the same length procTime, so within one
-        # message this earliest-deadline-first choice finds a pairing whenever one exists.
-        match = None
-        for pos, (r, m, answered) in enumerate(open_):
-            if not answered and r.index < e.index and r.time < e.time < r.time + P \
-                    and m == e.message:
-                match = pos
-                break
-        if match is None:
+        if pending is None:
             out.append(Violation(name, (e.ref,),
-                                 f"send of {e.message!r} at {e.time} s pairs with no receive "
-                                 f"within procTime {P} s before it"))
-        else:
-            r, m, _ = open_[match]
-            open_[match] = (r, m, True)
-    expire(None)
+                                 f"send of {e.message!r} at {e.time} s answers no receive (the "
+                                 f"event before it is not a receive awaiting an answer)"))
+            continue
+        r, m = pending
+        pending = None
+        if not (r.time < e.time < r.time + P) or m != e.message:
+            out.append(Violation(name, (r.ref, e.ref),
+                                 f"send of {e.message!r} at {e.time} s does not answer the "
+                                 f"receive at {r.time} s: expected {m!r} in ({r.time}, "
+                                 f"{r.time + P}) s"))
+    if pending is not None:
+        r, m = pending
+        if until is None or r.time + P <= until:
+            out.append(Violation(name, (r.ref,), f"no send of {m!r} in ({r.time}, {r.time + P}) s"))
     return out

@@ -6,12 +6,15 @@ adversarial search and counterexample shrinking.
 * plants — :class:`NominalPlant`, :class:`RandomPlant`, :class:`AdversarialPlant`
   (:class:`Objective`), :class:`SchedulePlant` (replay/record time choices);
 * :func:`search_extreme` — push a quantity to its extreme over the adversary's decisions;
+* :func:`falsify` — search for a checked counterexample from the proof's worst cases
+  (:class:`Seed`), never raising on infeasible runs (:class:`FalsifyResult`);
 * :func:`shrink` — minimise a failing :class:`Schedule` or choice sequence;
 * :func:`unicycle_campaign` — vectorised float campaigns of the unicycle.
 """
 
 from roscert.sim._campaign import CampaignResult, unicycle_campaign
 from roscert.sim._engine import InfeasibleRun, Simulator, simulate, simulate_many
+from roscert.sim._falsify import FalsifyResult, Seed, falsify, resolution_for
 from roscert.sim._plants import (
     PLANTS,
     AdversarialPlant,
@@ -30,6 +33,7 @@ __all__ = [
     "PLANTS",
     "AdversarialPlant",
     "CampaignResult",
+    "FalsifyResult",
     "Choice",
     "InfeasibleRun",
     "NominalPlant",
@@ -38,10 +42,13 @@ __all__ = [
     "RandomPlant",
     "Schedule",
     "SchedulePlant",
+    "Seed",
     "SearchResult",
     "ShrinkResult",
     "Simulator",
+    "falsify",
     "make_plant",
+    "resolution_for",
     "search_extreme",
     "shrink",
     "simplest_between",

@@ -78,6 +78,8 @@ class _Loc:
     last: int | None = None        # ticks of the last event
     busy_until: int | None = None  # ticks of the last pending send of a block
     pending: int = 0
+    busy_lo: int | None = None     # legacy agents: the earliest tick the pending send may move to
+    send_token: int = 0            # legacy agents: the current pending send (a move bumps it)
 
 
 class _InFlight:
@@ -174,6 +176,8 @@ class Simulator:
                 st.last *= f
             if st.busy_until is not None:
                 st.busy_until *= f
+            if st.busy_lo is not None:
+                st.busy_lo *= f
         for loc in self._ext_last:
             self._ext_last[loc] *= f
         for p in self._plans.values():
@@ -293,12 +297,31 @@ class Simulator:
                 raise SpecError(f"plant {self.plant.name} chose delay {d} outside {b}",
                                 field="plant", allowed=str(b))
             fl = _InFlight(e, now + dt, now + hi, hi_open)
+            if r in self.cps.legacy:
+                self._keep_receivable(r, fl, now)
             ch = self._channels.get(key)
             if ch is None:
                 ch = self._channels[key] = deque()
             ch.append(fl)
             if len(ch) == 1:
                 self._push(fl.arrival, _RECV, key)
+
+    def _keep_receivable(self, loc: Loc, fl: _InFlight, now: int) -> None:
+        """A legacy agent busy with an answer that would make ``fl`` unreceivable within its
+        delivery bound answers earlier instead (still inside its window ``(t_r, t_r +
+        procTime)``): one message at a time, and the answer is due before the next receive.
+        The plant chose the send time without knowing of ``fl``; moving it is deterministic,
+        so a replay of the plant's choices gives the same run."""
+        st = self._locs[loc]
+        if st.busy_until is None or st.busy_lo is None:
+            return
+        dl = fl.latest - 1 if fl.latest_open else fl.latest
+        new = dl - self._gap
+        if st.busy_until <= new or new < st.busy_lo or new <= now:
+            return
+        st.busy_until = new
+        st.send_token += 1
+        self._push(new, _SEND, self._pending_send[loc] + (st.send_token,))
 
     def _do_recv(self, time: int, link: tuple[Loc, Loc]) -> None:
         sender, loc = link
@@ -357,8 +380,11 @@ class Simulator:
             if self._L != L0:
                 now *= self._L // L0
             when = now + dt
-            self._push(when, _SEND, (loc, outs[0], 0, e.ref))
+            st.send_token += 1
+            self._pending_send[loc] = (loc, outs[0], 0, e.ref)
+            self._push(when, _SEND, (loc, outs[0], 0, e.ref, st.send_token))
             st.busy_until, st.pending = when, 1
+            st.busy_lo = now + self._gap
             return
         acc = agent.timing_acc
         neg = self._neg_acc.get(loc)
@@ -412,7 +438,7 @@ class Simulator:
                             f"{self.cps.network.min_gap}")
             j = jit_t[k]
             prev = ideal + (j if j > lo else lo)
-            self._push(prev, _SEND, (loc, m, k, ref))
+            self._push(prev, _SEND, (loc, m, k, ref, None))
         st.busy_until = prev
         st.pending = len(outs)
 
@@ -455,14 +481,18 @@ class Simulator:
             for em in self._emitters:
                 self._plan(em, e.time)
 
-    def _do_send(self, time: int, data: tuple[Loc, Message, int, EventRef | None]) -> None:
-        loc, msg, k, cause = data
-        e = self._record(loc, time, EventKind.SEND, msg, k, cause)
+    def _do_send(self, time: int,
+                 data: tuple[Loc, Message, int, EventRef | None, int | None]) -> None:
+        loc, msg, k, cause, token = data
         st = self._locs[loc]
+        if token is not None and token != st.send_token:
+            return   # moved earlier by _keep_receivable
+        e = self._record(loc, time, EventKind.SEND, msg, k, cause)
         if st.pending:
             st.pending -= 1
             if st.pending == 0:
                 st.busy_until = None
+                st.busy_lo = None
         self._broadcast(e, time)
 
     # -- sensors -----------------------------------------------------------------------------
@@ -551,6 +581,7 @@ class Simulator:
         self._subs: dict[Any, list[Loc]] = {}
         self._bounds: dict[tuple[Loc, Loc], Any] = {}
         self._neg_acc: dict[Loc, Fraction] = {}
+        self._pending_send: dict[Loc, tuple[Loc, Message, int, EventRef | None]] = {}
         init = cps.physics.initial_signals() if cps.physics is not None else {}
         self._signals: dict[str, PiecewisePolynomial] = {
             n: PiecewisePolynomial.constant(v) for n, v in init.items()}

@@ -105,6 +105,26 @@ class TrainSafetyModel:
         """``X = boundary − hwidth − alertDist``: ``posX ≥ X`` is the right alert zone."""
         return self.boundary - self.half_width - self.alert_dist
 
+    def controller_stage(self) -> Delay:
+        """The controller's send delay after its receive of the visit's first alert, seconds:
+        its timing reading, capped by one message at a time. While the train is in the zone the
+        sensor sends again less than ``maxDelay`` after that alert (``ProximitySensor`` (i) at
+        the first send's time), the controller receives it less than ``netDelay`` later (FIFO:
+        after the first), and the answer to the first precedes that receive (``SwSemantics``'
+        blocks): so the answer comes less than ``maxDelay + netDelay`` after the first receive."""
+        c = self.controller
+        cap = self.sensor_delay + self.net_delay
+        if c.hi < cap or (c.hi == cap and c.hi_open):
+            return c
+        if c.lo >= cap:
+            raise AssumptionError(
+                f"the controller answers at least {c.lo} s after a receive, but one message at a "
+                f"time needs the answer within maxDelay + netDelay = {cap} s (the specs admit no "
+                f"run once the train reaches an alert zone)", field="controller_timing",
+                allowed=f"an earliest answer < {cap} s after the receive")
+        return Delay(c.name, f"{c.spec}, answered before the next alert's receive (one message "
+                     f"at a time): < maxDelay + netDelay", c.lo, cap, c.lo_open, True)
+
     def stages(self) -> tuple[Delay, ...]:
         """The four delays from zone entry to the motor's receive, in causal order."""
         return (
@@ -112,7 +132,7 @@ class TrainSafetyModel:
                   self.sensor_delay, True, True),
             Delay("net_sensor_controller", "accDelDelay δ < netDelay, globalCausal δ > 0",
                   Fraction(0), self.net_delay, True, True),
-            self.controller,
+            self.controller_stage(),
             Delay("net_controller_motor", "accDelDelay δ < netDelay, globalCausal δ > 0",
                   Fraction(0), self.net_delay, True, True),
         )

@@ -24,7 +24,9 @@ from roscert.robots.train import (
 from roscert.robots.train import _program as train_program
 from roscert.verify import TrainAutomaton, decide, worst_case_excursion
 
-P = TrainParams()
+# the 2015 reading (possibleDeqSendOncePair, window procTime = 1/2), whose numbers these tests
+# pin; the default reading is spec §3's window (test_default_reading_is_the_spec_window)
+P = TrainParams(controller_timing="legacy")
 
 
 def test_worst_case_excursion_is_exact():
@@ -88,21 +90,29 @@ def test_certificate_proved_with_witness_and_campaign():
     assert j["proof"]["properties"] == {"TrainSafe": "95"}
 
 
-def test_vacuous_when_the_train_never_moves():
+def test_a_train_that_never_moves_is_proved_not_vacuous():
+    # initial_vel = 0: the resting run passes CPS.check, so the specs are satisfiable; the
+    # bound holds for it (issue 12: vacuous only with a proof that no run exists)
     c = certify(P.with_(initial_vel=Q(0)), campaign_runs=0)
-    assert c.verdict == "vacuous" and c.witness is not None and c.witness.events == 0
-    assert c.proof is not None and c.proof.label == "vacuous" and c.proof.witness is None
-    assert c.to_json()["witness"]["violations"]["exercises"]
+    assert c.verdict == "proved" and c.witness is not None and c.witness.events == 0
+    assert c.witness.check().ok and c.proof is not None and c.proof.label == "proved"
+    assert not c.to_json()["witness"]["violations"]
 
 
-def test_spacing_is_proved_but_roscert_sim_finds_no_witness():
-    # reactionTime < gap between motor receives: sensors alert < maxDelay apart, so the
-    # simulator's runs break it (docs/train.md, decision 2); the bound is the same
+def test_spacing_is_proved_with_a_growing_delay_witness():
+    # reactionTime < gap between motor receives: midpoint delays break it (alerts < maxDelay
+    # apart), but late alerts with delays growing from alert to alert satisfy it: a moving,
+    # alerting run passes CPS.check, so the answer is proved, never vacuous
     p = P.with_(motor_policy="spacing")
     assert worst_case_excursion(p.safety_model()).sup_pos == Q(173, 2)
     c = certify(p, campaign_runs=0, cross_check=False)
-    assert c.verdict == "vacuous" and not c.witness_ok and c.witness is not None
-    gaps = c.witness.check().violations["agent:BASEMOTOR"]
+    assert c.verdict == "proved" and c.witness_ok and c.witness is not None
+    assert c.witness.check().ok and set(c.witness.sides_reached) == {"left", "right"}
+    motor = [e.time for e in c.witness.execution.trace.at("BASEMOTOR")]
+    assert len(motor) >= 4
+    assert all(b - a > p.reaction_time for a, b in zip(motor, motor[1:], strict=False))
+    # the nominal plant's run breaks the spacing hypothesis (both sides of the reading)
+    gaps = simulate_run(p, "nominal").check().violations["agent:BASEMOTOR"]
     assert gaps and all(v.axiom == "reactionTimeGap" for v in gaps)
 
 

@@ -27,7 +27,9 @@ from roscert.robots.train import _params, _program, _specs
 from roscert.robots.train._params import TrainParams
 from roscert.robots.train._runs import (
     Counterexample,
+    Goal,
     SearchCampaign,
+    SpacingPlant,
     TrainRun,
     adversarial_search,
     find_counterexample,
@@ -40,9 +42,11 @@ from roscert.verify import (
     InvariantBound,
     Proved,
     SmtAnswer,
+    SmtQuery,
     TrainAutomaton,
     Witness,
     binding,
+    decide_all,
     json_sha256,
     library_versions,
     prove_invariant,
@@ -99,7 +103,7 @@ class TrainCertificate(Bound):
 
     params: TrainParams
     verdict: Verdict
-    excursion: Excursion
+    excursion: Excursion | None
     proof: Proved[InvariantBound] | None = None
     answers: tuple[SmtAnswer, ...] = ()
     witness: TrainRun | None = None
@@ -109,6 +113,9 @@ class TrainCertificate(Bound):
     settings: dict[str, Any] = field(default_factory=dict)
     binding: dict[str, Any] = field(default_factory=dict)
     created: str = field(default_factory=utc_now)
+    conflicts: list[str] = field(default_factory=list)
+    reason: str = ""
+    gap: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.binding:
@@ -149,7 +156,7 @@ class TrainCertificate(Bound):
                 "motor_policy": self.params.motor_policy,
                 "network": f"0 < delta < {self.params.net_delay}",
             },
-            "reachability": {
+            "reachability": None if e is None else {
                 "label": self._label(),
                 "command_latency": e.latency.render(),
                 "stages": {d.name: d.render() for d in e.stages},
@@ -186,11 +193,19 @@ class TrainCertificate(Bound):
         if c is not None:
             out["campaign"] = {"label": "tested", "strategy": c.strategy, "runs": c.runs,
                                "infeasible_skipped": c.infeasible, "violations": c.violations,
-                               "max_abs_pos": str(c.best.max_abs_pos)}
+                               "max_abs_pos": None if c.best is None else str(c.best.max_abs_pos),
+                               "infeasible_reasons": list(c.notes)}
+        if self.verdict == "vacuous":
+            out["vacuous"] = {"conflicting_specs": list(self.conflicts), "reason": self.reason}
+        if self.gap:
+            out["gap"] = dict(self.gap)
+        if self.reason and self.verdict != "vacuous":
+            out["reason"] = self.reason
         cx = self.counterexample
         if cx is not None:
             out["counterexample"] = {
-                "label": "checked", "shrink_steps": cx.steps, "shrink_replays": cx.shrink.calls,
+                "label": "checked", "breaks": cx.goal, "seed": cx.seed,
+                "shrink_steps": cx.steps, "shrink_replays": cx.shrink.calls,
                 "search_evaluations": cx.evaluations,
                 "choices": [{"kind": kind, "key": [str(k) for k in key], "time": str(t)}
                             for (kind, key), t in cx.schedule.entries],
@@ -211,6 +226,11 @@ class TrainCertificate(Bound):
         lines = [f"train: {self.verdict.upper()}  (controller timing {p.controller_timing} "
                  f"{p.controller_delay().render()}, motor policy {p.motor_policy})"]
         lab = self._label()
+        if self.verdict == "vacuous" or e is None:
+            lines.append(f"  vacuous  the specs admit no run: {self.reason}")
+            lines.append(f"           conflicting specs: {', '.join(self.conflicts)} (solvers: "
+                         f"{', '.join(self.solver_tags())}, all unsat)")
+            return "\n".join(lines)
         if e.sup_pos is not None:
             rel = "<" if not e.attained else "<="
             lines.append(f"  {lab:8} sup |posX| = {e.sup_pos} ({float(e.sup_pos):.4f} m, "
@@ -236,15 +256,29 @@ class TrainCertificate(Bound):
                          f"|posX| <= {float(max(w.max_pos, -w.min_pos)):.4f}")
         if self.campaign is not None:
             cp = self.campaign
-            lines.append(f"  tested   adversarial search: {cp.runs} runs, {cp.violations} "
-                         f"violations, max |posX| {float(cp.best.max_abs_pos):.4f}")
+            if cp.best is None:
+                lines.append(f"  tested   adversarial search: every one of {cp.infeasible} runs "
+                             f"was infeasible ({cp.notes[0] if cp.notes else 'no reason'})")
+            else:
+                lines.append(f"  tested   adversarial search: {cp.runs} runs, {cp.violations} "
+                             f"violations, max |posX| {float(cp.best.max_abs_pos):.4f}"
+                             + (f", {cp.infeasible} infeasible skipped" if cp.infeasible else ""))
         if self.counterexample is not None:
-            c_ = self.counterexample.run
+            cx = self.counterexample
+            c_ = cx.run
+            what = (f"train end {float(-c_.clearance):.4f} m beyond the wall" if cx.goal == "wall"
+                    else f"|posX| reaches {float(c_.max_abs_pos):.4f} > TrainSafe's {p.safe_pos}")
             lines.append(f"  refuted  counterexample: {c_.events} events, "
-                         f"{len(self.counterexample.schedule.entries)} non-nominal choices (shrunk "
-                         f"in {self.counterexample.steps} steps), train end "
-                         f"{float(-c_.clearance):.4f} m beyond "
-                         f"the wall")
+                         f"{len(cx.schedule.entries)} non-nominal choices (shrunk "
+                         f"in {cx.steps} steps), {what}; passes CPS.check")
+        if self.gap:
+            g = self.gap
+            lines.append(f"  gap      proved bound {g['proved_bound']}, worst admissible run "
+                         f"found |posX| = {g['worst_run_max_abs_pos']} (wall at "
+                         f"{g['wall_at']}, TrainSafe {g['TrainSafe_bound']}); the gap lies in "
+                         f"{g['where']}")
+        if self.reason and self.verdict == "unknown":
+            lines.append(f"  unknown  {self.reason}")
         return "\n".join(lines)
 
 
@@ -266,8 +300,11 @@ def _witness(run: TrainRun) -> Witness:
     (the train moves and both alert sensors sent); poses are ``(posX, 0, 0)`` at its extremes."""
     rep = run.check()
     checks = {name: tuple(str(v) for v in vs) for name, vs in rep.violations.items()}
-    checks["exercises"] = () if set(run.sides_reached) == {"left", "right"} and \
-        run.max_pos != run.min_pos else (
+    # a moving train must exercise both alert zones; a train that never moves (initial_vel = 0)
+    # has the resting run as its only behaviour, which is what the witness then shows
+    moving = run.params.initial_vel != 0
+    checks["exercises"] = () if not moving or (set(run.sides_reached) == {"left", "right"} and
+                                               run.max_pos != run.min_pos) else (
         f"the train reached the alert zones {list(run.sides_reached)}, not both",)
     zero = Fraction(0)
     return Witness(f"roscert.sim {run.plant} plant, checked by CPS.check", checks,
@@ -275,56 +312,192 @@ def _witness(run: TrainRun) -> Witness:
                    run.execution)
 
 
+def vacuity_queries(params: TrainParams) -> list[tuple[tuple[str, ...], str, SmtQuery]]:
+    """The spec conflicts that leave the train CPS no execution, each as ``(specs, reason,
+    query)``: ``query`` states the spec constraints at the instant they conflict (QF_LRA, exact),
+    so ``unsat`` from the solvers is the proof that no run exists; ``specs`` names the conflicting
+    specs. Empty when no conflict is known (then a failed witness is **unknown**, not vacuous).
+
+    * ``reactionTime = 0`` with a moving train: the train reaches the alert zone, the sensor must
+      send, the network deliver, the controller answer ``−speed``, the motor receive it — and
+      ``SlowMotorQ`` with ``reactionTime = 0`` then needs ``velX = −speed`` from that instant on
+      while ``velX = +speed`` just before: a continuous velocity (``TContR``) cannot jump.
+    * the controller cannot answer in time: under one message at a time the answer to the first
+      alert precedes the receive of the next, which comes less than ``maxDelay + netDelay`` after
+      the first alert's send, but the controller's window starts later than that
+      (``swsemantics`` with ``procTime − timingAcc >= maxDelay + netDelay``), or its window
+      ``(t_r, t_r + procTime)`` lies within ``minGap`` of the receive (``eventSpacing``).
+    """
+    p = params
+    out: list[tuple[tuple[str, ...], str, SmtQuery]] = []
+    if p.initial_vel == 0:
+        return out   # the train never moves: nothing is ever commanded, the resting run exists
+    ctl = p.controller_delay()
+    n = _smt_num
+    chain = (f"(declare-fun te () Real)(declare-fun s () Real)(declare-fun r () Real)"
+             f"(declare-fun a () Real)(declare-fun m () Real)"
+             f"(assert (= te {n((p.threshold - abs(p.initial_pos)) / p.speed)}))"
+             f"(assert (< te s))(assert (< s (+ te {n(p.max_delay)})))"
+             f"(assert (< s r))(assert (< r (+ s {n(p.net_delay)})))"
+             f"(assert ({'<' if ctl.lo_open else '<='} (+ r {n(ctl.lo)}) a))"
+             f"(assert ({'<' if ctl.hi_open else '<='} a (+ r {n(ctl.hi)})))"
+             f"(assert (<= (+ r {n(p.min_gap)}) a))"
+             f"(assert (< a m))(assert (< m (+ a {n(p.net_delay)})))")
+    if p.reaction_time == 0:
+        out.append((("SlowMotorQ (reactionTime = 0)", "TContR (velX continuous)",
+                     "ProximitySensor (i)", "accDelDelay", "controller timing"),
+                    "reaction time 0: the motor must switch velX from +speed to -speed at the "
+                    "instant it receives the reversal, and a continuous speed cannot jump",
+                    SmtQuery("vacuity:reaction_time_0", "QF_LRA",
+                             chain + f"(declare-fun vb () Real)(declare-fun vm () Real)"
+                             f"(assert (= vb {n(p.speed)}))(assert (= vm {n(-p.speed)}))"
+                             f"(assert (= vb vm))")))
+    gap_lo = max(ctl.lo, p.min_gap)
+    cap = p.max_delay + p.net_delay
+    if gap_lo >= cap or (ctl.hi < p.min_gap or (ctl.hi == p.min_gap and ctl.hi_open)):
+        out.append((("controller timing", "eventSpacing (minGap)", "ProximitySensor (i)",
+                     "accDelDelay", "one message at a time"),
+                    f"the controller cannot answer the first alert before the next one must be "
+                    f"received (window {ctl.render()} s after the receive, minGap {p.min_gap} s, "
+                    f"next receive < {cap} s after it)",
+                    SmtQuery("vacuity:controller_answer", "QF_LRA",
+                             chain + f"(declare-fun s2 () Real)(declare-fun r2 () Real)"
+                             f"(assert (< s s2))(assert (< s2 (+ s {n(p.max_delay)})))"
+                             f"(assert (< s2 r2))(assert (< r2 (+ s2 {n(p.net_delay)})))"
+                             f"(assert (< r r2))(assert (< a r2))")))
+    return out
+
+
+def _smt_num(q: Fraction) -> str:
+    q = Fraction(q)
+    body = f"(/ {abs(q.numerator)}.0 {q.denominator}.0)"
+    return f"(- {body})" if q < 0 else body
+
+
+def _gap(cert: TrainCertificate, best: TrainRun | None) -> dict[str, str]:
+    """What an ``unknown`` certificate leaves open: the proved bound, the worst admissible run
+    found and the spec where the difference lies."""
+    p, e = cert.params, cert.excursion
+    assert e is not None
+    st = p.safety_model().controller_stage()
+    if e.sup_pos is None:
+        where = (f"SlowMotorQ (motor policy {p.motor_policy}): the reachability has no bound "
+                 f"(each alert may restart the reaction window)")
+    elif st.hi != p.controller_delay().hi:
+        where = ("the controller stage: its bound is capped by one message at a time, which the "
+                 "reachability over-approximates")
+    else:
+        where = ("the alert chain's open delay ends and the motor's reaction window (the bound "
+                 "is a supremum the runs approach)")
+    return {"proved_bound": "unbounded" if e.sup_pos is None else str(e.sup_pos),
+            "worst_run_max_abs_pos": "none" if best is None else str(best.max_abs_pos),
+            "wall_at": str(p.boundary - p.half_width), "TrainSafe_bound": str(p.safe_pos),
+            "where": where}
+
+
 def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
-            cross_check: bool = True, shrink_budget: int = 80) -> TrainCertificate:
-    """Certify the train's safety for ``params`` (see the module doc for every part)."""
+            cross_check: bool = True, shrink_budget: int = 80,
+            search_budget: int = 24) -> TrainCertificate:
+    """Certify the train's safety for ``params`` (see the module doc for every part).
+
+    The verdict (design §3): **vacuous** only with a solver proof that the specs conflict
+    (:func:`vacuity_queries`, every answer ``unsat``); **refuted** when the reachable set passes
+    the wall or ``TrainSafe`` and the proof-driven falsifier (:func:`find_counterexample`) finds a
+    run that passes ``CPS.check`` and breaks it; **proved** when the kernel proves the bound, it
+    implies ``TrainSafe`` and a witness passes ``CPS.check``; else **unknown** with its gap."""
     ns: dict[str, int] = {}
-    t0 = time.perf_counter_ns()
-    model = params.safety_model()
-    exc = worst_case_excursion(model)
-    ns["reachability"] = time.perf_counter_ns() - t0
-    cert = TrainCertificate(params, "unknown", exc, seconds=ns, settings={
+    cert = TrainCertificate(params, "unknown", None, seconds=ns, settings={
         "campaign_runs": campaign_runs, "seed": seed, "cross_check": cross_check,
-        "shrink_budget": shrink_budget})
-    # checked: a witness that the specs admit a moving, alerting train
+        "shrink_budget": shrink_budget, "search_budget": search_budget})
+    # vacuous: a solver proof that the specs admit no run (before anything reasons about runs)
     t0 = time.perf_counter_ns()
-    try:
-        cert.witness = simulate_run(params, "nominal", visits=2)
-    except InfeasibleRun:
-        cert.witness = None
+    for specs, reason, q in vacuity_queries(params):
+        answers = decide_all(q, ("z3", "cvc5") if cross_check else ("z3",))
+        cert.answers += tuple(answers)
+        if all(a.proves for a in answers):
+            cert.verdict = "vacuous"
+            cert.conflicts = list(specs)
+            cert.reason = reason
+            ns["vacuity"] = time.perf_counter_ns() - t0
+            return cert
+    ns["vacuity"] = time.perf_counter_ns() - t0
+    t0 = time.perf_counter_ns()
+    exc = cert.excursion = worst_case_excursion(params.safety_model())
+    ns["reachability"] = time.perf_counter_ns() - t0
+    # checked: a witness that the specs admit a run (a moving, alerting one if the train moves)
+    t0 = time.perf_counter_ns()
+    cert.witness = witness_run(params)
     ns["witness"] = time.perf_counter_ns() - t0
-    if exc.collision_possible:
+    safe_implied = exc.sup_pos is not None and exc.sup_pos <= params.safe_pos
+    if exc.collision_possible or not safe_implied:
         t0 = time.perf_counter_ns()
-        cert.counterexample = find_counterexample(params, shrink_budget=shrink_budget, seed=seed)
+        goals: list[Goal] = ["wall", "TrainSafe"] if exc.collision_possible else ["TrainSafe"]
+        for goal in goals:
+            cert.counterexample = find_counterexample(params, goal=goal, seed=seed,
+                                                      search_budget=search_budget,
+                                                      shrink_budget=shrink_budget)
+            if cert.counterexample is not None:
+                break
         ns["counterexample"] = time.perf_counter_ns() - t0
         if cert.counterexample is not None:
             cert.verdict = "refuted"
-        return cert
-    assert exc.sup_pos is not None
-    # proved: the kernel's SMT rule on the invariant for the exact bound; TrainSafe (|posX| <=
-    # safe_pos) is part of the claim only when the bound implies it (findings item 5)
-    t0 = time.perf_counter_ns()
-    safe = exc.sup_pos <= params.safe_pos
-    obligations = [q for q in TrainAutomaton(model, exc.sup_pos).obligations()
-                   if safe or not q.name.startswith("TrainSafe:")]
-    outcome = prove_invariant("posX", exc.sup_pos, exc.attained, obligations,
-                              {"TrainSafe": params.safe_pos} if safe else {},
-                              cross_check=("cvc5",) if cross_check else ())
-    cert.answers = outcome.answers
-    cert.proof = outcome.proof
-    ns["smt"] = time.perf_counter_ns() - t0
-    if cert.proof is not None and cert.witness is not None:
-        w = _witness(cert.witness)
-        if w.ok:
-            cert.proof = cert.proof.with_witness(w)
+            return cert
+    if not exc.collision_possible:
+        assert exc.sup_pos is not None
+        # proved: the kernel's SMT rule on the invariant for the exact bound; TrainSafe (|posX|
+        # <= safe_pos) is part of the claim only when the bound implies it (findings item 5)
+        t0 = time.perf_counter_ns()
+        obligations = [q for q in TrainAutomaton(params.safety_model(), exc.sup_pos).obligations()
+                       if safe_implied or not q.name.startswith("TrainSafe:")]
+        outcome = prove_invariant("posX", exc.sup_pos, exc.attained, obligations,
+                                  {"TrainSafe": params.safe_pos} if safe_implied else {},
+                                  cross_check=("cvc5",) if cross_check else ())
+        cert.answers += outcome.answers
+        cert.proof = outcome.proof
+        ns["smt"] = time.perf_counter_ns() - t0
+        if cert.proof is not None and cert.witness is not None:
+            w = _witness(cert.witness)
+            if w.ok:
+                cert.proof = cert.proof.with_witness(w)
     if campaign_runs:
         t0 = time.perf_counter_ns()
         cert.campaign = adversarial_search(params, campaign_runs, seed=seed)
         ns["campaign"] = time.perf_counter_ns() - t0
-    if cert.proof is not None:
-        label = cert.proof.label
-        cert.verdict = "vacuous" if label == "vacuous" else ("proved" if safe else "unknown")
+    if cert.proof is not None and cert.proof.label == "proved" and safe_implied:
+        cert.verdict = "proved"
+        return cert
+    best = cert.campaign.best if cert.campaign is not None else None
+    cert.gap = _gap(cert, best)
+    if cert.proof is not None and cert.proof.label != "proved":
+        cert.reason = ("the bound is proved but no witness run passed CPS.check, so the specs "
+                       "are not shown satisfiable (no conflict is proved either)")
+    elif not safe_implied:
+        cert.reason = "the reachable set passes the limit and the falsifier found no run that does"
+    else:
+        cert.reason = "the kernel did not prove the bound"
     return cert
+
+
+def witness_run(params: TrainParams) -> TrainRun | None:
+    """The certificate's witness: a nominal :mod:`roscert.sim` run over two zone visits; under
+    ``motor_policy = "spacing"`` (the motor's receives more than ``reactionTime`` apart) a run
+    whose delivery delays grow from alert to alert (:class:`SpacingPlant`), since midpoint delays
+    bring alerts less than ``maxDelay`` apart to the motor. ``None`` when the simulator finds no
+    admissible run (an outcome, not an error)."""
+    plants: list[Any] = ["nominal"]
+    if params.motor_policy == "spacing":
+        plants.insert(0, SpacingPlant(params))
+    for plant in plants:
+        try:
+            run = simulate_run(params, plant, visits=2)
+        except InfeasibleRun:
+            continue
+        if run.check().ok:
+            return run
+    try:
+        return simulate_run(params, "nominal", visits=2)
+    except InfeasibleRun:
+        return None
 
 
 def write_counterexample_pictures(run: TrainRun, out_dir: Path) -> list[Path]:

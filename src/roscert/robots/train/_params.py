@@ -35,9 +35,11 @@ class TrainParams:
 
     Choices (``docs/train.md`` says why): ``initial_vel`` = +speed (the spec's 0 makes every
     execution trivial, findings item 1); ``controller_timing`` — which reading of the controller's
-    timing (findings item 4): ``"legacy"`` ``t_r < t_s < t_r + procTime`` (the 2015 semantics the
-    train was proved against; default), ``"window"`` ``t_r < t_s < t_r + 1``
-    (``onlyNeededForOldProofs``), ``"swsemantics"`` ``|t_r + procTime − t_s| ≤ timingAcc``;
+    timing (findings item 4): ``"window"`` ``t_r < t_s < t_r + 1`` (spec §3: "every response is
+    sent within ``(t_recv, t_recv + 1)``", ``onlyNeededForOldProofs``; default), ``"legacy"``
+    ``t_r < t_s < t_r + procTime`` (the 2015 ``possibleDeqSendOncePair`` the train was proved
+    against), ``"swsemantics"`` ``|t_r + procTime − t_s| ≤ timingAcc``; under every reading the
+    controller handles one message at a time (``docs/train.md``);
     ``motor_policy`` — ``"ignore_repeats"`` (a repeated identical command does not restart the
     reaction window; default), ``"spacing"`` (``reactionTime < minGap`` for the motor's receives:
     proved too, but it constrains the sensors and the network, so ``roscert.sim`` finds no
@@ -58,7 +60,7 @@ class TrainParams:
     timing_acc: Fraction = _Q(1, 3)
     min_gap: Fraction = _Q(1, 100)
     safe_pos: Fraction = _Q(95)
-    controller_timing: ControllerTiming = "legacy"
+    controller_timing: ControllerTiming = "window"
     motor_policy: MotorPolicy = "ignore_repeats"
 
     def __post_init__(self) -> None:

@@ -5,10 +5,10 @@ search and shrunk counterexamples.
   ``roscert.sim`` plant (``nominal``, ``random``, ``adversarial``), observed for ``visits`` alert-
   zone visits (:func:`run_horizon`); the sensors send through their ``ZoneAlert`` emission;
 * :func:`campaign` — one run per seed (:func:`roscert.sim.simulate_many`);
-* :func:`adversarial_search` — :func:`roscert.sim.search_extreme` pushing ``max |posX|`` up,
-  every run ``CPS.check``-ed (the **tested** label);
-* :func:`find_counterexample` — the search pushing the clearance to the wall down; a colliding
-  run is recorded as a :class:`roscert.sim.Schedule` and minimised with :func:`roscert.sim.shrink`
+* :func:`adversarial_search` — :func:`roscert.sim.falsify` pushing ``max |posX|`` up from the
+  proof's worst cases (:func:`proof_seeds`), every run ``CPS.check``-ed (the **tested** label);
+* :func:`find_counterexample` — the same search pushing the clearance to the wall (or
+  ``TrainSafe``'s margin) down; a failing run is recorded as a :class:`roscert.sim.Schedule` and minimised with :func:`roscert.sim.shrink`
   (every candidate replayed and ``CPS.check``-ed).
 
 Nothing here is trusted: every run is checked against the CPS by ``CPS.check``.
@@ -20,7 +20,7 @@ import functools
 from collections.abc import Hashable
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any
+from typing import Any, Literal
 
 from roscert.agents import EnvelopePhase
 from roscert.cps import CheckReport, Execution
@@ -33,10 +33,13 @@ from roscert.sim import (
     AdversarialPlant,
     NominalPlant,
     Objective,
+    Plant,
     Schedule,
+    Seed,
     ShrinkResult,
+    falsify,
     make_plant,
-    search_extreme,
+    resolution_for,
     shrink,
     simulate,
     simulate_many,
@@ -146,16 +149,51 @@ class TrainRun:
         return len(self.execution.trace)
 
 
-def simulate_run(params: TrainParams, plant: str = "nominal", *, seed: int | None = None,
-                 visits: int = 2) -> TrainRun:
+def simulate_run(params: TrainParams, plant: str | Plant = "nominal", *,
+                 seed: int | None = None, visits: int = 2) -> TrainRun:
     """One execution of the train CPS by :func:`roscert.sim.simulate` with the registered
-    ``plant``, observed for ``visits`` zone visits (:func:`run_horizon`). May raise
-    :class:`roscert.sim.InfeasibleRun` when the specs leave the plant's choice no room."""
-    if plant not in STRATEGIES:
+    ``plant`` (or a :class:`roscert.sim.Plant`), observed for ``visits`` zone visits
+    (:func:`run_horizon`). May raise :class:`roscert.sim.InfeasibleRun` when the specs leave the
+    plant's choice no room."""
+    if isinstance(plant, str) and plant not in STRATEGIES:
         raise InputError(f"unknown plant {plant!r}", field="plant", allowed=", ".join(STRATEGIES))
     h = run_horizon(params, visits)
-    ex = simulate(train_cps(params, horizon=h), make_plant(plant, seed=seed), horizon=h)
-    return TrainRun.of(params, ex, h, plant, seed)
+    pl = make_plant(plant, seed=seed) if isinstance(plant, str) else plant
+    ex = simulate(train_cps(params, horizon=h), pl, horizon=h)
+    return TrainRun.of(params, ex, h, pl.name, seed)
+
+
+@dataclass
+class SpacingPlant:
+    """A witness plant for ``motor_policy = "spacing"`` (the motor's receives more than
+    ``reactionTime`` apart): sensors send as late as their windows allow (alerts almost
+    ``maxDelay`` apart) and the ``n``-th delivery on a link takes ``lo + (n + 1)·w/steps``
+    (``w`` its width, capped one step inside), so the delays grow from alert to alert and the
+    motor's commands arrive more than ``maxDelay`` apart; everything else is nominal."""
+
+    params: TrainParams
+    steps: int = 64
+    name: str = "spacing witness (late alerts, growing delays)"
+    nominal: NominalPlant = field(default_factory=NominalPlant)
+
+    @property
+    def time_grid(self) -> int:
+        return self.steps * 2
+
+    def choose_time(self, kind: str, key: tuple[Hashable, ...], lo: Fraction, hi: Fraction,
+                    lo_open: bool = False, hi_open: bool = False) -> Fraction:
+        w = hi - lo
+        if kind == "emission":
+            return hi - w / self.steps if hi_open else hi
+        if kind == "delivery":
+            n = key[-1]
+            k = min(int(n) + 1 if isinstance(n, int) else 1, self.steps - 1)
+            return lo + w * k / self.steps
+        return self.nominal.choose_time(kind, key, lo, hi, lo_open, hi_open)
+
+    def actuate(self, key: tuple[Hashable, ...], signal: str, phase: EnvelopePhase,
+                before: Fraction) -> PiecewisePolynomial:
+        return self.nominal.actuate(key, signal, phase, before)
 
 
 def campaign(params: TrainParams, plant: str, runs: int, *, seed: int = 0, visits: int = 2
@@ -172,24 +210,75 @@ def campaign(params: TrainParams, plant: str, runs: int, *, seed: int = 0, visit
     return [TrainRun.of(params, ex, h, plant, s) for ex, s in zip(exs, seeds, strict=True)]
 
 
+Goal = Literal["wall", "TrainSafe"]
+"""What a counterexample breaks: ``"wall"`` — an end of the train reaches its wall;
+``"TrainSafe"`` — ``|posX| > safe_pos`` (ROSCoq's ``TrainSafe``)."""
+
+
+def _margin(params: TrainParams, run: TrainRun, goal: Goal) -> Fraction:
+    """How far ``run`` is from breaking ``goal`` (metres; ``< 0``: broken). The wall is reached
+    at clearance ``0``, so its margin is shifted by a tiny amount to make ``0`` count."""
+    if goal == "wall":
+        return run.clearance if run.clearance > 0 else run.clearance - Q(1, 10**9)
+    return params.safe_pos - run.max_abs_pos
+
+
+def proof_seeds(params: TrainParams, goal: Goal, *, seeds: int = 2) -> list[Seed]:
+    """The proof's worst cases as :class:`roscert.sim.Seed` s (``docs/train.md``, Refutation):
+
+    1. the corner the reachability integrates: every sensor send, delivery and controller answer
+       as late as its window allows, and the motor holding the old velocity for its whole
+       reaction time before it switches (``changesTo``'s extreme, ``velX`` pushed up); the grid
+       is fine enough that stepping inside the open ends loses at most a quarter of the amount
+       by which the proved bound passes the limit (:func:`roscert.sim.resolution_for`);
+    2. the motor policy's worst behaviour: under ``restart`` every alert restarts the window, so
+       alerts as early and as often as ``minGap`` allows keep the old velocity admissible;
+    3. random corners of the timing (``seeds`` of them) with the motor held, for the search.
+    """
+    p = params
+    model = p.safety_model()
+    lat = model.command_latency()
+    limit = p.boundary - p.half_width if goal == "wall" else p.safe_pos
+    from roscert.verify import worst_case_excursion
+
+    exc = worst_case_excursion(model)
+    margin = Q(1) if exc.sup_pos is None else exc.sup_pos - limit
+    width = (lat.hi + p.reaction_time + p.max_delay) * p.speed
+    res = resolution_for(width, margin)
+    held = {"vel_x": 1}   # the model signal the motor drives (velX)
+    # a switch much shorter than the time grid: a hold then survives the drift of the grid
+    jump = 16 * res
+    out = [Seed("every delay late, the motor holding its velocity for the whole reaction time",
+                Objective(held, timing=1), res, jump)]
+    if p.motor_policy == "restart":
+        out.append(Seed("restart: alerts as often as minGap allows, each restarting the hold",
+                        Objective(held, timing=-1), res, jump))
+    out += [Seed(f"random timing corners (seed {k}), the motor holding", Objective(held),
+                 res, jump, k) for k in range(seeds)]
+    return out
+
+
 @dataclass
 class SearchCampaign:
     """An adversarial campaign (:func:`adversarial_search`): ``runs`` simulations, each checked;
     ``violations`` of them failed ``CPS.check``, collided or broke ``TrainSafe``;
-    ``infeasible`` were skipped by the search; ``best`` is the run with the largest ``|posX|``;
+    ``infeasible`` had no admissible time for some event (``notes`` says why) and were skipped;
+    ``best`` is the run with the largest ``|posX|`` (``None`` when every run was infeasible);
     ``strategy`` says how the runs were chosen (a **tested** claim)."""
 
     runs: int
     violations: int
     infeasible: int
-    best: TrainRun
+    best: TrainRun | None
     strategy: str
+    notes: tuple[str, ...] = ()
 
 
 def adversarial_search(params: TrainParams, budget: int, *, seed: int = 0, visits: int = 2
                        ) -> SearchCampaign:
-    """:func:`roscert.sim.search_extreme` maximising ``max |posX|`` over ``budget`` simulations
-    from the late corner (:data:`LATE`), every simulated run ``CPS.check``-ed and counted."""
+    """:func:`roscert.sim.falsify` pushing ``max |posX|`` up over ``budget`` simulations from the
+    proof's worst cases (:func:`proof_seeds`), every simulated run ``CPS.check``-ed and counted.
+    Infeasible runs are an outcome (counted in ``infeasible``), never an exception."""
     h = run_horizon(params, visits)
     cps = train_cps(params, horizon=h)
     bad = [0]
@@ -198,13 +287,17 @@ def adversarial_search(params: TrainParams, budget: int, *, seed: int = 0, visit
         r = TrainRun.of(params, ex, h, "adversarial")
         if r.collided or not r.train_safe or not cps.check(ex).ok:
             bad[0] += 1
-        return r.max_abs_pos
+        return -r.max_abs_pos
 
-    res = search_extreme(cps, value, budget, seed, objective=LATE, horizon=h, check=False)
-    best = TrainRun.of(params, res.execution, h, "adversarial", res.plant_seed)
+    seeds = proof_seeds(params, "TrainSafe", seeds=2 + seed)
+    res = falsify(cps, value, seeds, budget=max(budget, 1), horizon=h, target=None)
+    best = None if res.worst is None else TrainRun.of(params, res.worst, h, "adversarial",
+                                                       None if res.seed is None else
+                                                       res.seed.seed)
     return SearchCampaign(res.evaluations - res.infeasible, bad[0], res.infeasible, best,
-                          f"roscert.sim.search_extreme: adversarial corners from late timing, "
-                          f"coordinate ascent on max |posX|, seed {seed}")
+                          f"roscert.sim.falsify: the proof's worst corners (late timing, the motor "
+                          f"holding), then coordinate search on max |posX|, seed {seed}",
+                          tuple(res.notes))
 
 
 @dataclass
@@ -232,57 +325,63 @@ class _ScheduleBase:
         return self.signals.actuate(key, signal, phase, before)
 
 
-def _schedule_base(overrides: dict[Any, int], seed: int) -> _ScheduleBase:
-    return _ScheduleBase(AdversarialPlant(Objective(overrides=overrides), seed=seed))
+def _schedule_base(seed: Seed, overrides: dict[Any, int]) -> _ScheduleBase:
+    return _ScheduleBase(seed.plant(overrides))
 
 
 @dataclass
 class Counterexample:
-    """A run that passes ``CPS.check`` and collides, shrunk: the ``run``, the minimised
-    ``schedule`` (the time choices that differ from the nominal plant's; replay it with
-    ``schedule.replay()``), the ``shrink`` statistics, and the search's ``evaluations``."""
+    """A run that passes ``CPS.check`` and breaks ``goal`` (:data:`Goal`), shrunk: the ``run``,
+    the minimised ``schedule`` (the time choices that differ from the nominal plant's; replay it
+    with ``schedule.replay()``), the ``shrink`` statistics, the search's ``evaluations`` and the
+    ``seed`` (the proof's worst case) it started from."""
 
     run: TrainRun
     schedule: Schedule
     shrink: ShrinkResult[Any]
     evaluations: int
+    goal: Goal = "wall"
+    seed: str = ""
+    seconds: float = 0.0
 
     @property
     def steps(self) -> int:
         return self.shrink.steps
 
 
-def find_counterexample(params: TrainParams, *, search_budget: int = 16,
-                        shrink_budget: int = 80, seed: int = 0) -> Counterexample | None:
-    """A checked, colliding run of the train CPS, shrunk; ``None`` if the search finds none.
+def find_counterexample(params: TrainParams, *, goal: Goal = "wall", search_budget: int = 24,
+                        shrink_budget: int = 80, seed: int = 0, seconds: float = 20.0
+                        ) -> Counterexample | None:
+    """A checked run of the train CPS that breaks ``goal``, shrunk; ``None`` if none is found.
 
-    :func:`roscert.sim.search_extreme` (``search_budget`` simulations from :data:`LATE`) pushes
-    the clearance down over one zone visit; a colliding best run is re-recorded as a
-    :class:`roscert.sim.Schedule` over :class:`_ScheduleBase` and minimised with
-    :func:`roscert.sim.shrink` (``shrink_budget`` replays, each one ``CPS.check``-ed).
+    :func:`roscert.sim.falsify` (``search_budget`` simulations, at most ``seconds``) starts from
+    the proof's worst cases (:func:`proof_seeds`) over one zone visit; a failing run is
+    re-recorded as a :class:`roscert.sim.Schedule` over :class:`_ScheduleBase` and minimised with
+    :func:`roscert.sim.shrink` (``shrink_budget`` replays, each one ``CPS.check``-ed). Infeasible
+    runs are skipped, never raised.
     """
     h = run_horizon(params, 1)
     cps = train_cps(params, horizon=h)
 
-    def clearance(ex: Execution) -> Fraction:
-        return TrainRun.of(params, ex, h, "adversarial").clearance
+    def margin(ex: Execution) -> Fraction:
+        return _margin(params, TrainRun.of(params, ex, h, "adversarial"), goal)
 
-    res = search_extreme(cps, clearance, search_budget, seed, objective=LATE, maximize=False,
-                         horizon=h, check=False)
-    if res.value > 0 or not cps.check(res.execution).ok:
+    res = falsify(cps, margin, proof_seeds(params, goal, seeds=2 + seed), budget=search_budget,
+                  seconds=seconds, horizon=h)
+    if res.execution is None or res.seed is None:
         return None
-    best = AdversarialPlant(Objective(LATE.signals, LATE.timing, res.overrides),
-                            seed=res.plant_seed)
-    base = functools.partial(_schedule_base, dict(res.overrides), res.plant_seed)
-    sched, _ = Schedule.of(cps, best, horizon=h, base=base)
+    base = functools.partial(_schedule_base, res.seed, dict(res.overrides))
+    sched, ex = Schedule.of(cps, res.seed.plant(res.overrides), horizon=h, base=base)
 
     def still_fails(ex: Execution) -> bool:
-        return clearance(ex) <= 0 and cps.check(ex).ok
+        return margin(ex) < 0 and cps.check(ex).ok
 
     try:
         sh = shrink(sched, still_fails, budget=shrink_budget)
+        assert sh.execution is not None
+        run = TrainRun.of(params, sh.execution, h, "schedule (shrunk)", res.seed.seed)
+        out = Counterexample(run, sh.value, sh, res.evaluations, goal, res.seed.name)
     except InputError:
-        return None   # the recorded schedule does not replay the collision
-    assert sh.execution is not None
-    run = TrainRun.of(params, sh.execution, h, "schedule (shrunk)", res.plant_seed)
-    return Counterexample(run, sh.value, sh, res.evaluations)
+        return None   # the recorded schedule does not replay the failure
+    out.seconds = res.seconds
+    return out
