@@ -563,6 +563,12 @@ class CertifiableSystem:
         t0 = time.perf_counter()
         schedules = cps_schedules(self.cps, [r.loc for r in self.robots], flow=v.flow)
         cert.schedules = {str(k): s for k, s in schedules.items()}
+        moving = [loc for loc, s in schedules.items() if not s.commands[-1].stops_exactly]
+        if moving:
+            # no rest instant, so no tube to prove: refute with a run that keeps moving
+            self._refute_moving(cert, robots, moving)
+            cert.seconds["total"] = time.perf_counter() - t_all
+            return cert
         tubes: dict[Loc, Proved[SweptTube]] = {}
         for loc, s in schedules.items():
             rest = s.commands[-1].receive.hi + s.reaction_time
@@ -576,9 +582,10 @@ class CertifiableSystem:
         w, wex, infeasible = self._witness(schedules, robots, pp)
         cert.seconds["witness"] = time.perf_counter() - t0
         if infeasible is not None:
-            cert.label = "vacuous"
-            cert.conflicts = [infeasible]
-            cert.reason = "the simulator found no execution of these specs"
+            # not vacuous: only a proof that the specs conflict makes a system vacuous
+            cert.label = "unknown"
+            cert.reason = (f"the simulator found no execution of these specs ({infeasible}); no "
+                           f"conflict between them is proved")
             return cert
         cert.witness, cert.witness_execution = w, wex
         if pp.holds:
@@ -598,7 +605,11 @@ class CertifiableSystem:
             self._refute(cert, robots, search_budget, shrink_budget)
             cert.seconds["refute"] = time.perf_counter() - t0
         if cert.counterexample is None:
-            cert.reason = "the proved margin is negative and no counterexample was found"
+            # unknown: say how big the gap is (the proved margin against the closest run found)
+            found = f"; {cert.reason}" if cert.reason else ""
+            cert.reason = (f"the proved margin of {self.property.describe()} is "
+                           f"{float(pp.margin):.6f} m "
+                           f"and no counterexample was found{found}")
         cert.seconds["total"] = time.perf_counter() - t_all
         return cert
 
@@ -689,9 +700,47 @@ class CertifiableSystem:
         return min(self.property.margin_at(ex, robots, t)[1]
                    for t in _sample_times(ex, self.sample_step, Q(1)))
 
+    def _refute_moving(self, cert: SystemCertificate, robots: Mapping[Loc, Robot],
+                       moving: Sequence[Loc]) -> None:
+        """Robots whose last command is not an exact stop never come to rest: simulate the
+        nominal run (``CPS.check``-ed up to its horizon) over horizons doubling from twice the
+        last command's latest receive up to 2¹⁶ s, and refute with the first that breaks the
+        property; else the label stays unknown and the reason says so."""
+        from roscert.sim import InfeasibleRun, simulate
+
+        names = ", ".join(map(str, moving))
+        last = max(s.commands[-1].receive.hi + s.reaction_time
+                   for loc, s in cert.schedules.items() if loc in map(str, moving))
+        horizon = max(2 * last, Q(1))
+        while horizon <= 2**16:
+            try:
+                ex = simulate(self.cps, "nominal", until=horizon)
+            except InfeasibleRun as exc:
+                cert.reason = f"{names} never comes to rest; the simulator found no run: {exc}"
+                return
+            step = max(self.sample_step, horizon / 4096)
+            n = int(horizon / step)
+            worst: tuple[Fraction, tuple[Fraction, Fraction]] | None = None
+            for k in range(n + 1):
+                m = self.property.margin_at(ex, robots, step * k)
+                if m[1] < 0:
+                    worst = (step * k, m)
+                    break
+            if worst is not None and self.cps.check(ex, until=horizon).ok:
+                cert.counterexample = ex
+                cert.counterexample_at, cert.counterexample_margin = worst
+                cert.label = "refuted"
+                cert.reason = (f"{names} never comes to rest within the horizon (its last "
+                               f"command is not an exact stop): the nominal run breaks the "
+                               f"property at t = {float(worst[0]):.4g} s")
+                return
+            horizon *= 2
+        cert.reason = (f"{names} never comes to rest (its last command is not an exact stop), "
+                       f"so no bound is proved; no run broke the property within {2**16} s")
+
     def _refute(self, cert: SystemCertificate, robots: Mapping[Loc, Robot], search_budget: int,
                 shrink_budget: int) -> None:
-        from roscert.sim import InfeasibleRun, NominalPlant, Schedule, search_extreme, shrink
+        from roscert.sim import NominalPlant, Schedule, corner_seeds, falsify, shrink
 
         def fails(ex: Execution) -> bool:
             return self._violation(ex, robots) is not None and self.cps.check(ex).ok
@@ -699,17 +748,17 @@ class CertifiableSystem:
         base: Callable[[], Any] = NominalPlant
         sched, ex = Schedule.of(self.cps, NominalPlant())
         if not fails(ex):
-            try:
-                res = search_extreme(self.cps, lambda e: self._min_margin(e, robots),
-                                     budget=search_budget, maximize=False)
-            except InfeasibleRun:
+            # the proof-driven falsifier (roscert.sim.falsify): the envelopes' corners, then
+            # coordinate search; infeasible runs are counted, never raised
+            res = falsify(self.cps, lambda e: self._min_margin(e, robots),
+                          corner_seeds(self.cps), budget=max(search_budget, 120))
+            cert.reason = f"falsifier: {res.outcome()}"
+            if res.execution is None or res.seed is None or not fails(res.execution):
                 return
-            if not fails(res.execution):
-                return
-            from roscert.sim import AdversarialPlant, Objective
+            seed, overrides = res.seed, dict(res.overrides)
 
             def base_fn() -> Any:
-                return AdversarialPlant(Objective(overrides=res.overrides), seed=res.plant_seed)
+                return seed.plant(overrides)
 
             base = base_fn
             sched, ex = Schedule.of(self.cps, base(), base=base)

@@ -14,7 +14,7 @@ adversarial search and counterexample shrinking.
 
 from roscert.sim._campaign import CampaignResult, unicycle_campaign
 from roscert.sim._engine import InfeasibleRun, Simulator, simulate, simulate_many
-from roscert.sim._falsify import FalsifyResult, Seed, falsify, resolution_for
+from roscert.sim._falsify import FalsifyResult, Seed, corner_seeds, falsify, resolution_for
 from roscert.sim._plants import (
     PLANTS,
     AdversarialPlant,
@@ -46,6 +46,7 @@ __all__ = [
     "SearchResult",
     "ShrinkResult",
     "Simulator",
+    "corner_seeds",
     "falsify",
     "make_plant",
     "resolution_for",

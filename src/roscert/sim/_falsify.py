@@ -16,6 +16,7 @@ Nothing here is trusted; the caller shrinks what it finds (:func:`roscert.sim.sh
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -50,6 +51,31 @@ class Seed:
             o = Objective(o.signals, o.timing, overrides)
         return AdversarialPlant(o, seed=self.seed, resolution=self.resolution,
                                 jump_resolution=self.jump_resolution)
+
+
+def corner_seeds(cps: CPS, *, limit: int = 48, resolution: int = 1000) -> list[Seed]:
+    """The corners of a CPS's envelopes as seeds, for a proof that bounds every behaviour the
+    specs allow (the reachability's tubes are hulls of exactly these): all timing late, all
+    early, then random corners, each with every combination of the actuated signals' band edges
+    (``v + ε`` or ``v − ε`` per model signal, held past the band as long as ``reacTime`` allows);
+    at most ``limit`` seeds (signal combinations are cycled through when there are more)."""
+    from roscert.cps import DeviceAgent
+
+    signals = sorted({m for a in cps.agents.values() if isinstance(a, DeviceAgent)
+                      for m in a.drives.values()})
+    combos = [dict(zip(signals, bits, strict=True))
+              for bits in itertools.product((1, -1), repeat=len(signals))] or [{}]
+    out: list[Seed] = []
+    for timing in (1, -1, 0):
+        for c in combos:
+            name = ", ".join(f"{k} {'+' if v > 0 else '-'}" for k, v in c.items()) or "no signal"
+            out.append(Seed(f"timing {('late', 'early', 'random')[(1, -1, 0).index(timing)]}, "
+                            f"{name}", Objective(c, timing), resolution, resolution))
+    if len(out) > limit:
+        # keep the pure late/early corners first, then an even spread of the rest
+        step = len(out) / limit
+        out = [out[int(i * step)] for i in range(limit)]
+    return out
 
 
 def resolution_for(width: Fraction, margin: Fraction, floor: int = 1000) -> int:
@@ -92,8 +118,10 @@ class FalsifyResult:
         if self.worst is None:
             return (f"every one of {self.evaluations} adversarial runs was infeasible"
                     + (f" ({self.notes[0]})" if self.notes else ""))
+        v = self.worst_value
+        shown = f"{float(v):.6g}" if isinstance(v, Fraction) else str(v)
         return (f"no counterexample in {self.evaluations} runs ({self.infeasible} infeasible); "
-                f"closest margin {self.worst_value}")
+                f"closest margin {shown}")
 
 
 def falsify(cps: CPS, margin: Callable[[Execution], Any], seeds: Sequence[Seed], *,
