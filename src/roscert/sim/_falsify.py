@@ -175,9 +175,10 @@ def falsify(cps: CPS, margin: Callable[[Execution], Any], seeds: Sequence[Seed],
         if consider(ex, v, sd, dict(plant.decisions)):
             break
         ranked.append((v, i, sd))
-    if res.execution is None and ranked:
+    if res.execution is None and seeds:
         ranked.sort(key=lambda r: (r[0], r[1]))
-        tops = ranked[:2]
+        # no feasible seed: the search's random restarts may still find room
+        tops = ranked[:2] or [(None, 0, seeds[0])]
         for j, (_, _, sd) in enumerate(tops):
             left = budget - res.evaluations
             if left < 1 or time.perf_counter() - t0 > seconds:

@@ -153,6 +153,8 @@ class TrainCertificate(Bound):
             "assumptions": {
                 "controller_timing": self.params.controller_timing,
                 "controller_delay": self.params.controller_delay().render(),
+                "controller_delay_spec": self.params.controller_delay().spec,
+                "software_agents": "one message at a time (SwSemantics' blocks)",
                 "motor_policy": self.params.motor_policy,
                 "network": f"0 < delta < {self.params.net_delay}",
             },

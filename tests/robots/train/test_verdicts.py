@@ -1,0 +1,116 @@
+"""Issue 12's train cases: every verdict decisive (refuted with a checked run, proved, vacuous
+only with a solver proof), no exception, and the readings of the controller's timing."""
+
+from __future__ import annotations
+
+from fractions import Fraction as Q
+
+import pytest
+
+from roscert.robots.train import TrainParams, adversarial_search, certify, simulate_run
+from roscert.verify import worst_case_excursion
+
+LEGACY = TrainParams(controller_timing="legacy")
+
+
+def _refuted(c, goal: str) -> None:
+    assert c.verdict == "refuted", c.summary()
+    cx = c.counterexample
+    assert cx is not None and cx.goal == goal
+    assert cx.run.check().ok   # the counterexample passes CPS.check
+    if goal == "wall":
+        assert cx.run.collided
+    else:
+        assert cx.run.max_abs_pos > c.params.safe_pos
+    j = c.to_json()
+    assert j["verdict"] == "refuted" and j["counterexample"]["breaks"] == goal
+
+
+def test_default_reading_is_the_spec_window_and_proves_87():
+    p = TrainParams()
+    assert p.controller_timing == "window"
+    c = certify(p, campaign_runs=6, cross_check=False)
+    assert c.verdict == "proved" and c.excursion is not None and c.excursion.sup_pos == 87
+    j = c.to_json()
+    assert j["assumptions"]["controller_timing"] == "window"
+    assert "t_r < t_s < t_r + 1" in j["assumptions"]["controller_delay_spec"]
+    # the campaign runs (no InfeasibleRun any more) and approaches 87 from below
+    assert c.campaign is not None and c.campaign.best is not None
+    assert Q(869, 10) < c.campaign.best.max_abs_pos < 87 and c.campaign.best.check().ok
+
+
+@pytest.mark.parametrize("timing,sup", [("legacy", Q(173, 2)), ("window", Q(87)),
+                                        ("swsemantics", Q(86) + Q(5, 6))])
+def test_every_reading_certifies_without_a_crash(timing, sup):
+    c = certify(TrainParams(controller_timing=timing), campaign_runs=3, cross_check=False)
+    assert c.verdict == "proved" and c.excursion is not None and c.excursion.sup_pos == sup
+    assert c.to_json()["assumptions"]["controller_timing"] == timing
+
+
+@pytest.mark.parametrize("change,goal", [
+    ({"max_delay": Q(1251, 100)}, "wall"),       # sup 98.01 > 98 (legacy reading)
+    ({"reaction_time": Q(1251, 100)}, "wall"),
+    ({"alert_dist": Q(749, 100)}, "TrainSafe"),  # sup 95.01 > 95
+])
+def test_just_past_a_threshold_is_refuted_with_a_checked_run(change, goal):
+    p = LEGACY.with_(**change)
+    assert worst_case_excursion(p.safety_model()).sup_pos in (Q(9801, 100), Q(9501, 100))
+    _refuted(certify(p, campaign_runs=0, cross_check=False), goal)
+
+
+def test_restart_policy_is_refuted():
+    c = certify(TrainParams(motor_policy="restart"), campaign_runs=0, cross_check=False)
+    _refuted(c, "wall")
+    # the counterexample's motor receives keep restarting the window and velX stays +speed
+    assert c.counterexample is not None and c.counterexample.run.max_abs_pos > 100
+
+
+def test_reaction_time_zero_is_vacuous_with_its_reason():
+    c = certify(TrainParams(reaction_time=0), campaign_runs=0)
+    assert c.verdict == "vacuous" and "continuous speed cannot jump" in c.reason
+    assert "SlowMotorQ (reactionTime = 0)" in c.conflicts
+    assert {a.solver for a in c.answers} == {"z3", "cvc5"} and all(a.proves for a in c.answers)
+    assert "sup |posX|" not in c.summary()     # no bound is printed for a vacuous system
+    assert c.to_json()["vacuous"]["conflicting_specs"] == c.conflicts
+    # the train at rest has no command to obey: reaction time 0 is then harmless
+    assert certify(TrainParams(reaction_time=0, initial_vel=0), campaign_runs=0,
+                   cross_check=False).verdict == "proved"
+
+
+def test_a_controller_that_cannot_answer_in_time_is_vacuous():
+    p = TrainParams(controller_timing="swsemantics", proc_time=Q(13))
+    c = certify(p, campaign_runs=0)
+    assert c.verdict == "vacuous" and "one message at a time" in c.conflicts
+
+
+def test_proc_time_13_one_message_at_a_time():
+    # docs/train.md: the controller answers the first alert before it receives the next, so a
+    # slow controller (procTime 13 s) still answers within maxDelay + netDelay: proved 88
+    p = LEGACY.with_(proc_time=Q(13))
+    c = certify(p, campaign_runs=4, cross_check=False)
+    assert c.verdict == "proved" and c.excursion is not None and c.excursion.sup_pos == 88
+    assert c.excursion.stages[2].hi == 2 and "one message at a time" in c.excursion.stages[2].spec
+    # the simulator's runs obey the same semantics and pass CPS.check
+    assert c.campaign is not None and c.campaign.best is not None
+    assert c.campaign.best.check().ok and c.campaign.best.max_abs_pos < 88
+
+
+def test_an_all_infeasible_campaign_is_an_outcome():
+    # a legacy window (0, procTime) no wider than minGap leaves the controller no send time:
+    # every adversarial run is infeasible, which the campaign reports instead of raising
+    p = LEGACY.with_(proc_time=Q(1, 100))
+    s = adversarial_search(p, 6)
+    assert s.best is None and s.runs == 0 and s.infeasible == 6
+    assert s.notes and "procTime" in s.notes[0]
+    # and certify proves the conflict instead (vacuous, with the specs named)
+    c = certify(p, campaign_runs=6)
+    assert c.verdict == "vacuous" and "eventSpacing (minGap)" in c.conflicts
+    # under "spacing" the late corners break the motor's spacing: counted as violations, and
+    # the growing-delay witness still shows a run, so the bound is proved
+    c = certify(TrainParams(motor_policy="spacing"), campaign_runs=4, cross_check=False)
+    assert c.verdict == "proved" and c.campaign is not None and c.campaign.violations == 4
+
+
+def test_witness_plant_names_itself():
+    r = simulate_run(TrainParams(motor_policy="spacing"), "nominal")
+    assert r.plant == "nominal" and not r.check().ok
