@@ -32,7 +32,7 @@ from roscert.robots.train import TrainParams
 from roscert.robots.train import certify as certify_train
 from roscert.verify import LeafBox, Proved, Witness, prove_region_cover
 
-_REAL = certify_target((1, 1), witness=False).proof   # a genuine kernel result (vacuous)
+_REAL = certify_target((1, 1), witness=False).proof   # a genuine kernel result (no witness)
 
 
 class Liar:
@@ -116,7 +116,7 @@ def test_labels_are_computed_not_stored() -> None:
     with pytest.raises(AttributeError):
         train.verdict = "proved"  # type: ignore[misc]
     target = certify_target((1, 1), witness=False)
-    assert target.label == "vacuous"
+    assert target.label == "unknown"   # no witness: no conflict is proved (issue 12)
     with pytest.raises(AttributeError):
         target.label = "proved"  # type: ignore[misc]
 

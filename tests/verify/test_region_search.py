@@ -161,7 +161,7 @@ def test_target_error_bounds_every_target_of_the_box() -> None:
     err = prove_target_error(reach, tx, ty)
     c = err.claim
     rest = reach.claim.boxes["rest"]
-    assert isinstance(err, Proved) and err.label == "vacuous"
+    assert isinstance(err, Proved) and err.label == "unknown"
     assert -c.distance <= c.xp_err.lo and c.yp_err.hi <= c.distance
     # sample poses the reach boxes allow (world box and reference-frame box) and targets of the
     # box: every pair obeys the three bounds (floats with a 1e-9 m margin: a test, not a proof)

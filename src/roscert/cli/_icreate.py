@@ -103,7 +103,7 @@ def add_certify_arguments(p: argparse.ArgumentParser) -> None:
     allow_negative_values(p)
     p.description = ("Prove where the go-to-point program brings the robot: the pose box at rest "
                      "and at mt3 (receipt of the last stop) for every behaviour the specs allow, "
-                     "beside the paper's mt3 box. Exit 0 proved, 1 vacuous, 2 bad input.")
+                     "beside the paper's mt3 box. Exit 0 proved, 1 unknown, 2 bad input.")
     # what to certify: one target (a region of targets joins this group)
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--target", metavar="X,Y", help=f"the target: {_ALLOWED}")

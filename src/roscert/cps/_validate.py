@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
-from roscert.agents import SoftwareAgent
+from roscert.agents import QInterval, SoftwareAgent
 from roscert.cps._parts import DeviceAgent
 from roscert.cps._system import CPS, CPSBuilder
 from roscert.errors import RoscertError, SpecError
@@ -32,10 +32,13 @@ Q = Fraction
 class Conflict:
     """Specs that together admit no execution: ``specs`` names each (e.g.
     ``"MOTOR: VelocityActuator.initial_values"``, ``"physics: initial_signals"``), ``reason``
-    says why in plain words."""
+    says why in plain words, ``smt`` states the specs' constraints at the conflict as SMT-LIB
+    (QF_LRA declarations and assertions): its ``unsat``, given by the kernel's
+    :func:`roscert.verify.prove_spec_conflict`, is what makes the system **vacuous**."""
 
     specs: tuple[str, ...]
     reason: str
+    smt: str = ""
 
     def __str__(self) -> str:
         return f"{' vs '.join(self.specs)}: {self.reason}"
@@ -69,15 +72,25 @@ def validate(cps: CPS) -> list[Conflict]:
                 conflicts.append(Conflict(
                     (f"{loc}: {type(a.spec).__name__} initial {sig} = {e.initial}",
                      f"physics: initial {model_sig} = {v0}"),
-                    "the device and the physical model disagree about the value at time 0"))
+                    "the device and the physical model disagree about the value at time 0",
+                    _value_at_0(v0, e.initial)))
             elif e.phases:
                 ph = e.phases[0]
                 if ph.reaction_time == 0 and not ph.settled_bounds().contains(v0):
                     conflicts.append(Conflict(
                         (f"{loc}: initial command {sig} -> {ph.target} ± {ph.eps} with "
                          f"reacTime 0", f"physics: initial {model_sig} = {v0}"),
-                        "a continuous signal cannot jump at time 0"))
+                        "a continuous signal cannot jump at time 0",
+                        _value_at_0(v0, ph.settled_bounds())))
     return conflicts
+
+
+def _value_at_0(v0: Fraction, band: QInterval) -> str:
+    """The physics' value ``v(0) = v0`` and the device's ``v(0) ∈ band`` (QF_LRA)."""
+    from roscert.verify import smt_real as n
+
+    return (f"(declare-fun v () Real)(assert (= v {n(v0)}))"
+            f"(assert (<= {n(band.lo)} v))(assert (<= v {n(band.hi)}))")
 
 
 def _envelope(loc: Loc, a: DeviceAgent, events: Sequence[Event]) -> Any:
@@ -126,16 +139,31 @@ def check_output_timing(cps: CPS, loc: Loc, outputs: Sequence[Message]) -> list[
         return []
     gap = cps.network.min_gap
     out: list[Conflict] = []
+    from roscert.verify import smt_real as n
+
     acc = Q(a.timing_acc)
     first = Q(a.proc_time) + outputs[0].delay + acc
+    # r: the receive, s_k: send k; SwSemantics: |s_k − (r + procTime + d_0 + … + d_k)| <=
+    # timingAcc; eventSpacing: consecutive events at loc at least minGap apart
+    due = Q(a.proc_time)
     if first < gap:
         out.append(Conflict((f"{loc}: SwSemantics procTime {a.proc_time} + timingAcc {acc} "
                              f"(+ delay {outputs[0].delay})", f"network: minGap {gap}"),
-                            "the first send would be less than minGap after its receive"))
-    for k in range(1, len(outputs)):
-        if outputs[k].delay + 2 * acc < gap:
+                            "the first send would be less than minGap after its receive",
+                            f"(declare-fun r () Real)(declare-fun s () Real)"
+                            f"(assert (<= s (+ r {n(first)})))"
+                            f"(assert (>= s (+ r {n(gap)})))"))
+    for k in range(len(outputs)):
+        due += outputs[k].delay
+        if k and outputs[k].delay + 2 * acc < gap:
+            before, at = due - outputs[k].delay, due
             out.append(Conflict((f"{loc}: output {k} delay {outputs[k].delay} ± timingAcc {acc}",
                                  f"network: minGap {gap}"),
-                                f"sends {k - 1} and {k} would be less than minGap apart"))
+                                f"sends {k - 1} and {k} would be less than minGap apart",
+                                f"(declare-fun r () Real)(declare-fun a () Real)"
+                                f"(declare-fun b () Real)"
+                                f"(assert (>= a (+ r {n(before - acc)})))"
+                                f"(assert (<= b (+ r {n(at + acc)})))"
+                                f"(assert (>= b (+ a {n(gap)})))"))
     return out
 

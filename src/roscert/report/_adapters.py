@@ -113,8 +113,9 @@ def _unwrap(result: Any, label: str | None) -> tuple[Any, str]:
     """``(claim, label)`` from a ``verify.Proved`` (its own label wins: a caller cannot promote a
     vacuous proof) or from a bare claim plus an explicit ``label``."""
     if hasattr(result, "claim") and hasattr(result, "label"):
-        own = normalize_label(result.label, "result.label")
-        if label is not None and normalize_label(label) != own:
+        # a kernel proof without a passing witness is "unknown" (issue 12)
+        own = normalize_label(result.label, "result.label", unknown=True)
+        if label is not None and normalize_label(label, unknown=True) != own:
             raise InputError(f"label {label!r} contradicts the result's own label {own!r}",
                              field="label", allowed=f"{own!r} or None")
         return result.claim, own

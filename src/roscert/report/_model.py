@@ -35,7 +35,8 @@ number rows, boxes and compared intervals, never as a page's result."""
 
 UNKNOWN_LABEL = "unknown"
 """A page's result when nothing was established either way (e.g. a solver answered ``unknown``
-or a budget ran out): the page claims nothing. Allowed as a page's result only."""
+or a budget ran out, or a kernel proof has no passing witness): the claim says nothing.
+Allowed as a page's result and on the rows and boxes of such a proof."""
 
 
 def normalize_label(label: object, field: str = "label", *, reference: bool = False,
@@ -139,7 +140,8 @@ class PlotBox:
     def __post_init__(self) -> None:
         object.__setattr__(self, "u", Interval.of(self.u, "box.u"))
         object.__setattr__(self, "v", Interval.of(self.v, "box.v"))
-        object.__setattr__(self, "label", normalize_label(self.label, "box.label", reference=True))
+        object.__setattr__(self, "label", normalize_label(self.label, "box.label", reference=True,
+                                                          unknown=True))
         if self.frame not in ("world", "target"):
             raise InputError(f"box.frame must be 'world' or 'target', got {self.frame!r}",
                              field="box.frame", allowed="'world' or 'target'")
@@ -239,7 +241,7 @@ class NumberRow:
         if self.time is not None:
             object.__setattr__(self, "time", Interval.of(self.time, f"numbers[{self.name}].time"))
         object.__setattr__(self, "label", normalize_label(self.label, f"numbers[{self.name}].label",
-                                                          reference=True))
+                                                          reference=True, unknown=True))
         coords = tuple((str(k), Interval.of(v, f"numbers[{self.name}].{k}")) for k, v in self.coords)
         if not coords:
             raise InputError(f"number row {self.name!r} has no coordinates",

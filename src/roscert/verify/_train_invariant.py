@@ -30,16 +30,10 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from roscert.verify._kernel._smt import SmtQuery
+from roscert.verify._kernel._smt import smt_real as _num
 from roscert.verify._train_reach import Delay, TrainSafetyModel
 
 STAGES = ("SENSE", "NET1", "CTRL", "NET2")
-
-
-def _num(q: Fraction) -> str:
-    """A rational as an SMT-LIB real term (exact)."""
-    n, d = q.numerator, q.denominator
-    body = f"{abs(n)}.0" if d == 1 else f"(/ {abs(n)}.0 {d}.0)"
-    return f"(- {body})" if n < 0 else body
 
 
 def _and(*xs: str) -> str:

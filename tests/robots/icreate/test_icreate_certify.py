@@ -65,16 +65,18 @@ def _nominal() -> tuple[Any, Any]:
     return cps, simulate(cps, "nominal")
 
 
-def test_without_a_witness_the_result_is_vacuous() -> None:
+def test_without_a_witness_the_result_is_unknown_not_vacuous() -> None:
+    # issue 12: vacuous only with a proof that the specs admit no run; a missing or failing
+    # witness proves no conflict
     bare = certify_target((1, 1), witness=False)
-    assert bare.label == "vacuous"
+    assert bare.label == "unknown"
     # no caller-supplied witness: the pipeline runs its own or none
     with pytest.raises(InputError, match="witness"):
         certify_target((1, 1), witness=lambda t, p: None)  # type: ignore[arg-type]
     cps, ex = _nominal()
     failing = checked_witness(cps, ex, "broken run",
                               extra={"delivery": ("a delivery took too long",)})
-    assert not failing.ok and bare.proof.with_witness(failing).label == "vacuous"
+    assert not failing.ok and bare.proof.with_witness(failing).label == "unknown"
 
 
 def test_a_hand_made_witness_is_refused() -> None:

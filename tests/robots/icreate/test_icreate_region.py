@@ -90,7 +90,7 @@ def test_sampled_targets_stay_within_the_region_bound(region: ICreateRegionCerti
 def test_excluded_boxes_are_reported_not_dropped() -> None:
     c = certify_region(F(-1, 2), F(1, 2), F(0), F(1, 2), P, min_radius=F(1, 5), splits=2,
                        tolerance=F(1, 5), witness=False)
-    assert c.label == "vacuous" and not c.failures and c.excluded
+    assert c.label == "unknown" and not c.failures and c.excluded   # no witness
     r2 = F(1, 25)
     for box, reason in c.excluded:
         near = sum((F(0) if lo <= 0 <= hi else min(lo * lo, hi * hi)) for lo, hi in box.bounds)
@@ -102,7 +102,7 @@ def test_excluded_boxes_are_reported_not_dropped() -> None:
     assert area == F(1, 2)
     assert F(1, 5) <= c.excluded_radius() <= F(2, 5)
     data = c.to_json(leaves=False)
-    assert data["excluded"]["count"] == len(c.excluded) and data["label"] == "vacuous"
+    assert data["excluded"]["count"] == len(c.excluded) and data["label"] == "unknown"
 
 
 def test_json_is_exact_and_outward(region: ICreateRegionCertificate) -> None:

@@ -158,7 +158,7 @@ class ICreateRegionCertificate(Bound):
     * ``label`` — computed from ``cover`` (the kernel's region-cover result: the leaves tile the
       region and the bound is the maximum over all of them): ``"proved"``: every sub-box outside
       the excluded zone has a kernel proof and the pipeline's witness (for the worst sub-box's
-      centre) passed; ``"vacuous"``: no witness; ``"unknown"``: some sub-box is not proved
+      centre) passed; ``"unknown"``: no passing witness, or some sub-box is not proved
       (``failures`` says which, why);
     * ``distance`` — proved upper bound (metres) of ``|rest position − target|`` over every
       target of the region outside the ``excluded`` boxes and every behaviour the specs allow;
@@ -325,7 +325,7 @@ def certify_region(xmin: Fraction | int, xmax: Fraction | int, ymin: Fraction | 
     bound is within this (metres) of the bound for the single target at its centre;
     ``budget`` — most sub-box evaluations; ``batch`` — most splits per round (fixed, so the
     result does not depend on the workers); ``witness`` — run the pipeline's own witness for one
-    target (the worst sub-box's centre; ``False`` → ``vacuous``); ``workers``/``scheduler``/``client`` — run the
+    target (the worst sub-box's centre; ``False`` → ``unknown``); ``workers``/``scheduler``/``client`` — run the
     tasks on a Dask cluster (:func:`roscert.distributed.cluster`); ``progress(done, total)``.
     """
     start = time.perf_counter()

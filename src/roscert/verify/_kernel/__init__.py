@@ -6,5 +6,6 @@ ranges), ``_timing.py`` (receive-time intervals from ``SwSemantics`` and ``accDe
 ``_tube.py`` (``changesTo`` envelopes of a command sequence), ``_reach.py`` (unicycle
 reachability), ``_target.py`` (the error relative to a box of targets), ``_smt.py`` (the
 allow-listed SMT deciders), ``_smt_rule.py`` (every obligation ``unsat`` → a proved invariant
-bound).
+bound), ``_rules.py`` (property rules, region cover), ``_vacuity.py`` (spec constraints ``unsat``
+for every solver → the specs admit no run: the only **vacuous**).
 """
