@@ -4,6 +4,7 @@ case is also driven through ``roscert certify FILE.py:NAME``."""
 
 from __future__ import annotations
 
+import runpy
 import textwrap
 from pathlib import Path
 
@@ -140,3 +141,19 @@ def test_validation_runs_before_any_verification(tmp_path: Path) -> None:
     with pytest.raises(SpecError) as info:
         system.validate()
     assert info.value.field == "MOTOR.spec"
+
+
+def test_vacuous_rests_on_the_kernels_proof_of_each_conflict(tmp_path: Path) -> None:
+    # issue 12: vacuous only with a kernel proof (every solver unsat) that the specs conflict
+    from roscert.certify import certify_system
+    from roscert.verify import Proved, SpecConflict
+
+    ns = runpy.run_path(str(_write(tmp_path, V0="Q(1, 10)")))
+    cert = certify_system(ns["SYSTEM"])
+    assert cert.label == "vacuous" and cert.vacuity
+    for v in cert.vacuity:
+        assert isinstance(v, Proved) and isinstance(v.claim, SpecConflict)
+        assert {a.solver for a in v.claim.answers} == {"z3", "cvc5"}
+        assert all(a.proves for a in v.claim.answers)
+    assert cert.to_json()["conflicts"] == list(cert.conflicts)
+    assert "MOTOR: VelocityActuator initial v = [0, 0]" in cert.conflicts[0]
