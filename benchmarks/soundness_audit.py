@@ -2,6 +2,14 @@
 
     python benchmarks/soundness_audit.py [--sets N] [--schedules M] [--steps S] [--sweeps K]
                                          [--seed X] [--quick]
+    python benchmarks/soundness_audit.py --mutants [--long-budget B]
+
+``--mutants`` runs only the mutant suite of ``tests/verify/test_mutants.py`` (issue 12): sweeps
+across each threshold of the train, the tutorial's cart and the pair; every verdict judged against
+the truth and checked (proved: a longer campaign finds nothing; refuted: the counterexample passes
+``CPS.check``; unknown: a gap is reported). Prints one row per mutant and the confusion table;
+exit code 1 on any false verdict, exception, false vacuous or unknown more than 1 % beyond its
+threshold.
 
 For ``N`` random admissible parameter sets (reaction time 0–0.4 s, general affine ``motorPrec``
 with cross terms, send jitter, delivery windows that may reach 0, ``minGap``, ``delRes`` 10–1000)
@@ -33,6 +41,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests" / "verify"))
 
+import test_mutants as mutants  # noqa: E402
 import test_soundness_audit as audit  # noqa: E402
 
 from roscert.errors import AssumptionError  # noqa: E402
@@ -60,7 +69,12 @@ def main() -> int:
     ap.add_argument("--sweeps", type=int, default=1)
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--quick", action="store_true", help="4 sets, 10 steps, no sweeps")
+    ap.add_argument("--mutants", action="store_true", help="only the mutant suite (issue 12)")
+    ap.add_argument("--long-budget", type=int, default=120,
+                    help="simulations of the campaign that checks each proved mutant")
     args = ap.parse_args()
+    if args.mutants:
+        return _mutants(args.long_budget)
     if args.quick:
         args.sets, args.schedules, args.steps, args.sweeps = 4, 2, 10, 0
     rng = random.Random(args.seed)
@@ -141,6 +155,32 @@ def _schedules(args: argparse.Namespace, rng: random.Random) -> int:
             print("    ESCAPE", e)
     print(f"generic schedules: {args.schedules}, executions {runs}, escapes {escapes}")
     return escapes
+
+
+def _mutants(long_budget: int) -> int:
+    """The full mutant sweep and its confusion table; returns 1 on any problem."""
+    ms = mutants.train_mutants() + mutants.cart_mutants() + mutants.pair_mutants()
+    print(f"{'family':6} {'mutant':40} {'truth':12} {'verdict':9} {'check':5} {'s':>6}  note")
+    rows = []
+    t_all = time.perf_counter()
+    for m in ms:
+        r = mutants.judge(m, long_budget)
+        rows.append(r)
+        print(f"{m.family:6} {m.name:40} {r.truth:12} {r.verdict:9} {'ok' if r.ok else 'FAIL':5} "
+              f"{r.seconds:6.2f}  {r.note[:90]}", flush=True)
+    table = mutants.confusion(rows)
+    verdicts = ["proved", "refuted", "unknown", "vacuous", "exception"]
+    print()
+    print(f"{'truth / verdict':14} " + " ".join(f"{v:>9}" for v in verdicts))
+    for truth in ("safe", "unsafe", "undetermined"):
+        print(f"{truth:14} " + " ".join(f"{table[(truth, v)]:9d}" for v in verdicts))
+    worst = max(rows, key=lambda r: r.seconds)
+    print(f"({len(rows)} mutants, {time.perf_counter() - t_all:.0f} s; slowest "
+          f"{worst.seconds:.1f} s: {worst.mutant.family} {worst.mutant.name})")
+    bad = mutants.problems(rows)
+    for b in bad:
+        print("PROBLEM", b)
+    return 1 if bad else 0
 
 
 if __name__ == "__main__":

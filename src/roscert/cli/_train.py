@@ -22,6 +22,8 @@ def add_certify_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the certificate as JSON")
     p.add_argument("--campaign", type=int, default=20, metavar="N",
                    help="adversarial runs for the 'tested' label (default 20, 0 = none)")
+    p.add_argument("--refine", action="store_true", help="spend more effort closing an unknown: "
+                   "8x the falsifier's search budget (192 simulations) and time")
     p.add_argument("--out", metavar="DIR", help="write the counterexample's sequence diagram "
                    "(SVG) and position plot (PNG) here when the property is refuted")
 
@@ -30,7 +32,8 @@ def run_certify(args: argparse.Namespace) -> int:
     from roscert.robots.train import certify, write_counterexample_pictures
 
     check_runs(args.campaign, "--campaign", low=0)
-    cert = certify(_params(args), campaign_runs=args.campaign)
+    cert = certify(_params(args), campaign_runs=args.campaign,
+                   search_budget=192 if args.refine else 24)
     files: list[str] = []
     if cert.counterexample is not None and args.out:
         files = [str(f) for f in write_counterexample_pictures(cert.counterexample.run,

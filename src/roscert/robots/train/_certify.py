@@ -1,18 +1,23 @@
-"""The train certificate (design §3): **proved** (a kernel proof with a witness), **checked** (the
-witness run), **tested** (an adversarial search), **refuted** (a shrunk counterexample), or
-**vacuous** (a proof but no witness).
+"""The train certificate (design §3): **proved** (a kernel proof with a witness), **refuted** (a
+shrunk counterexample that passes ``CPS.check``), **vacuous** (a solver proof that the specs
+admit no run, naming the conflicting specs) or **unknown** (with its gap); the witness run is
+**checked**, the adversarial campaign **tested**.
 
+* vacuous: :func:`vacuity_queries` — the spec constraints at the instant they conflict, every
+  answer ``unsat`` by z3 and cvc5 (reaction time 0 with a moving train: a continuous speed cannot
+  jump; a controller that cannot answer before the next alert must be received);
 * proved: the kernel's SMT rule (:func:`roscert.verify.prove_invariant`) over the obligations of
   :class:`roscert.verify.TrainAutomaton` for the exact bound of
   :func:`roscert.verify.worst_case_excursion` (the supremum of ``|posX|`` over all behaviours the
   specs allow) — every obligation ``unsat`` by z3, cross-checked by cvc5; the result is a
-  :class:`roscert.verify.Proved` ``InvariantBound`` (``|posX| < sup``, and ``TrainSafe``).
-* checked: a nominal :mod:`roscert.sim` run that passes ``CPS.check`` and in which the train
-  moves and reaches both alert zones, attached to the proof as its :class:`~roscert.verify.Witness`
-  (without one the proof's label is ``vacuous``, findings "lesson").
-* tested: ``campaign_runs`` simulations of :func:`roscert.sim.search_extreme`, each checked.
-* refuted: when the exact reachable set touches a wall, a run that passes ``CPS.check`` and
-  collides, shrunk by :func:`roscert.sim.shrink`.
+  :class:`roscert.verify.Proved` ``InvariantBound`` (``|posX| < sup``, and ``TrainSafe``) with a
+  :mod:`roscert.sim` witness that passes ``CPS.check`` attached (:func:`witness_run`);
+* refuted: when the exact reachable set passes the wall or ``TrainSafe``, the proof-driven
+  falsifier (:func:`~roscert.robots.train.find_counterexample`) finds a run that passes
+  ``CPS.check`` and breaks it, shrunk by :func:`roscert.sim.shrink`;
+* tested: ``campaign_runs`` simulations of :func:`roscert.sim.falsify`, each checked;
+* unknown: none of these; ``gap`` says the proved bound, the worst run found and where the gap
+  lies.
 """
 
 from __future__ import annotations
@@ -437,7 +442,8 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
         for goal in goals:
             cert.counterexample = find_counterexample(params, goal=goal, seed=seed,
                                                       search_budget=search_budget,
-                                                      shrink_budget=shrink_budget)
+                                                      shrink_budget=shrink_budget,
+                                                      seconds=max(20.0, search_budget / 2))
             if cert.counterexample is not None:
                 break
         ns["counterexample"] = time.perf_counter_ns() - t0
