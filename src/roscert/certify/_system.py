@@ -607,9 +607,12 @@ class CertifiableSystem:
         if cert.counterexample is None:
             # unknown: say how big the gap is (the proved margin against the closest run found)
             found = f"; {cert.reason}" if cert.reason else ""
+            tubes_of = ", ".join(map(str, self.property.robots))
             cert.reason = (f"the proved margin of {self.property.describe()} is "
                            f"{float(pp.margin):.6f} m "
-                           f"and no counterexample was found{found}")
+                           f"and no counterexample was found{found}; the gap lies between the "
+                           f"swept tubes of {tubes_of} (VelocityActuator envelopes, "
+                           f"over-approximated) and the runs the falsifier reached")
         cert.seconds["total"] = time.perf_counter() - t_all
         return cert
 

@@ -163,7 +163,11 @@ class TrainCertificate(Bound):
                 "motor_policy": self.params.motor_policy,
                 "network": f"0 < delta < {self.params.net_delay}",
             },
-            "reachability": None if e is None else {
+            "reachability": {
+                "label": "vacuous", "command_latency": None, "stages": {}, "sup_abs_pos": None,
+                "attained": None, "min_clearance_to_wall": None,
+                "TrainSafe_bound": str(self.params.safe_pos), "TrainSafe": None,
+            } if e is None else {
                 "label": self._label(),
                 "command_latency": e.latency.render(),
                 "stages": {d.name: d.render() for d in e.stages},
