@@ -114,3 +114,47 @@ def test_an_all_infeasible_campaign_is_an_outcome():
 def test_witness_plant_names_itself():
     r = simulate_run(TrainParams(motor_policy="spacing"), "nominal")
     assert r.plant == "nominal" and not r.check().ok
+
+
+def test_one_message_at_a_time_both_sides_on_a_train_run():
+    # a checked run with procTime 13 (legacy window (t_r, t_r + 13)); moving the controller's
+    # first answer after its next receive (still inside the window, still delivered in time)
+    # gives an interleaved run recv, recv, send: CPS.check refuses exactly that
+    from dataclasses import replace
+
+    from roscert.cps import Execution
+    from roscert.loe import EventRef, Trace
+    from roscert.robots.train import train_cps
+
+    p = LEGACY.with_(proc_time=Q(13))
+
+    def candidate(seed):
+        run = simulate_run(p, "random", seed=seed, visits=1)
+        ctl = list(run.execution.trace.at("SWCONTROLLER"))
+        r0, s0, r1 = ctl[0], ctl[1], ctl[2]
+        motor = next(e for e in run.execution.trace.at("BASEMOTOR") if e.cause == s0.ref)
+        moved = r1.time + p.min_gap               # right after r1, inside r0's window
+        room = (moved < r0.time + p.proc_time and moved + p.min_gap <= ctl[3].time
+                and 0 < motor.time - moved < p.net_delay)   # still delivered in time
+        return room, run, ctl, moved
+
+    room, run, ctl, moved = next(c for c in map(candidate, range(40)) if c[0])
+    r0, s0, r1 = ctl[0], ctl[1], ctl[2]
+    cps = train_cps(p, horizon=run.horizon)
+    assert cps.check(run.execution).ok
+    remap = {s0.ref: EventRef("SWCONTROLLER", 2), r1.ref: EventRef("SWCONTROLLER", 1)}
+    new_ctl = [r0, replace(r1, index=1), replace(s0, index=2, time=moved)] + [
+        replace(e, cause=remap.get(e.cause, e.cause)) for e in ctl[3:]]
+    others = [replace(e, cause=remap.get(e.cause, e.cause)) if e.cause is not None else e
+              for e in run.execution.trace if e.loc != "SWCONTROLLER"]
+    bad = Execution(run.execution.physics, Trace(others + new_ctl))
+    rep = cps.check(bad)
+    assert not rep.ok
+    names = {v.axiom for vs in rep.violations.values() for v in vs}
+    assert names == {"possibleDeqSendOncePair"}, rep.violations
+    assert any("one message at a time" in v.reason for vs in rep.violations.values() for v in vs)
+    # the simulator's side: its controller traces alternate receive, send (every plant)
+    for plant in ("nominal", "random", "adversarial"):
+        kinds = [e.kind.value for e in simulate_run(p, plant, seed=1).execution.trace
+                 .at("SWCONTROLLER")]
+        assert kinds == ["receive", "send"] * (len(kinds) // 2)
