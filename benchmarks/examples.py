@@ -63,8 +63,8 @@ def main() -> None:
     s = adversarial_search(p, n, seed=0)
     dt = time.perf_counter() - t
     sup = worst_case_excursion(model).sup_pos
-    assert sup is not None
-    rows.append((f"train search_extreme ({s.runs} checked runs), max |posX| / proved sup",
+    assert sup is not None and s.best is not None
+    rows.append((f"train falsify campaign ({s.runs} checked runs), max |posX| / proved sup",
                  f"{(s.runs + s.infeasible) / dt:.1f} runs/s",
                  f"{float(s.best.max_abs_pos):.5f} / {float(sup)}",
                  f"{float(s.best.max_abs_pos / sup):.5f}"))
