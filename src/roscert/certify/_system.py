@@ -934,8 +934,11 @@ def certify_system(system: CertifiableSystem, *, refute: bool = True, search_bud
     gap = f"; {outcome}" if outcome else ""
     if pp is not None:
         # unknown: say how big the gap is (the proved margin against the closest run found)
+        tubes_of = ", ".join(map(str, system.property.robots))
         reason = (f"the proved margin of {system.property.describe()} is "
-                  f"{float(pp.margin):.6f} m and no counterexample was found{gap}")
+                  f"{float(pp.margin):.6f} m and no counterexample was found{gap}; the gap lies "
+                  f"between the swept tubes of {tubes_of} (VelocityActuator envelopes, "
+                  f"over-approximated) and the runs the falsifier reached")
     else:
         reason = f"not a kernel property rule: {runs} falsifier runs found no violation{gap}"
     return dataclasses.replace(base, falsifier_runs=runs, reason=reason)
