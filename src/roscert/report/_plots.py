@@ -241,9 +241,9 @@ def trajectory_figure(trajectories: Sequence[Polyline] = (), boxes: Sequence[Plo
     rows = _legend_below(fig, axes[0], proxies)
     if title:
         fig.suptitle(_mpl(title), fontsize=12)
-    fig.subplots_adjust(left=0.06, right=0.985, top=0.88 if title else 0.93,
+    fig.subplots_adjust(left=0.075, right=0.985, top=0.88 if title else 0.93,
                         bottom=min(0.12 + 0.045 * rows * (520 / height), 0.5),
-                        wspace=0.3 if n > 2 else 0.25)
+                        wspace=0.38 if n > 2 else 0.25)
     return fig
 
 
