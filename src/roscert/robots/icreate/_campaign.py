@@ -502,7 +502,10 @@ def write_certificate_report(directory: str | Path, cert: ICreateCertificate, *,
                                        title=title, densities=densities))]
     if w is not None and w.execution is not None:
         pictures.append(Picture("Messages of the witness run (EXTERNALCMD → SWNODE → "
-                                "MOVABLEBASE)", sequence_svg(w.execution.trace), "svg"))
+                                "MOVABLEBASE)",
+                                # 5 messages over ~17 s: 640 px keep them 40+ px apart without
+                                # a mostly empty 1,100 px column
+                                sequence_svg(w.execution.trace, max_height=640), "svg"))
     summaries = [c.summary(data) for c in campaigns]
     page = page_from_certificate(data, pictures=pictures, campaigns=summaries, notes=notes)
     return write_report(directory, page)
