@@ -33,7 +33,7 @@ from typing import IO, Any, Literal, overload
 
 from roscert.errors import InputError
 
-__all__ = ["atomic_output_path", "atomic_write_bytes", "atomic_write_text", "atomic_writer",
+__all__ = ["MAX_INPUT_BYTES", "atomic_output_path", "atomic_write_bytes", "atomic_write_text", "atomic_writer",
            "check_output_path", "fsync_dir", "open_input", "output_dir", "read_input_bytes",
            "read_input_text"]
 
@@ -49,10 +49,17 @@ def _unreadable(path: str | os.PathLike[str], exc: Exception, field: str,
     return InputError(f"{os.fspath(path)!r}: {why}", field=field, allowed=allowed)
 
 
+MAX_INPUT_BYTES = 1 << 30
+"""Largest file :func:`read_input_bytes` reads whole by default (1 GiB; a sparse file of a
+terabyte is refused by its size, not read into memory)."""
+
+
 def open_input(path: str | os.PathLike[str], *, field: str, allowed: str) -> IO[bytes]:
     """``path`` opened for binary reading; an :class:`InputError` naming ``field`` if it cannot
     be (``allowed`` says what it should be). Only a regular file is read: a FIFO would block
-    the open, a device such as ``/dev/zero`` would never end."""
+    the open, a device such as ``/dev/zero`` would never end. The file stays non-blocking
+    (no effect on a regular file's data): a ``/proc`` file that would wait for data, such as
+    ``/proc/kmsg``, fails its read instead of hanging."""
     try:
         # O_NONBLOCK: opening a FIFO without a writer returns at once, so it can be refused
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
@@ -62,25 +69,38 @@ def open_input(path: str | os.PathLike[str], *, field: str, allowed: str) -> IO[
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             raise InputError(f"{os.fspath(path)!r}: not a regular file", field=field,
                              allowed=allowed)
-        os.set_blocking(fd, True)
         return os.fdopen(fd, "rb")
     except BaseException:
         os.close(fd)
         raise
 
 
-def read_input_bytes(path: str | os.PathLike[str], *, field: str, allowed: str) -> bytes:
-    """The bytes of ``path`` (as :func:`open_input`)."""
+def read_input_bytes(path: str | os.PathLike[str], *, field: str, allowed: str,
+                     max_bytes: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of ``path`` (as :func:`open_input`), at most ``max_bytes`` of them: a larger
+    file (by its size, or by what a ``/proc`` file of size 0 yields) is an
+    :class:`InputError`."""
     with open_input(path, field=field, allowed=allowed) as f:
+        too_big = InputError(f"{os.fspath(path)!r}: larger than {max_bytes} bytes", field=field,
+                             allowed=f"{allowed} of at most {max_bytes} bytes")
+        if os.fstat(f.fileno()).st_size > max_bytes:
+            raise too_big
         try:
-            return f.read()
-        except OSError as exc:  # e.g. EIO from a failing disk
+            data = f.read(max_bytes + 1)
+        except OSError as exc:  # EIO from a failing disk; EAGAIN from a /proc file with no data
             raise _unreadable(path, exc, field, allowed) from None
+        if data is None or len(data) > max_bytes:
+            if data is None:  # non-blocking read with nothing to give
+                raise InputError(f"{os.fspath(path)!r}: cannot read (no data without "
+                                 f"waiting)", field=field, allowed=allowed)
+            raise too_big
+        return data
 
 
-def read_input_text(path: str | os.PathLike[str], *, field: str, allowed: str) -> str:
-    """The UTF-8 text of ``path`` (as :func:`open_input`; not UTF-8 is an error too)."""
-    data = read_input_bytes(path, field=field, allowed=allowed)
+def read_input_text(path: str | os.PathLike[str], *, field: str, allowed: str,
+                    max_bytes: int = MAX_INPUT_BYTES) -> str:
+    """The UTF-8 text of ``path`` (as :func:`read_input_bytes`; not UTF-8 is an error too)."""
+    data = read_input_bytes(path, field=field, allowed=allowed, max_bytes=max_bytes)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:

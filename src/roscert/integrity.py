@@ -6,19 +6,26 @@ Every certificate binds four items (:func:`roscert.verify.binding`,
 ``program_sha256``), the specs' source (``specs_modules`` / ``specs_sha256``), the parameters
 (``params`` / ``params_sha256``) and ``roscert_version``. :func:`check_certificate`
 
+0. reads the file strictly (:func:`load_json`): no duplicate keys, no ``NaN``/``Infinity``, no
+   number out of range, bounded size and depth;
 1. re-derives the bound items from what the certificate names, **before anything runs**: the
    version against the installed one, each hash from the listed source files (roscert's modules
-   found with :func:`importlib.util.find_spec`, a user's file by its recorded absolute path),
-   the parameters against their hash;
+   found with :func:`importlib.util.find_spec`; a user's file by its path *relative to the
+   source folder*, read only from the folder given as ``trust_source`` — without one, no file of
+   the user's is opened and the certificate is *not checked*), the parameters against their
+   hash;
 2. re-runs the proof for the certificate's kind (:data:`KINDS`) with the certificate's own inputs
    and settings — a target or region of the iCreate program, the train (reachability and the
    z3/cvc5 inductive invariant, witness, campaign), the two-robot pair, or a user's CPS
-   (re-imported only from the recorded path, only if the file still hashes to the recorded
-   ``origin.sha256`` and the program and specs hashes held, and loaded from exactly the bytes
-   that were hashed);
+   (imported only from ``trust_source``, only if the file still hashes to the recorded
+   ``origin.sha256`` and the program and specs hashes held, loaded from exactly the bytes that
+   were hashed, in a child process whose time and memory the parent limits:
+   :mod:`roscert._rerun`). **Checking a user's certificate runs that user's code.**
 3. compares every field of the re-derived certificate with the recorded one, numbers as the
    exact strings recorded (rationals ``"p/q"``, outward decimals). ``created``, ``seconds``,
-   ``versions`` and ``files`` are records, not claims; a different library version is a note.
+   ``versions`` and ``files`` are records, not claims, and only at the top level; any other
+   field roscert does not write, at any depth, is malformed. A different library version is a
+   note.
 
 A failed check is a :class:`CertCheck` failure ``(field, reason)``; a certificate that is not
 well-formed (not JSON, unknown schema, a missing field, a field of the wrong type — a box that is
@@ -28,8 +35,10 @@ naming the field.
 
 from __future__ import annotations
 
+import base64
 import importlib.util
 import json
+import os
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -37,12 +46,27 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from roscert._checks import MAX_DECIMAL_EXPONENT, parse_rational
+from roscert._checks import MAX_DECIMAL_EXPONENT, echo, parse_rational
 from roscert.errors import InputError, RoscertError
 
 #: fields that record how and when a certificate was made, not what it claims (``files``: the
-#: pictures ``--out`` wrote)
+#: pictures ``--out`` wrote); records only at the top level of a certificate
 RECORD_FIELDS = frozenset({"created", "seconds", "versions", "files"})
+#: the one nested place of a record: a train counterexample's pictures (``--out``)
+_NESTED_RECORDS = frozenset({"counterexample.files"})
+
+MAX_CERT_BYTES = 64 << 20
+"""Largest certificate file read (64 MiB; a region certificate with every leaf is a few MB)."""
+MAX_SOURCE_BYTES = 16 << 20
+"""Largest source file of a user's that a certificate may bind (16 MiB)."""
+
+#: roscert's modules are named by dotted module name (ASCII identifiers)
+_MODULE_NAME = re.compile(r"roscert(?:\.[A-Za-z_][A-Za-z0-9_]*)*", re.ASCII)
+#: a user's file: a relative POSIX path inside the source folder, no ``.``/``..`` parts
+_SOURCE_LABEL = re.compile(r"(?!.*(?:^|/)\.\.?(?:/|$))[A-Za-z0-9_.-]{1,128}(?:/[A-Za-z0-9_.-]{1,128}){0,15}"
+                           r"\.py", re.ASCII)
+_SOURCE_RULE = ("a roscert module name, or a .py path relative to the source folder (ASCII "
+                "letters, digits, _ . -; no .. part; never an absolute path)")
 
 #: the bound items checked in step 1 (re-derived from the certificate itself, not from a re-run)
 HASHED_FIELDS = ("roscert_version", "program_sha256", "specs_sha256", "params_sha256")
@@ -60,15 +84,19 @@ class CertCheck:
     label: str = ""
     failures: list[tuple[str, str]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    not_checked: str = ""
+    """Why the check could not be completed (no failure found, nothing confirmed): the
+    certificate runs a user's code and no ``trust_source`` was given, or the re-run ran out of
+    time or memory."""
 
     @property
     def valid(self) -> bool:
-        return not self.failures
+        """The certificate was re-derived and every claim matched."""
+        return not self.failures and not self.not_checked
 
 
 def _short(v: Any) -> str:
-    s = repr(v)
-    return s if len(s) <= 80 else s[:77] + "..."
+    return echo(v, 100)
 
 
 def _bad(path: str, what: str, allowed: str) -> InputError:
@@ -109,43 +137,130 @@ def _rational(v: Any, path: str) -> Fraction:
     return q
 
 
-def load_json(path: str) -> Any:
-    """Read a certificate file: JSON without ``NaN``/``Infinity``; anything else is an
-    :class:`InputError`."""
+class _Pairs(dict):  # type: ignore[type-arg]
+    """A JSON object that had a duplicate key (``dup``): found by :func:`_find_duplicate`."""
+
+    dup: str = ""
+
+
+def _object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            d = _Pairs(out)
+            d.dup = k
+            return d
+        out[k] = v
+    return out
+
+
+def _find_duplicate(v: Any, path: str) -> None:
+    stack = [(v, path)]
+    while stack:  # iterative: a deep certificate must not exhaust the stack here
+        v, path = stack.pop()
+        if isinstance(v, _Pairs):
+            where = f"{path}.{v.dup}" if path else v.dup
+            raise _bad(where, "appears twice (a JSON reader keeping the first would read "
+                              "another claim from the same bytes)", "each key once per object")
+        if isinstance(v, dict):
+            stack.extend((x, f"{path}.{k}" if path else k) for k, x in v.items())
+        elif isinstance(v, list):
+            stack.extend((x, f"{path}[{i}]") for i, x in enumerate(v))
+
+
+def _float(text: str) -> float:
+    x = float(text)
+    if x in (float("inf"), float("-inf")) or (x == 0 and any(c in "123456789" for c in
+                                                             text.lower().partition("e")[0])):
+        raise ValueError(f"number {echo(text, 30)} is out of range of a JSON number here")
+    return x
+
+
+def parse_json(text: str, where: str, field: str = "CERT.json") -> Any:
+    """A certificate's JSON text, read strictly: a duplicate key (at any depth), ``NaN`` or
+    ``Infinity``, a number out of range (``1e999999`` is not infinity; ``1e-999999`` not 0),
+    an integer of more than 4,300 digits or nesting too deep is an :class:`InputError` naming
+    the JSON path where it can be named."""
     def no_constant(name: str) -> Any:
         raise ValueError(f"{name} is not a JSON number")
 
+    try:
+        data = json.loads(text, parse_constant=no_constant, parse_float=_float,
+                          object_pairs_hook=_object)
+    except (ValueError, RecursionError) as exc:
+        why = "nested too deeply" if isinstance(exc, RecursionError) else echo(str(exc), 200)
+        raise InputError(f"{where}: not JSON ({why})", field=field,
+                         allowed="a certificate JSON file (roscert certify … --json)") from None
+    _find_duplicate(data, "")
+    return data
+
+
+def load_json(path: str, field: str = "CERT.json") -> Any:
+    """Read a certificate file (at most :data:`MAX_CERT_BYTES`) with :func:`parse_json`;
+    anything else is an :class:`InputError`."""
     from roscert._io import read_input_text
 
-    text = read_input_text(path, field="CERT.json", allowed="a certificate JSON file")
-    try:
-        return json.loads(text, parse_constant=no_constant)
-    except (ValueError, RecursionError) as exc:
-        raise InputError(f"{path}: not JSON ({exc})", field="CERT.json",
-                         allowed="a certificate JSON file (roscert certify … --json)") from None
+    text = read_input_text(path, field=field, allowed="a certificate JSON file",
+                           max_bytes=MAX_CERT_BYTES)
+    return parse_json(text, path, field)
 
 
 # -- step 1: the bound items ------------------------------------------------------------------
 
-def label_path(label: str) -> Path | None:
-    """The source file a certificate's module label names (``None``: roscert has no such
-    module). roscert's modules by name (their file found without running them, except for
-    importing the packages above them, which are roscert's), any other by absolute path."""
-    from roscert.verify import is_roscert_module_name
-
-    if is_roscert_module_name(label):
+def label_path(label: str, source: Path | None = None) -> Path | None:
+    """The source file a certificate's module label names (``None``: no such file). roscert's
+    modules by name (their file found without running them, except for importing the packages
+    above them, which are roscert's); a user's file by its path relative to ``source`` (the
+    trusted source folder), and only if it resolves inside that folder (``None`` without one)."""
+    if _MODULE_NAME.fullmatch(label):
         try:
             spec = importlib.util.find_spec(label)
         except (ImportError, ValueError):
             return None
         return Path(spec.origin) if spec is not None and spec.origin else None
-    return Path(label)
+    if source is None or not _SOURCE_LABEL.fullmatch(label):
+        return None
+    root = Path(os.path.realpath(source))
+    p = Path(os.path.realpath(root / label))
+    return p if p.is_relative_to(root) else None  # a symbolic link out of the folder: refused
 
 
-def _check_binding(data: Mapping[str, Any], res: CertCheck) -> list[str]:
-    """Step 1; returns the re-derived source hashes (program, specs)."""
+def _check_label(lab: Any, where: str) -> str:
+    if not isinstance(lab, str) or not (_MODULE_NAME.fullmatch(lab) or
+                                        _SOURCE_LABEL.fullmatch(lab)):
+        what = ("is an absolute path: a certificate names a user's files relative to their "
+                "folder (re-issue it with this roscert)"
+                if isinstance(lab, str) and lab.startswith("/") else f"is {_short(lab)}")
+        raise _bad(where, what, _SOURCE_RULE)
+    return lab
+
+
+def is_user_label(label: str) -> bool:
+    """Whether a module label names a user's file (not one of roscert's modules)."""
+    return not _MODULE_NAME.fullmatch(label)
+
+
+def _read_source(source: Path, label: str, where: str) -> bytes:
+    """The bytes of the user's file ``label`` under the trusted folder ``source``;
+    :class:`InputError` naming ``where`` if it is not a regular file there (what it is is not
+    said beyond that: no hash, no content)."""
+    from roscert._io import read_input_bytes
+
+    p = label_path(label, source)
+    if p is None:
+        raise InputError(f"{label} resolves outside --trust-source {source}", field=where,
+                         allowed="a file inside the trusted source folder")
+    return read_input_bytes(p, field=where, allowed="a regular file in the trusted source "
+                                                    "folder", max_bytes=MAX_SOURCE_BYTES)
+
+
+def _check_binding(data: Mapping[str, Any], res: CertCheck, source: Path | None,
+                   user_files: bool) -> list[str]:
+    """Step 1; returns the re-derived source hashes (program, specs). A user's file is opened
+    only under ``source``; without it the hash that needs one is not re-derived (and the
+    certificate is not checked); ``user_files`` — whether this kind may name any (a user's CPS)."""
     from roscert import __version__
-    from roscert.verify import files_sha256, is_roscert_module_name, json_sha256
+    from roscert.verify import files_sha256, json_sha256
 
     derived: list[str] = []
     version = _get(data, "roscert_version", str, "the version string roscert wrote")
@@ -153,40 +268,57 @@ def _check_binding(data: Mapping[str, Any], res: CertCheck) -> list[str]:
         res.failures.append(("roscert_version", f"issued by roscert {_short(version)}, this is "
                                                 f"roscert {__version__}"))
     for part, what in (("program", "the program source"), ("specs", "the specs' source")):
-        labels = _get(data, f"{part}_modules", list, "a list of module names / absolute paths")
+        labels = _get(data, f"{part}_modules", list, _SOURCE_RULE + " (a list)")
         digest = _get(data, f"{part}_sha256", str, "64 lowercase hex digits")
         if not _HEX64.fullmatch(digest):
             raise _bad(f"{part}_sha256", f"{_short(digest)} is not a sha256", "64 hex digits")
-        paths: list[Path] = []
+        checked = [_check_label(lab, f"{part}_modules[{i}]") for i, lab in enumerate(labels)]
+        for i, lab in enumerate(checked):
+            if not user_files and is_user_label(lab):
+                raise _bad(f"{part}_modules[{i}]", f"is {_short(lab)}",
+                           "a roscert module name (this kind of certificate names no user file)")
         derived.append("")
-        for i, lab in enumerate(labels):
+        if source is None and any(is_user_label(lab) for lab in checked):
+            res.not_checked = res.not_checked or _NEEDS_SOURCE
+            continue
+        contents: list[bytes] = []
+        for i, lab in enumerate(checked):
             where = f"{part}_modules[{i}]"
-            if not isinstance(lab, str) or not (is_roscert_module_name(lab)
-                                                or Path(lab).is_absolute()):
-                raise _bad(where, f"is {_short(lab)}",
-                           "a roscert module name or an absolute file path")
-            p = label_path(lab)
-            if p is None or not p.is_file():
-                res.failures.append((where, f"{lab} is not installed / not a file here"))
-                break
-            paths.append(p)
-        else:
-            try:
-                fresh = files_sha256(paths)
-            except OSError as exc:
-                res.failures.append((f"{part}_modules", f"cannot read a source: {exc.strerror}"))
+            if not is_user_label(lab):
+                p = label_path(lab)
+                if p is None or not p.is_file():
+                    res.failures.append((where, f"{lab} is not installed here"))
+                    break
+                try:
+                    contents.append(p.read_bytes())
+                except OSError as exc:
+                    res.failures.append((where, f"cannot read {lab}: {exc.strerror}"))
+                    break
                 continue
+            assert source is not None
+            try:
+                contents.append(_read_source(source, lab, where))
+            except InputError as exc:
+                res.failures.append((where, str(exc).removeprefix(f"{where}: ")))
+                break
+        else:
+            fresh = files_sha256(checked, contents=contents)
             derived[-1] = fresh
-            if fresh != digest:
+            if fresh != digest:  # no hash is printed: it would tell which bytes a file holds
                 res.failures.append((f"{part}_sha256", f"{what} changed since the certificate "
-                                     f"was issued (sha256 of {part}_modules is {fresh[:12]}…, "
-                                     f"the certificate says {digest[:12]}…)"))
+                                     f"was issued (the files of {part}_modules do not hash to "
+                                     f"{part}_sha256)"))
     params = _get(data, "params", dict, "the params object roscert wrote")
     digest = _get(data, "params_sha256", str, "64 lowercase hex digits")
     if json_sha256(params) != digest:
         res.failures.append(("params_sha256", "the parameters do not hash to params_sha256 "
                                               "(edited after the certificate was issued)"))
     return derived
+
+
+_NEEDS_SOURCE = ("checking this certificate runs its author's code (a user's CPS); nothing of "
+                 "it was opened or run. To check it, give the folder holding that code: "
+                 "--trust-source DIR")
 
 
 # -- step 2: the kinds --------------------------------------------------------------------------
@@ -302,48 +434,47 @@ def _pair_rerun(mutant: Any) -> dict[str, Any]:
 
 def _file_inputs(data: Mapping[str, Any]) -> Any:
     o = _origin(data)
-    path = _get(o, "path", str, "the absolute path of the .py file", "origin.")
+    for k in sorted(set(o) - {"kind", "path", "name", "sha256"}):
+        raise _bad(f"origin.{k}", "not a field roscert writes", "kind, path, name, sha256")
+    path = _check_label(_get(o, "path", str, "the .py file relative to the source folder",
+                             "origin."), "origin.path")
+    if not is_user_label(path):
+        raise _bad("origin.path", f"is {_short(path)}", _SOURCE_RULE)
     name = _get(o, "name", str, "the name of its CertifiableSystem", "origin.")
     digest = _get(o, "sha256", str, "64 lowercase hex digits", "origin.")
-    if not (Path(path).is_absolute() and path.endswith(".py")) or not name.isidentifier() or \
-            not _HEX64.fullmatch(digest):
-        raise _bad("origin", f"{_short(path)}:{_short(name)} sha256 {_short(digest)}",
-                   "an absolute FILE.py path, an identifier and a sha256")
+    if not (name.isascii() and name.isidentifier()):
+        raise _bad("origin.name", f"is {_short(name)}", "a Python identifier (ASCII)")
+    if not _HEX64.fullmatch(digest):
+        raise _bad("origin.sha256", f"is {_short(digest)}", "64 lowercase hex digits")
     return path, name, digest
 
 
-def _file_gate(inputs: Any, res: CertCheck) -> bytes | None:
-    """The bytes of the user's file if it still hashes to ``origin.sha256`` (else a failure:
-    it is not run)."""
-    from roscert._io import read_input_bytes
+def _file_gate(inputs: Any, res: CertCheck, source: Path) -> bytes | None:
+    """The bytes of the user's file (under the trusted folder ``source``) if it still hashes to
+    ``origin.sha256`` (else a failure: it is not run)."""
     from roscert.verify import files_sha256
 
     path, _, digest = inputs
     try:
-        source = read_input_bytes(path, field="origin.path", allowed="the user's .py file")
+        data = _read_source(source, path, "origin.path")
     except InputError as exc:
-        res.failures.append(("origin.path", f"{exc}; not run"))
+        res.failures.append(("origin.path", f"{str(exc).removeprefix('origin.path: ')}; not run"))
         return None
-    if files_sha256([path], contents=[source]) != digest:
+    if files_sha256([path], contents=[data]) != digest:
         res.failures.append(("origin.sha256", f"{path} changed since the certificate was "
                                               f"issued (sha256 mismatch); not run"))
         return None
-    return source
+    return data
 
 
 def _file_rerun(inputs: Any) -> dict[str, Any]:
-    from roscert.cli._user_cps import _certify_user, load_system
+    from roscert.cli._user_cps import rerun_user
 
-    path, name, digest, source = inputs
-    spec = f"{path}:{name}"
-    cert = _certify_user(spec, load_system(spec, source=source))
-    from roscert.certify import SystemCertificate
-
-    if not isinstance(cert, SystemCertificate):
-        raise InputError(f"{spec}: certify() now returns a {type(cert).__name__}",
-                         field="origin", allowed="a CertifiableSystem")
+    path, name, digest, data, source_dir = inputs
+    cert = rerun_user(Path(source_dir) / path, name, data, Path(source_dir))
     cert.origin = {"kind": "file", "path": path, "name": name, "sha256": digest}
-    return cert.to_json()
+    out: dict[str, Any] = cert.to_json()
+    return out
 
 
 KINDS: dict[str, Kind] = {
@@ -388,8 +519,10 @@ def _is_rational(v: Any) -> bool:
 
 def _compare(path: str, got: Any, want: Any, out: list[tuple[str, str]]) -> None:
     """Compare a recorded value with the re-derived one: a value of another JSON type (other
-    than ``null``), a missing field or a non-rational where roscert writes a rational is
-    malformed (:class:`InputError`); a different value is a failure naming the field."""
+    than ``null``), a missing field, a field roscert does not write (records such as
+    ``created`` included: they belong at the top level only) or a non-rational where roscert
+    writes a rational is malformed (:class:`InputError`); a different value is a failure naming
+    the field."""
     if got is None or want is None:
         if got != want:
             out.append((path, f"certificate says {_short(got)}, re-derived {_short(want)}"))
@@ -397,15 +530,16 @@ def _compare(path: str, got: Any, want: Any, out: list[tuple[str, str]]) -> None
     if isinstance(want, dict):
         if not isinstance(got, dict):
             raise _bad(path, f"is {_short(got)}", "an object")
-        for k in sorted(set(want) - set(got) - RECORD_FIELDS):
+        for k in sorted(set(want) - set(got)):
             raise _bad(f"{path}.{k}", "missing", "the field roscert writes")
-        for k in sorted(set(got) | set(want)):
-            if k in RECORD_FIELDS:
+        for k in sorted(set(got) - set(want)):
+            if f"{path}.{k}" in _NESTED_RECORDS and isinstance(got[k], list) and \
+                    all(isinstance(x, str) and len(x) <= 256 for x in got[k]):
                 continue
-            if k not in want:
-                out.append((f"{path}.{k}", "not a field roscert issues"))
-            else:
-                _compare(f"{path}.{k}", got[k], want[k], out)
+            raise _bad(f"{path}.{k}", "not a field roscert writes here",
+                       "the fields of " + (", ".join(sorted(want)) or "an empty object"))
+        for k in sorted(want):
+            _compare(f"{path}.{k}", got[k], want[k], out)
         return
     if isinstance(want, list):
         if not isinstance(got, list):
@@ -463,50 +597,146 @@ def _check_issued_with_binding(data: Any) -> None:
                "a certificate with every binding field: " + ", ".join(BINDING_FIELDS))
 
 
-def check_certificate(data: Any) -> CertCheck:
+def _check_records(data: Mapping[str, Any]) -> None:
+    """The record fields hold what roscert writes there (they are not compared, so they must not
+    carry anything else): ``created`` an ISO time, ``seconds`` numbers by step, ``versions``
+    strings by library, ``files`` file names."""
+    def short_str(v: Any) -> bool:
+        return isinstance(v, str) and len(v) <= 256
+
+    def number(v: Any) -> bool:
+        return (isinstance(v, (int, float)) and not isinstance(v, bool)) or \
+            (isinstance(v, str) and len(v) <= 64)
+
+    checks: tuple[tuple[str, Callable[[Any], bool], str], ...] = (
+        ("seconds", number, "an object of numbers (seconds by step)"),
+        ("versions", short_str, "an object of version strings by library"))
+    if "created" in data and not (short_str(data["created"]) and data["created"]):
+        raise _bad("created", f"is {_short(data['created'])}", "an ISO 8601 time string")
+    for key, ok, allowed in checks:
+        if key not in data:
+            continue
+        v = data[key]
+        if key == "seconds" and ok(v):  # one total (an iCreate target)
+            continue
+        if not isinstance(v, dict) or len(v) > 64:
+            raise _bad(key, f"is {_short(v)}", allowed)
+        for k, x in v.items():
+            if len(k) > 64 or not ok(x):
+                raise _bad(f"{key}.{k}", f"is {_short(x)}", allowed)
+    if "files" in data:
+        v = data["files"]
+        if not isinstance(v, list) or len(v) > 1024 or not all(map(short_str, v)):
+            raise _bad("files", f"is {_short(v)}", "a list of file names")
+
+
+def check_certificate(data: Any, *, trust_source: str | os.PathLike[str] | None = None,
+                      max_seconds: float | None = None,
+                      max_memory_mb: int | None = None) -> CertCheck:
     """Check a certificate's JSON object (module docstring). Malformed input raises
     :class:`~roscert.errors.InputError` naming the field; a certificate issued before the
-    binding (:data:`BINDING_FIELDS`) is one too, saying it must be re-issued."""
+    binding (:data:`BINDING_FIELDS`) is one too, saying it must be re-issued.
+
+    ``trust_source`` — the folder holding a user's code that the certificate binds: only files
+    under it that hash as recorded are read and run (without it, a certificate of a user's CPS
+    is not checked: :attr:`CertCheck.not_checked`). The re-run happens in a child process
+    (:mod:`roscert._rerun`) when it runs a user's code or when ``max_seconds`` (wall clock) or
+    ``max_memory_mb`` (MiB of address space, default
+    :data:`~roscert._rerun.DEFAULT_MAX_MEMORY_MB` in a child) is given; running out of either
+    is :attr:`CertCheck.not_checked`, never a verdict."""
+    from roscert._rerun import DEFAULT_MAX_MEMORY_MB, rerun_in_child
+
     _check_issued_with_binding(data)
     kind = kind_of(data)
     k = KINDS[kind]
     res = CertCheck(k.name)
+    _check_records(data)
+    source = None if trust_source is None else Path(trust_source)
+    if source is not None and not source.is_dir():
+        raise InputError(f"--trust-source {echo(str(source))} is not a directory",
+                         field="--trust-source", allowed="the folder holding the user's code")
     inputs = k.inputs(data)
-    derived = _check_binding(data, res)
+    derived = _check_binding(data, res, source, k.runs_user_code)
     lab = data.get(k.label)
     res.label = lab if isinstance(lab, str) else ""
+    if k.runs_user_code and source is None:
+        res.not_checked = _NEEDS_SOURCE
+    # a user's code runs only once everything it is bound by held; roscert's own re-run goes on
+    # (it names the results that changed, too)
+    if res.not_checked or (k.runs_user_code and res.failures):
+        return res
+    request: dict[str, Any] = {"kind": kind, "data": data}
     if k.runs_user_code:
-        source = _file_gate(inputs, res)
-        if source is None or res.failures:  # never run code the certificate does not name
-            if source is not None:
-                res.failures.append(("origin", "the bound items did not hold; the file was "
-                                               "not run"))
+        assert source is not None
+        code = _file_gate(inputs, res, source)
+        if code is None:
             return res
-        inputs = (*inputs, source)
+        request.update(source=base64.b64encode(code).decode("ascii"),
+                       source_dir=str(Path(os.path.realpath(source))))
     key = _key(kind, data, inputs, derived)
     fresh = _CACHE.get(key)
-    if fresh is None:
+    if k.runs_user_code or max_seconds is not None or max_memory_mb is not None:
+        outcome = rerun_in_child(request, max_seconds=max_seconds,
+                                 max_memory_mb=max_memory_mb or DEFAULT_MAX_MEMORY_MB)
+        if outcome.not_checked:
+            res.not_checked = outcome.not_checked
+            return res
+        if outcome.error:
+            res.failures.append(("proof", f"re-running the proof failed: {outcome.error}"))
+            return res
+        fresh = outcome.fresh
+    elif fresh is None:
         try:
             fresh = k.rerun(inputs)
         except RoscertError as exc:  # the proof no longer goes through: the claim is void
             res.failures.append(("proof", f"re-running the proof failed: {exc}"))
             return res
         _CACHE[key] = fresh
+    assert fresh is not None
     skip = RECORD_FIELDS | set(HASHED_FIELDS)
     for f in sorted(set(fresh) - set(data) - skip):
         raise _bad(f, "missing", "the field roscert writes")
-    for f in sorted(set(data) | set(fresh)):
-        if f in skip:
-            continue
-        if f not in fresh:
-            res.failures.append((f, "not a field roscert issues"))
-        else:
-            _compare(f, data[f], fresh[f], res.failures)
+    for f in sorted(set(data) - set(fresh) - RECORD_FIELDS):
+        raise _bad(f, "not a field roscert writes in this certificate",
+                   "the fields of a " + k.name + " certificate")
+    for f in sorted(set(fresh) - skip):
+        _compare(f, data[f], fresh[f], res.failures)
     if "versions" in fresh and data.get("versions") != fresh.get("versions"):
         res.notes.append("library versions differ from this installation (the proof was re-run "
                          "here and its results compared)")
     return res
 
 
-__all__ = ["BINDING_FIELDS", "HASHED_FIELDS", "KINDS", "RECORD_FIELDS", "CertCheck", "Kind", "check_certificate",
-           "kind_of", "label_path", "load_json"]
+class CertificateNotAccepted(RoscertError):
+    """A certificate that :func:`checked_certificate` did not confirm; ``check`` holds why."""
+
+    def __init__(self, check: CertCheck) -> None:
+        first = check.failures[0] if check.failures else ("", check.not_checked)
+        super().__init__(f"certificate {'INVALID' if check.failures else 'NOT CHECKED'}: "
+                         f"{first[0] + ': ' if first[0] else ''}{first[1]}", field=first[0] or
+                         "CERT.json", allowed="a certificate that roscert check-cert confirms")
+        self.check = check
+
+
+def checked_certificate(path: str, *, field: str = "--cert",
+                        trust_source: str | os.PathLike[str] | None = None,
+                        max_seconds: float | None = None,
+                        max_memory_mb: int | None = None) -> dict[str, Any]:
+    """The certificate at ``path`` — read and checked exactly as ``roscert check-cert`` does
+    (:func:`load_json`, :func:`check_certificate`) — for a consumer about to use its numbers
+    (``check-trace --cert``, ``run --cert``). Malformed: :class:`InputError` naming ``field``
+    or the certificate's field; not confirmed (a failed check, or not checked):
+    :class:`CertificateNotAccepted` carrying the :class:`CertCheck`."""
+    data = load_json(path, field)
+    res = check_certificate(data, trust_source=trust_source, max_seconds=max_seconds,
+                            max_memory_mb=max_memory_mb)
+    if not res.valid:
+        raise CertificateNotAccepted(res)
+    assert isinstance(data, dict)
+    return data
+
+
+__all__ = ["BINDING_FIELDS", "HASHED_FIELDS", "KINDS", "MAX_CERT_BYTES", "MAX_SOURCE_BYTES",
+           "RECORD_FIELDS", "CertCheck", "CertificateNotAccepted", "Kind", "check_certificate",
+           "checked_certificate", "is_user_label", "kind_of", "label_path", "load_json",
+           "parse_json"]

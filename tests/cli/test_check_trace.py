@@ -169,9 +169,66 @@ def test_changed_program_or_certificate_is_named(sim_run: tuple[Path, Path, Any]
     bad = tmp_path / "cert.json"
     bad.write_text(json.dumps(data))
     rc, out = _run(capsys, str(trace), "--cert", str(bad))
-    assert rc == 1 and list(_failed(out)) == ["programHash"]
-    reasons = " ".join(f["reason"] for f in _failed(out)["programHash"])
-    assert "another program" in reasons and "lists" in reasons
+    # the certificate is checked as roscert check-cert does, before the run is
+    assert rc == 1 and list(_failed(out)) == ["certificate"]
+    reasons = " ".join(f["reason"] for f in _failed(out)["certificate"])
+    assert "program_sha256: the program source changed" in reasons, reasons
+
+
+def test_a_tampered_final_box_is_caught_before_its_numbers_are_used(
+        sim_run: tuple[Path, Path, Any], tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    # issue 15 item 1: every final_box coordinate widened to [-100, 100] and the run's rest pose
+    # moved to (3, -2) once gave "checked", exit 0
+    trace, cert, _ = sim_run
+    data = json.loads(cert.read_text())
+    for frame in data["final_box"].values():
+        if isinstance(frame, dict):
+            for k in frame:
+                frame[k] = ["-100", "100"]
+    bad = tmp_path / "wide.json"
+    bad.write_text(json.dumps(data))
+    odom = [(t, dataclasses.replace(o, x=F(3), y=F(-2)) if i > 0 else o)
+            for i, (t, o) in enumerate(read_odometry_jsonl(trace.parent / "run.odom.jsonl"))]
+    write_odometry_jsonl(odom, tmp_path / "moved.odom.jsonl")
+    rc, out = _run(capsys, str(trace), "--cert", str(bad), "--odometry",
+                   str(tmp_path / "moved.odom.jsonl"))
+    assert rc == 1 and out["label"] == "failed" and out["failed"] == ["certificate"], out
+    assert out["checks"][0]["findings"][0]["reason"].startswith("final_box.")
+    # the real certificate refutes the moved run by its property
+    rc, out = _run(capsys, str(trace), "--cert", str(cert), "--odometry",
+                   str(tmp_path / "moved.odom.jsonl"))
+    assert rc == 1 and "property" in out["failed"], out
+
+
+@pytest.mark.parametrize("text,field", [
+    ('"label": "refuted", "label": "proved"', "label"),
+    ('"label": "proved", "x": NaN', "not JSON"),
+    ('"label": "proved", "x": 1e999999', "out of range"),
+])
+def test_a_certificate_read_strictly(sim_run: tuple[Path, Path, Any], tmp_path: Path,
+                                     capsys: pytest.CaptureFixture[str], text: str,
+                                     field: str) -> None:
+    trace, cert, _ = sim_run
+    raw = cert.read_text()
+    assert '"label": "proved"' in raw
+    bad = tmp_path / "dup.json"
+    bad.write_text(raw.replace('"label": "proved"', text, 1))
+    assert main(["check-trace", str(trace), "--cert", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert field in err and len(err.splitlines()) == 1, err
+
+
+def test_labels_are_printed_escaped(sim_run: tuple[Path, Path, Any], tmp_path: Path,
+                                    capsys: pytest.CaptureFixture[str]) -> None:
+    trace, cert, _ = sim_run
+    data = json.loads(cert.read_text())
+    data["label"] = "\x1b[2J\x1b[Hproved and SAFE\ud800"
+    bad = tmp_path / "esc.json"
+    bad.write_text(json.dumps(data))
+    assert main(["check-trace", str(trace), "--cert", str(bad)]) == 1
+    out = capsys.readouterr().out
+    assert "\x1b" not in out and "\\x1b[2J" in out and "\ud800" not in out, out
 
 
 def test_run_ended_before_rest_is_a_failure(sim_run: tuple[Path, Path, Any], tmp_path: Path,

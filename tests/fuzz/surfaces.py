@@ -694,8 +694,9 @@ ICREATE_PARAMS = Surface("icreate_params", _icreate_params(), _run_icreate_param
 CERT_KINDS = ("icreate", "region", "train", "pair", "user")
 _CERTS: dict[str, dict[str, Any]] = {}
 
-#: the user CPS file (the tutorial's ``wall_robot.py``) a ``user`` certificate names; corpus
-#: files carry this token in place of its absolute path (:func:`_dump_cert`)
+#: the user CPS file (the tutorial's ``wall_robot.py``) a ``user`` certificate names; old corpus
+#: files carry this token in place of its absolute path (:func:`_dump_cert`); certificates now
+#: name it relative to its folder, so the token now gives an absolute path: malformed)
 _USER_TOKEN = "@WALL_ROBOT_PY@"
 
 
@@ -840,8 +841,13 @@ def _run_cert(data: bytes) -> None:
 
     p = _tmp("cert.json")
     p.write_bytes(data)
-    res = check_certificate(load_json(str(p)))
-    if any(json.loads(data) == _cert(k) for k in CERT_KINDS):
+    cert = load_json(str(p))
+    unchanged = any(cert == _cert(k) for k in CERT_KINDS)
+    # a user's code runs (in a child process: about a second) for the unchanged certificate
+    # and one mutated certificate in 8; the others are checked up to the point of running it
+    trust = _user_file().parent if unchanged or data[-1] % 8 == 0 else None
+    res = check_certificate(cert, trust_source=trust)
+    if unchanged:
         assert res.valid, res.failures
     elif not res.valid:
         for fld, why in res.failures:

@@ -106,8 +106,11 @@ def test_cert_surface_seeds_every_kind_and_each_checks() -> None:
 
     kinds = {kind_of(_cert(k)) for k in CERT_KINDS}
     assert kinds == {"icreate", "icreate-region", "train", "pair", "file"}
+    from surfaces import _user_file
+
     for k in CERT_KINDS:
-        res = check_certificate(_cert(k))
+        res = check_certificate(_cert(k), trust_source=_user_file().parent)
         assert res.valid, (k, res.failures)
     data = json.dumps(_cert("user")).encode()
-    assert _load_cert(_dump_cert(data)) == data and b"wall_robot.py" not in _dump_cert(data)
+    assert _load_cert(_dump_cert(data)) == data
+    assert str(_user_file().parent).encode() not in data  # the certificate is portable

@@ -38,10 +38,11 @@ def edit_installed(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, module: str)
     monkeypatch.setattr(integrity, "label_path", fake)
 
 
-def _check(tmp_path: Path, data: Any, capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+def _check(tmp_path: Path, data: Any, capsys: pytest.CaptureFixture[str],
+           *options: str) -> tuple[int, str, str]:
     p = tmp_path / "cert.json"
     p.write_text(data if isinstance(data, str) else json.dumps(data))
-    code = main(["check-cert", str(p)])
+    code = main(["check-cert", str(p), *options])
     out = capsys.readouterr()
     return code, out.out, out.err
 

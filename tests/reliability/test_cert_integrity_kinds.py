@@ -19,13 +19,26 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from test_cert_integrity import _check, _tampered, edit_installed
+import test_cert_integrity
+from test_cert_integrity import _tampered, edit_installed
 
 from roscert.cli import main
 from roscert.integrity import check_certificate
 from roscert.robots.icreate import certify_region
 
 ROOT = Path(__file__).resolve().parents[2]
+_SOURCE: list[Path] = []  # the user CPS's folder, once the fixture wrote it
+
+
+def _check(tmp_path: Path, data: Any, capsys: pytest.CaptureFixture[str],
+           *options: str) -> tuple[int, str, str]:
+    """check-cert on ``data``; a user's CPS certificate with ``--trust-source`` its folder
+    unless ``options`` say otherwise."""
+    user = isinstance(data, dict) and isinstance(data.get("origin"), dict) and \
+        data["origin"].get("kind") == "file"
+    if user and "--trust-source" not in options:
+        options = (*options, "--trust-source", str(_SOURCE[0]))
+    return test_cert_integrity._check(tmp_path, data, capsys, *options)
 
 
 def _certify(argv: list[str]) -> dict[str, Any]:
@@ -44,6 +57,7 @@ def wall_robot(tmp_path_factory: pytest.TempPathFactory) -> Path:
     assert len(blocks) >= 4
     path = tmp_path_factory.mktemp("user") / "wall_robot.py"
     path.write_text("\n".join(blocks))
+    _SOURCE[:] = [path.parent]
     return path
 
 
@@ -82,14 +96,20 @@ def test_every_certificate_binds_the_same_items(certs: dict[str, dict[str, Any]]
         assert c["params_sha256"] == json_sha256(c["params"]), kind
         for part in ("program", "specs"):
             assert re.fullmatch(r"[0-9a-f]{64}", c[f"{part}_sha256"]), kind
-            assert c[f"{part}_modules"] == sorted(set(c[f"{part}_modules"])), kind
+            labels = c[f"{part}_modules"]
+            assert len(labels) == len(set(labels)), kind
+            # sorted by absolute path when hashed; a user's files are then named relative to
+            # their folder, in the same order
+            assert kind == "user" or labels == sorted(labels), kind
     assert certs["train"]["program_modules"] == ["roscert.robots.train._program"]
     assert "roscert.robots.pair._system" in certs["pair"]["program_modules"]
     assert "roscert.robots.icreate._program" in certs["pair"]["program_modules"]
     assert "roscert.robots.icreate._specs" in certs["pair"]["specs_modules"]
     user = certs["user"]
+    assert user["origin"]["path"] == "wall_robot.py"  # no absolute path anywhere
     assert user["origin"]["path"] in user["program_modules"]
     assert user["origin"]["path"] in user["specs_modules"]
+    assert str(_SOURCE[0]) not in json.dumps(user)
 
 
 # (kind, path, value, reason): each bound item and a recorded result, per kind
@@ -163,22 +183,21 @@ def test_a_changed_installed_source_fails(tmp_path: Path, certs: dict[str, dict[
 def test_an_edited_user_file_is_not_run(tmp_path: Path, certs: dict[str, dict[str, Any]],
                                         capsys: pytest.CaptureFixture[str]) -> None:
     c = copy.deepcopy(certs["user"])
-    src = Path(c["origin"]["path"]).read_text()
-    edited = tmp_path / "wall_robot.py"  # the same system, plus a line that would show if run
+    src = (_SOURCE[0] / "wall_robot.py").read_text()
+    folder = tmp_path / "src"
+    folder.mkdir()
+    edited = folder / "wall_robot.py"  # the same system, plus a line that would show if run
     marker = tmp_path / "ran"
     edited.write_text(src + f"\nopen({str(marker)!r}, 'w').close()\n")
-    c["origin"]["path"] = str(edited)
-    code, out, _ = _check(tmp_path, c, capsys)
-    assert code == 1 and "INVALID: origin.sha256: " in out and "not run" in out, out
+    code, out, _ = _check(tmp_path, c, capsys, "--trust-source", str(folder))
+    assert code == 1 and "INVALID: program_sha256: " in out, out
     assert not marker.exists()
     # the hash updated to match the edit: the program and specs hashes still name the old file
     from roscert.verify import files_sha256
 
     c["origin"]["sha256"] = files_sha256([edited])
-    c["program_modules"] = sorted(str(edited) if p == certs["user"]["origin"]["path"] else p
-                                  for p in c["program_modules"])
-    code, out, _ = _check(tmp_path, c, capsys)
-    assert code == 1 and "INVALID: program_sha256: " in out and "not run" in out, out
+    code, out, _ = _check(tmp_path, c, capsys, "--trust-source", str(folder))
+    assert code == 1 and "INVALID: program_sha256: " in out, out
     assert not marker.exists()
 
 
@@ -190,7 +209,9 @@ def test_an_edited_user_file_is_not_run(tmp_path: Path, certs: dict[str, dict[st
     ("pair", "origin.kind", "robot", "origin.kind"),
     ("pair", "origin.mutant", "no", "origin.mutant"),
     ("pair", "receive_times.MOVABLEBASE_A.0", ["1"], "receive_times.MOVABLEBASE_A[0]"),
-    ("user", "origin.path", "wall_robot.py", "origin"),
+    ("user", "origin.path", "/tmp/wall_robot.py", "origin.path"),
+    ("user", "origin.path", "../wall_robot.py", "origin.path"),
+    ("user", "origin.path", "wall_robot.txt", "origin.path"),
     ("user", "origin.sha256", 7, "origin.sha256"),
     ("user", "specs_modules", {}, "specs_modules"),
     ("region", "region.x", ["1"], "region.x"),
@@ -232,14 +253,14 @@ def test_max_seconds_gives_up_on_a_certificate_whose_budgets_take_long(
     assert r.returncode == 3, r.stderr
     assert r.stdout == ("NOT CHECKED: the check took longer than --max-seconds 1; the "
                         "certificate is neither confirmed nor refuted\n")
-    assert r.stderr == "roscert: certificate not checked within 1 s\n"
+    assert r.stderr == "roscert: certificate not checked\n"
     # in-process (stderr may also hold lines of other tests' threads: not compared exactly),
     # leaving the timer off and the previous SIGALRM handler in place
     before = signal.getsignal(signal.SIGALRM)
     assert main(["check-cert", str(p), "--max-seconds", "1"]) == 3
     out = capsys.readouterr()
     assert out.out.startswith("NOT CHECKED: the check took longer than --max-seconds 1;")
-    assert "roscert: certificate not checked within 1 s" in out.err.splitlines()
+    assert "roscert: certificate not checked" in out.err.splitlines()
     assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
     assert signal.getsignal(signal.SIGALRM) is before
     # the timer is gone afterwards, and a quick certificate checks under the same limit
@@ -251,15 +272,16 @@ def test_max_seconds_gives_up_on_a_certificate_whose_budgets_take_long(
     assert "--max-seconds = 0 is out of range (allowed: integer 1..86400)" in capsys.readouterr().err
 
 
-def test_a_user_certificate_naming_a_path_with_a_nul_byte_fails_the_check_not_the_checker(
+def test_a_user_certificate_naming_a_path_with_a_nul_byte_is_malformed(
         tmp_path: Path, certs: dict[str, dict[str, Any]],
         capsys: pytest.CaptureFixture[str]) -> None:
     # open() raises ValueError on a NUL byte; check-cert once crashed on it (see
-    # test_input_files.py for every reader)
+    # test_input_files.py for every reader); a certificate's file names are ASCII now
+    from roscert.errors import InputError
+
     cert = copy.deepcopy(certs["user"])
-    cert["origin"]["path"] = f"{tmp_path}/a\x00.py"
-    res = check_certificate(cert)
-    assert not res.valid and res.failures[0][0] == "origin.path"
-    assert "NUL byte" in res.failures[0][1] and "not run" in res.failures[0][1]
-    code, out, _ = _check(tmp_path, cert, capsys)
-    assert code == 1 and _invalid(out)[0].startswith("INVALID: origin.path: ")
+    cert["origin"]["path"] = "a\x00.py"
+    with pytest.raises(InputError, match="origin.path"):
+        check_certificate(cert, trust_source=_SOURCE[0])
+    code, out, err = _check(tmp_path, cert, capsys)
+    assert code == 2 and out == "" and "origin.path" in err and len(err.splitlines()) == 1

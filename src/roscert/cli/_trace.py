@@ -76,11 +76,20 @@ def _check(args: argparse.Namespace) -> int:
             name = "--" + opt.replace("_", "-")
             raise InputError(f"{name} is taken from the certificate", field=name,
                              allowed="only without --cert")
+    from roscert.integrity import check_certificate, kind_of, load_json
     from roscert.loe import decode_rational
-    from roscert.robots.icreate import check_icreate_run, load_certificate
+    from roscert.robots.icreate import check_icreate_run
     from roscert.ros import read_run
 
-    cert = load_certificate(args.cert)
+    cert = load_json(args.cert, "--cert")
+    if kind_of(cert) != "icreate":
+        raise InputError(f"{args.cert}: a run is checked against an iCreate target "
+                         f"certificate", field="--cert",
+                         allowed="roscert certify icreate --target X,Y --json")
+    # checked exactly as roscert check-cert does, before a single number of it is used
+    verdict = check_certificate(cert)
+    if not verdict.valid:
+        return _print(args, _rejected(args.cert, verdict))
     run = read_run(args.file, odometry=args.odometry)
     if not run.odometry:
         raise InputError(f"{args.file}: the run has no odometry, so its property cannot be "
@@ -91,10 +100,28 @@ def _check(args: argparse.Namespace) -> int:
                             odom_tolerance=decode_rational(args.odom_tolerance, "--odom-tolerance"),
                             time_tolerance=decode_rational(args.time_tolerance, "--time-tolerance"),
                             source=run.source)
+    return _print(args, res)
+
+
+def _rejected(path: str, verdict: Any) -> Any:
+    """The run check of a run whose certificate ``roscert check-cert`` does not confirm: one
+    failed check, ``certificate``, with check-cert's findings."""
+    from roscert.verify import CheckResult, Finding, RunCheck
+
+    findings = tuple(Finding((), f"{fld}: {why}") for fld, why in verdict.failures) or \
+        (Finding((), f"not checked: {verdict.not_checked}"),)
+    return RunCheck(f"run against {path}", (CheckResult(
+        "certificate", "the certificate is the one roscert issues (roscert check-cert)", 1,
+        findings),))
+
+
+def _print(args: argparse.Namespace, res: Any) -> int:
+    from roscert.cli import one_line
+
     if args.json:
-        print_json(res.to_json(), ensure_ascii=False)
-    else:
-        print(res.text(args.max_report))
+        print_json(res.to_json())
+    else:  # names in the text come from the files: no terminal escapes get through
+        print("\n".join(one_line(line) for line in res.text(args.max_report).split("\n")))
     return 0 if res.label == "checked" else 1
 
 
@@ -127,10 +154,12 @@ def _axioms_only(args: argparse.Namespace) -> int:
     vs = check_event_axioms_stream(events, min_gap, horizon=horizon)
     if args.json:
         print_json({"axioms_hold": not vs, "min_gap": args.min_gap,
-                    "violations": [str(v) for v in vs]}, ensure_ascii=False)
+                    "violations": [str(v) for v in vs]})
         return 1 if vs else 0
+    from roscert.cli import one_line
+
     for v in vs[: args.max_report]:
-        print(v)
+        print(one_line(str(v)))
     if len(vs) > args.max_report:
         print(f"... and {len(vs) - args.max_report} more")
     print(f"{len(vs)} violation(s)" if vs else "all event axioms hold")

@@ -105,6 +105,8 @@ def load_system(spec: str, *, source: bytes | None = None) -> Any:
         mspec.loader.exec_module(module)
     except RoscertError as exc:
         raise InputError(f"{path_s}: {exc}", field=exc.field, allowed=exc.allowed) from exc
+    except MemoryError:  # a limit reached (check-cert --max-memory), not a fault of the file
+        raise
     except (Exception, SystemExit) as exc:  # noqa: BLE001 — the user's file (even sys.exit()):
         # bad input, one line
         raise InputError(f"{path_s} failed to load: {_raised(exc)}",
@@ -137,16 +139,57 @@ def _read(path: Path) -> bytes:
 
 
 def origin(spec: str) -> tuple[dict[str, Any], bytes]:
-    """A certificate's ``origin`` for ``FILE.py:NAME`` — the file's absolute path, ``NAME`` and
-    the sha256 of its bytes (``roscert check-cert`` re-imports only that file, only if it still
-    hashes to that) — and those bytes, to load with :func:`load_system`."""
+    """A certificate's ``origin`` for ``FILE.py:NAME`` — the file's name within its folder (the
+    source folder a certificate binds: ``roscert check-cert --trust-source DIR`` finds it
+    there, on any machine), ``NAME`` and the sha256 of its bytes (check-cert re-imports only
+    that file, only if it still hashes to that) — and those bytes, to load with
+    :func:`load_system`."""
     from roscert.verify import files_sha256
 
     rel, name = _parse_spec(spec)
     path = rel.resolve()
     data = _read(path)
-    return ({"kind": "file", "path": str(path), "name": name,
+    return ({"kind": "file", "path": path.name, "name": name,
              "sha256": files_sha256([path], contents=[data])}, data)
+
+
+def make_portable(binding: dict[str, Any], root: Path) -> dict[str, Any]:
+    """``binding`` (:func:`roscert.verify.binding`) with each user file named by its path
+    relative to the source folder ``root`` instead of its absolute path (the list order, which
+    the hashes follow, is kept): a certificate never names an absolute path, and checks after
+    the folder has moved. A file outside ``root`` is an :class:`InputError` (the certificate
+    could not bind it portably)."""
+    root = root.resolve()
+    out = dict(binding)
+    for key in ("program_modules", "specs_modules"):
+        labels = []
+        for lab in binding[key]:
+            p = Path(lab)
+            if p.is_absolute():
+                if not p.is_relative_to(root):
+                    raise InputError(f"the system uses {p.name} from outside its folder {root}",
+                                     field=key, allowed=f"the system's own files inside {root} "
+                                                        "(and installed packages)")
+                lab = p.relative_to(root).as_posix()
+            labels.append(lab)
+        out[key] = labels
+    return out
+
+
+def rerun_user(path: Path, name: str, source: bytes, root: Path) -> Any:
+    """``roscert check-cert``'s re-run of a user's CPS (in its child process): the system
+    ``NAME`` of the file ``path`` loaded from exactly the bytes ``source`` already hashed,
+    validated and certified, its binding made :func:`make_portable` for the source folder
+    ``root``."""
+    spec = f"{path}:{name}"
+    cert = _certify_user(spec, load_system(spec, source=source))
+    from roscert.certify import SystemCertificate
+
+    if not isinstance(cert, SystemCertificate):
+        raise InputError(f"{path.name}:{name}: certify() now returns a {type(cert).__name__}",
+                         field="origin", allowed="a CertifiableSystem")
+    cert.binding = make_portable(cert.binding, root)
+    return cert
 
 
 def _raised(exc: BaseException) -> str:
@@ -167,7 +210,7 @@ def _certify_user(spec: str, system: Any) -> Any:
         if callable(getattr(system, "validate", None)):
             system.validate()
         cert = system.certify()
-    except RoscertError:
+    except (RoscertError, MemoryError):
         raise
     except (Exception, SystemExit) as exc:  # noqa: BLE001 — the user's code
         raise InputError(f"{spec}: certify() raised {_raised(exc)}", field="system",
@@ -219,6 +262,8 @@ def run_certify(args: argparse.Namespace) -> int:
 
     if isinstance(cert, SystemCertificate):  # how roscert check-cert rebuilds the system
         cert.origin = {"kind": "pair", "mutant": bool(args.mutant)} if spec == "pair" else where
+        if spec != "pair":
+            cert.binding = make_portable(cert.binding, Path(spec.rpartition(":")[0]).parent)
     files: list[str] = []
     if args.out:
 
