@@ -46,7 +46,12 @@ def echo(text: Any, limit: int = _ECHO) -> str:
     length said (a 130 KB expression or a 4,300-digit number is not echoed whole)."""
     if isinstance(text, str) and len(text) > limit:
         return f"{text[:limit]!r}… ({len(text)} characters)"
-    s = repr(text)
+    if isinstance(text, (int, Fraction)) and not isinstance(text, bool):
+        return format_rational(text, limit)  # repr() of a 4,300-digit int raises
+    try:
+        s = repr(text)
+    except ValueError:  # a 4,300-digit int inside a list
+        return f"a {type(text).__name__} holding a number too long to print"
     return s if len(s) <= limit + 20 else f"{s[:limit]}… ({len(s)} characters)"
 
 

@@ -34,7 +34,8 @@ from typing import IO, Any, Literal, overload
 from roscert.errors import InputError
 
 __all__ = ["MAX_INPUT_BYTES", "atomic_output_path", "atomic_write_bytes", "atomic_write_text", "atomic_writer",
-           "check_output_path", "fsync_dir", "open_input", "output_dir", "read_input_bytes",
+           "check_output_path", "fsync_dir", "open_input", "output_dir", "parse_toml",
+           "read_input_bytes",
            "read_input_text"]
 
 
@@ -105,6 +106,24 @@ def read_input_text(path: str | os.PathLike[str], *, field: str, allowed: str,
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise _unreadable(path, exc, field, allowed) from None
+
+
+def parse_toml(text: str, source: str, *, field: str, allowed: str) -> dict[str, Any]:
+    """A TOML document's text as a dict; anything that is not valid TOML — including what
+    ``tomllib`` itself does not turn into a ``TOMLDecodeError``: an integer of more than 4,300
+    digits, nesting deep enough to exhaust the stack — is one :class:`InputError` naming
+    ``field`` and ``source``."""
+    import tomllib
+
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        why = str(exc)
+    except ValueError as exc:  # int("9" * 5000) inside tomllib
+        why = f"a number too long ({str(exc).partition(':')[0]})"
+    except RecursionError:
+        why = "nested too deeply"
+    raise InputError(f"{source}: not valid TOML: {why}", field=field, allowed=allowed)
 
 
 def output_dir(directory: str | os.PathLike[str], field: str = "directory") -> Path:

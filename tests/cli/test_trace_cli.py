@@ -35,6 +35,10 @@ def test_bad_input_is_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert main(["trace", "check", str(tmp_path / "none.jsonl"), "--min-gap", "1"]) == 2
     f = tmp_path / "t.jsonl"
     write_jsonl(_events(), f)
-    assert main(["trace", "check", str(f), "--min-gap", "0.5"]) == 2
-    err = capsys.readouterr().err
-    assert "--min-gap" in err
+    # decimals are exact rationals like everywhere else (issue 15: 0.001 was refused)
+    assert main(["trace", "check", str(f), "--min-gap", "0.001"]) == 0
+    capsys.readouterr()
+    for bad in ("-1/2", "0", "1e-٩", "nan", "1/" + "9" * 5000):
+        assert main(["trace", "check", str(f), "--min-gap", bad]) == 2, bad
+        err = capsys.readouterr().err
+        assert "--min-gap" in err and len(err.splitlines()) == 1 and len(err) < 400, err

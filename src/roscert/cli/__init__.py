@@ -32,6 +32,16 @@ def one_line(message: str) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in message)
 
 
+_LONG_DIGITS = re.compile(r"[0-9]{41,}")
+
+
+def short_numbers(message: str) -> str:
+    """``message`` with every run of more than 40 digits shown as its first 12 and its length
+    (``123456789012…(4000 digits)``): an error echoing an input never prints a number that
+    long."""
+    return _LONG_DIGITS.sub(lambda m: f"{m.group()[:12]}…({len(m.group())} digits)", message)
+
+
 _RST_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")
 _RST_LITERAL = re.compile(r"``([^`]+)``")
 
@@ -86,10 +96,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except InputError as exc:
-        sys.stderr.write(f"roscert: error: {one_line(str(exc))}\n")
+        sys.stderr.write(f"roscert: error: {short_numbers(one_line(str(exc)))}\n")
         return 2
     except RoscertError as exc:
-        sys.stderr.write(f"roscert: {type(exc).__name__}: {one_line(str(exc))}\n")
+        sys.stderr.write(f"roscert: {type(exc).__name__}: {short_numbers(one_line(str(exc)))}\n")
         return 1
     except OSError as exc:  # a path the checks could not foresee (disk full, a file vanishing)
         where = f"{exc.filename}: " if exc.filename else ""

@@ -28,14 +28,15 @@ def register(subparsers: Any) -> None:
                     f"print it with N digits after the point, error ≤ 10^-N (N ≤ {MAX_DIGITS}). "
                     "atan2(y, x) is ROSCoq's polar angle in [-pi, pi]: atan2(0, 0) = pi/2, "
                     "atan2(0, x<0) = pi. Angles are in radians.")
-    # an expression may start with a minus sign ("-pi"): a value, not an unknown option
-    from roscert.cli._icreate import allow_negative_values
-
-    allow_negative_values(p, r"^-[^-]")
     p.add_argument("expr", metavar="EXPR", help='e.g. "exp(pi*sqrt(2011))" or "-pi/2"')
     p.add_argument("--digits", "-d", type=int, default=30, metavar="N",
                    help=f"digits after the decimal point, 0..{MAX_DIGITS} (default 30)")
     p.add_argument("--json", action="store_true", help="print a JSON object instead")
+    # an expression may start with a minus sign ("-pi", "--1"): anything that is not one of the
+    # options above (nor an abbreviation of one) is the expression
+    from roscert.cli._icreate import allow_negative_values
+
+    allow_negative_values(p, r"^-.")
     p.set_defaults(func=run)
 
 
@@ -59,11 +60,16 @@ def format_decimal(x: Any, digits: int) -> str:
     return f"{sign}{s[:-digits]}.{s[-digits:]}"
 
 
-def _located(exc: Any, expr: str) -> str:
+def _located(exc: Any, expr: str, context: int = 30) -> str:
+    """The error and where it is: at most ``context`` characters of the expression on each side
+    of ``>>>`` (a 130 KB expression is not echoed whole)."""
     pos = getattr(exc, "position", None)
     if pos is None:
         return str(exc)
-    return f"{exc} | {expr[:pos]}>>>{expr[pos:]}"
+    before = expr[max(0, pos - context):pos]
+    after = expr[pos:pos + context]
+    return (f"{exc} | {'…' if pos > context else ''}{before}>>>{after}"
+            f"{'…' if len(expr) > pos + context else ''}")
 
 
 def run(args: argparse.Namespace) -> int:

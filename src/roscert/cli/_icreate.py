@@ -62,11 +62,12 @@ def parse_target(text: str) -> tuple[Fraction, Fraction]:
     return out[0], out[1]
 
 
-def allow_negative_values(parser: argparse.ArgumentParser, pattern: str = r"^-[\d.]") -> None:
-    """Let values such as ``-1,1`` (or, with ``pattern``, ``-pi``) start with a minus sign
-    (argparse would take them for an option: its own test only accepts ``-1`` or ``-1.5``).
-    Safe when no option of the parser matches ``pattern``; argparse still tries the parser's own
-    options first."""
+def allow_negative_values(parser: argparse.ArgumentParser, pattern: str = r"^-[^-]") -> None:
+    """Let values such as ``-1,1``, ``-1/2`` or ``-inf,1`` (refused then by the value's own
+    check, as one clear line) start with a minus sign (argparse would take them for an option:
+    its own test only accepts ``-1`` or ``-1.5``). argparse still tries the parser's own options
+    (and their abbreviations) first; an option added *after* this call that matches
+    ``pattern`` (a short ``-d``) would switch the whole rule off, so call it after those."""
     parser._negative_number_matcher = re.compile(pattern)  # noqa: SLF001
 
 

@@ -46,6 +46,24 @@ def _add_arguments(c: argparse.ArgumentParser) -> None:
     c.add_argument("--max-report", type=int, default=50, metavar="N",
                    help="print at most N findings per check (default 50)")
     c.set_defaults(func=_check)
+    from roscert.cli._icreate import allow_negative_values
+
+    allow_negative_values(c)  # "--min-gap -1/2" is a value (refused as one), not an option
+
+
+def _rational(text: str, name: str, *, positive: bool) -> Any:
+    """A rational option (``1/100``, ``0.001``, ``1e-3``: :func:`roscert._checks.parse_rational`),
+    greater than 0 when ``positive``, else at least 0."""
+    from roscert._checks import parse_rational
+    from roscert.errors import InputError
+
+    allowed = "an exact rational such as 1/100 or 0.01 (seconds)" if name != \
+        "--odom-tolerance" else "an exact rational such as 1/100 (m, rad, m/s, rad/s)"
+    q = parse_rational(text, name, allowed)
+    if q < 0 or (positive and q == 0):
+        raise InputError(f"{name} = {text} must be {'> 0' if positive else '>= 0'}", field=name,
+                         allowed=allowed)
+    return q
 
 
 def register(subparsers: Any) -> None:
@@ -77,7 +95,6 @@ def _check(args: argparse.Namespace) -> int:
             raise InputError(f"{name} is taken from the certificate", field=name,
                              allowed="only without --cert")
     from roscert.integrity import check_certificate, kind_of, load_json
-    from roscert.loe import decode_rational
     from roscert.robots.icreate import check_icreate_run
     from roscert.ros import read_run
 
@@ -97,8 +114,10 @@ def _check(args: argparse.Namespace) -> int:
                          allowed="a trace with FILE.odom.jsonl beside it (roscert run --trace), "
                                  "--odometry FILE, or a bag with /odom")
     res = check_icreate_run(cert, run.trace, run.odometry,
-                            odom_tolerance=decode_rational(args.odom_tolerance, "--odom-tolerance"),
-                            time_tolerance=decode_rational(args.time_tolerance, "--time-tolerance"),
+                            odom_tolerance=_rational(args.odom_tolerance, "--odom-tolerance",
+                                                     positive=False),
+                            time_tolerance=_rational(args.time_tolerance, "--time-tolerance",
+                                                     positive=False),
                             source=run.source)
     return _print(args, res)
 
@@ -131,7 +150,6 @@ def _axioms_only(args: argparse.Namespace) -> int:
     from roscert.errors import InputError
     from roscert.loe import (
         check_event_axioms_stream,
-        decode_rational,
         iter_jsonl,
         iter_trace_by_time,
     )
@@ -139,8 +157,9 @@ def _axioms_only(args: argparse.Namespace) -> int:
     if args.min_gap is None:
         raise InputError("give --cert CERT.json, or --min-gap Q for the event axioms alone",
                          field="--min-gap", allowed="an exact rational such as 1/100 (seconds)")
-    min_gap = decode_rational(args.min_gap, "--min-gap")
-    horizon = None if args.horizon is None else decode_rational(args.horizon, "--horizon")
+    min_gap = _rational(args.min_gap, "--min-gap", positive=True)
+    horizon = None if args.horizon is None else _rational(args.horizon, "--horizon",
+                                                          positive=True)
     p = Path(args.file)
     if not p.exists():
         raise InputError(f"no such file: {args.file}", field="file",

@@ -21,7 +21,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
@@ -50,17 +49,20 @@ def encode_rational(q: Fraction | int) -> str:
 
 
 def decode_rational(s: Any, name: str = "rational") -> Fraction:
-    """Parse ``"p/q"`` or ``"p"`` (``q > 0``) exactly; anything else is an :class:`InputError`."""
-    if not isinstance(s, str) or not _RAT.fullmatch(s):
-        raise InputError(f"{name} must be a rational string \"p/q\", got {s!r}", field=name,
-                         allowed='"p/q" with integers p, q > 0')
+    """Parse ``"p/q"`` or ``"p"`` (``q > 0``, ASCII digits, at most
+    :data:`~roscert._checks.MAX_RATIONAL_DIGITS` each, so it can be printed again) exactly;
+    anything else is an :class:`InputError`."""
+    from roscert._checks import MAX_RATIONAL_DIGITS, echo
+
+    if not isinstance(s, str) or len(s) > 2 * MAX_RATIONAL_DIGITS + 2 or not _RAT.fullmatch(s):
+        raise InputError(f"{name} must be a rational string \"p/q\", got {echo(s)}", field=name,
+                         allowed=f'"p/q" with integers p, q > 0 of at most '
+                                 f'{MAX_RATIONAL_DIGITS} digits')
     num, _, den = s.partition("/")
-    try:
-        p, q = int(num), int(den) if den else 1
-    except ValueError:  # more digits than Python converts (sys.get_int_max_str_digits)
+    if max(len(num.lstrip("-").lstrip("0")), len(den.lstrip("0"))) > MAX_RATIONAL_DIGITS:
         raise InputError(f"{name} has too many digits ({len(s)} characters)", field=name,
-                         allowed=f"p and q of at most {sys.get_int_max_str_digits()} digits"
-                         ) from None
+                         allowed=f"p and q of at most {MAX_RATIONAL_DIGITS} digits")
+    p, q = int(num), int(den) if den else 1
     if q == 0:
         raise InputError(f"{name} has denominator 0", field=name, allowed="q > 0")
     return Fraction(p, q)

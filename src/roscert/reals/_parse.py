@@ -9,12 +9,20 @@ power, so ``-2^2 = -4`` and ``2^-1 = 1/2``)::
     power := atom (("^" | "**") unary)?
     atom  := NUMBER | "pi" | "e" | NAME "(" expr ("," expr)* ")" | "(" expr ")"
 
-Numbers are exact: ``12``, ``0.125``, ``1.5e-3`` (decimal exponent |k| ≤ 100000); ``3/7`` is a
-division of exact rationals, hence exact.
+Numbers are exact: ``12``, ``0.125``, ``1.5e-3`` (ASCII digits only; decimal exponent
+|k| ≤ 100000, at most :data:`_MAX_LITERAL_DIGITS` digits); ``3/7`` is a division of exact
+rationals, hence exact.
+
+Hard limits, checked on every operation (powers included) as the expression is built, so no
+input exhausts the stack or the memory: nesting (parentheses, signs, chained powers
+``2^2^…``) at most :data:`_MAX_DEPTH` levels, and every intermediate value at most
+:data:`~roscert.reals._real.MAX_PRECISION_BITS` bits in magnitude (``|v| < 2^(2^22)``, about
+1.26 million decimal digits: ``2^(2^40)``, ``16^6e9`` and ``2^(10^8)`` are refused at once).
 """
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -31,6 +39,7 @@ __all__ = ["FUNCTIONS", "parse_expr"]
 
 _MAX_DEPTH: Final = 100  # ~5 Python frames per level: far below the recursion limit
 _MAX_DECIMAL_EXPONENT: Final = 100000
+_MAX_LITERAL_DIGITS: Final = 1_000_000  # ≈ MAX_PRECISION_BITS bits (2^22 ≈ 1.26 M digits)
 
 _TOKEN: Final = re.compile(
     r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_][A-Za-z_0-9]*)"
@@ -90,10 +99,32 @@ def _number(tok: _Tok) -> Fraction:
         raise ParseError(f"decimal exponent {k} at offset {tok.pos} is too large",
                          position=tok.pos, field="expression",
                          allowed=f"|exponent| ≤ {_MAX_DECIMAL_EXPONENT}")
-    digits = (whole + frac) or "0"
+    digits = (whole + frac).lstrip("0") or "0"
+    if len(digits) > _MAX_LITERAL_DIGITS:
+        raise ParseError(f"number at offset {tok.pos} has {len(digits)} digits",
+                         position=tok.pos, field="expression",
+                         allowed=f"at most {_MAX_LITERAL_DIGITS} digits")
     value = int(fmpz(digits))
     k -= len(frac)
     return Fraction(value * 10 ** k) if k >= 0 else Fraction(value, 10 ** -k)
+
+
+def _log2_abs(v: Real) -> float | None:
+    """An estimate of ``log2 |v|`` (within a few units in the last place; ``None`` for 0 or a
+    ball that is not finite)."""
+    q = v.exact_value
+    if q is not None:
+        if q == 0:
+            return None
+        return math.log2(abs(q.numerator)) - math.log2(q.denominator)
+    b = v.ball(R.EAGER_BITS)
+    if not b.is_finite():
+        return None
+    m = R._magnitude(b)  # noqa: SLF001 — bits of the eager enclosure
+    if m > 1000:
+        return float(m)
+    upper = float(b.abs_upper())
+    return math.log2(upper) if upper > 0 else None
 
 
 class _Parser:
@@ -124,18 +155,21 @@ class _Parser:
         t = self.peek()
         return t.kind == "op" and t.text in texts
 
-    def expr(self) -> Real:
+    def deeper(self, what: str) -> None:
+        """One more level of nesting; past :data:`_MAX_DEPTH` a :class:`ParseError`."""
         self.depth += 1
         if self.depth > _MAX_DEPTH:
             tok = self.peek()
-            raise ParseError(f"expression nested deeper than {_MAX_DEPTH} levels at offset "
-                             f"{tok.pos}", position=tok.pos, field="expression",
-                             allowed=f"nesting ≤ {_MAX_DEPTH}")
+            raise ParseError(f"{what} at offset {tok.pos}", position=tok.pos,
+                             field="expression", allowed=f"nesting ≤ {_MAX_DEPTH}")
+
+    def expr(self) -> Real:
+        self.deeper(f"expression nested deeper than {_MAX_DEPTH} levels")
         v = self.term()
         while self.is_op("+", "-"):
-            op = self.take().text
+            tok = self.take()
             w = self.term()
-            v = R.add(v, w) if op == "+" else R.sub(v, w)
+            v = self.sized(tok, R.add(v, w) if tok.text == "+" else R.sub(v, w))
         self.depth -= 1
         return v
 
@@ -144,17 +178,45 @@ class _Parser:
         while self.is_op("*", "/"):
             tok = self.take()
             w = self.unary()
-            v = R.mul(v, w) if tok.text == "*" else self.guarded(tok, R.div, v, w)
+            v = self.sized(tok, R.mul(v, w) if tok.text == "*"
+                           else self.guarded(tok, R.div, v, w))
         return v
+
+    @staticmethod
+    def sized(tok: _Tok, v: Real) -> Real:
+        """``v`` if its magnitude (and, exact, its numerator and denominator) fit in
+        :data:`~roscert.reals._real.MAX_PRECISION_BITS` bits, else a :class:`ParseError` at
+        ``tok`` (the operation that made it)."""
+        q = v.exact_value
+        if q is not None:
+            bits = max(q.numerator.bit_length(), q.denominator.bit_length())
+        else:
+            bits = R._magnitude(v.ball(R.EAGER_BITS))  # noqa: SLF001 — the eager enclosure
+        if bits > R.MAX_PRECISION_BITS:
+            raise ParseError(f"the value of {tok.text!r} at offset {tok.pos} has about {bits} "
+                             f"bits, beyond the ceiling of {R.MAX_PRECISION_BITS} "
+                             f"(≈ 1.26 million digits)", position=tok.pos, field="expression",
+                             allowed=f"values below 2^{R.MAX_PRECISION_BITS}")
+        return v
+
+    def exponent_fits(self, tok: _Tok, base: Real, expo: Real) -> None:
+        """Refuse ``base ^ expo`` before computing it when its magnitude, ``expo · log2|base|``
+        bits, passes the ceiling (``2^(2^40)`` would otherwise be built first)."""
+        e = expo.exact_value
+        lg = _log2_abs(base)
+        if e is None or lg is None:
+            return
+        if e * Fraction(lg) > R.MAX_PRECISION_BITS:
+            raise ParseError(f"the power at offset {tok.pos} has more than "
+                             f"{R.MAX_PRECISION_BITS} bits", position=tok.pos,
+                             field="expression",
+                             allowed=f"values below 2^{R.MAX_PRECISION_BITS} (≈ 1.26 million "
+                                     f"digits)")
 
     def unary(self) -> Real:
         if self.is_op("-", "+"):
             op = self.take().text
-            self.depth += 1
-            if self.depth > _MAX_DEPTH:
-                tok = self.peek()
-                raise ParseError(f"too many unary signs at offset {tok.pos}", position=tok.pos,
-                                 field="expression", allowed=f"nesting ≤ {_MAX_DEPTH}")
+            self.deeper("too many unary signs")
             v = self.unary()
             self.depth -= 1
             return R.neg(v) if op == "-" else v
@@ -164,10 +226,11 @@ class _Parser:
         base = self.atom()
         if self.is_op("^", "**"):
             tok = self.take()
-            self.depth += 1
+            self.deeper(f"powers chained deeper than {_MAX_DEPTH} levels")
             expo = self.unary()
             self.depth -= 1
-            return self.guarded(tok, R.power, base, expo)
+            self.exponent_fits(tok, base, expo)
+            return self.sized(tok, self.guarded(tok, R.power, base, expo))
         return base
 
     def guarded(self, tok: _Tok, fn: Callable[..., Real], *args: Real) -> Real:
@@ -213,7 +276,7 @@ class _Parser:
                                      f"(at offset {tok2.pos})", position=tok2.pos,
                                      field="expression")
                 self.expect(")")
-                return self.guarded(tok, fn, *args)
+                return self.sized(tok, self.guarded(tok, fn, *args))
             raise ParseError(f"unknown name {name!r} at offset {tok.pos}", position=tok.pos,
                              field="expression",
                              allowed="pi, e, " + ", ".join(sorted(FUNCTIONS)))

@@ -11,14 +11,13 @@ refused, because ``0.1`` in binary is not 1/10.
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Mapping
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
 from roscert._checks import parse_rational
-from roscert._io import read_input_text
+from roscert._io import parse_toml, read_input_text
 from roscert.errors import InputError
 from roscert.robots.icreate._params import (
     DEFAULT_PARAMS,
@@ -135,11 +134,8 @@ def _motor_prec(raw: Any) -> Any:
 
 def params_from_toml(text: str, source: str = "<params>") -> ICreateParams:
     """Parse a parameter file's text (see the module notes); ``source`` names it in errors."""
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{source}: not valid TOML: {exc}", field="params",
-                         allowed="a TOML file as printed by `roscert params icreate`") from None
+    raw = parse_toml(text, source, field="params",
+                     allowed="a TOML file as printed by `roscert params icreate`")
     try:
         _keys(raw, KEYS, "")
         values: dict[str, Any] = {"del_res": _integer(raw["del_res"], "del_res"),

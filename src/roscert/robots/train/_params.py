@@ -6,14 +6,13 @@ strings such as ``"1/2"`` or ``"0.25"`` (read exactly), never floats.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import asdict, dataclass, fields, replace
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, Literal
 
 from roscert._checks import parse_rational
-from roscert._io import read_input_text
+from roscert._io import parse_toml, read_input_text
 from roscert.errors import InputError
 from roscert.verify import MOTOR_POLICIES, Delay, MotorPolicy, TrainSafetyModel
 
@@ -179,9 +178,5 @@ def load_params(path: str | Path) -> TrainParams:
     """Read parameters from a TOML file (top level or a ``[train]`` table)."""
     p = Path(path)
     text = read_input_text(p, field="--params", allowed="a readable UTF-8 TOML file")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{p} is not valid TOML: {exc}", field="--params",
-                         allowed="a TOML file") from exc
+    data = parse_toml(text, str(p), field="--params", allowed="a TOML file")
     return params_from_mapping(data)
