@@ -169,12 +169,23 @@ def _enc_loc(loc: Loc) -> Any:
                      allowed="str, int, bool or tuples of those")
 
 
-def _dec_loc(v: Any) -> Loc:
+#: deepest nesting of a location's lists (``["robot", ["wheel", 1]]`` is 2)
+MAX_LOC_DEPTH = 16
+
+
+def _dec_loc(v: Any, depth: int = 0) -> Loc:
     if isinstance(v, (str, int)):
         return v
     if isinstance(v, list):
-        return tuple(_dec_loc(x) for x in v)
-    raise InputError(f"bad location {v!r}", field="loc", allowed="string, integer, boolean or list")
+        if depth >= MAX_LOC_DEPTH:
+            raise InputError(f"location nested deeper than {MAX_LOC_DEPTH} lists", field="loc",
+                             allowed=f"string, integer, boolean or list, at most {MAX_LOC_DEPTH} "
+                                     "levels deep")
+        return tuple(_dec_loc(x, depth + 1) for x in v)
+    from roscert._checks import echo
+
+    raise InputError(f"bad location {echo(v)}", field="loc",
+                     allowed="string, integer, boolean or list")
 
 
 def event_to_json(e: Event) -> dict[str, Any]:

@@ -66,8 +66,8 @@ def unicycle_campaign(commands: Sequence[tuple[float, float]],
                       initial_eps: tuple[float, float] = (0.0, 0.0)) -> CampaignResult:
     """Final poses at ``t_end`` (seconds) of ``n`` unicycle runs from the origin at rest.
 
-    ``commands[k] = (v, ω)`` is received at a time in ``times[k] = (lo, hi)`` (seconds, the
-    intervals in order and disjoint); ``eps[k] = (ε_v, ε_ω)`` is ``motorPrec(commands[k])``;
+    ``commands[k] = (v, ω)`` is received at a time in ``times[k] = (lo, hi)`` (seconds, both
+    ends in order; windows may overlap, a run's receipts are then in order); ``eps[k] = (ε_v, ε_ω)`` is ``motorPrec(commands[k])``;
     ``reac_time`` is ``reacTime``; ``initial_eps`` the accuracy of the default command ``(0, 0)``
     in force before the first. ``directions`` fixes the adversary's signs ``(±1 for v, ±1 for ω)``.
     """
@@ -83,10 +83,12 @@ def unicycle_campaign(commands: Sequence[tuple[float, float]],
         raise InputError(f"reac_time must be > 0, got {reac_time}", field="reac_time",
                          allowed="> 0 seconds")
     for k, (t_lo, t_hi) in enumerate(times):
-        if not 0 <= t_lo <= t_hi <= t_end or (k and t_lo < times[k - 1][1]):
+        if not 0 <= t_lo <= t_hi <= t_end or (k and (t_lo < times[k - 1][0] or
+                                                     t_hi < times[k - 1][1])):
             raise InputError(f"times[{k}] = ({t_lo}, {t_hi}) is not an ordered interval within "
                              f"[0, t_end]", field=f"times[{k}]",
-                             allowed="0 <= lo <= hi <= t_end, disjoint and in order")
+                             allowed="0 <= lo <= hi <= t_end, both ends in order (windows may "
+                                     "overlap)")
     rng = np.random.default_rng(seed)
     K = len(commands)
     lo = np.array([t[0] for t in times])
@@ -97,6 +99,10 @@ def unicycle_campaign(commands: Sequence[tuple[float, float]],
         T = lo + (hi - lo) * rng.random((n, K))
     else:
         T = np.where(rng.random((n, K)) < 0.5, lo, hi)
+    # windows may overlap (commands sent close together): each run receives them in order, so
+    # a receipt drawn before the previous one happens with it (still inside its own window,
+    # both ends being in order)
+    T = np.maximum.accumulate(T, axis=1)
     T = np.concatenate([np.zeros((n, 1)), T, np.full((n, 1), float(t_end))], axis=1)
     cmds = np.array([(0.0, 0.0)] + [tuple(map(float, c)) for c in commands])   # (K+1, 2)
     epss = np.array([initial_eps] + [tuple(map(float, e)) for e in eps])
