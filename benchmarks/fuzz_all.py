@@ -30,7 +30,7 @@ from surfaces import SURFACES, Outcome, Surface, check_one, save_to_corpus  # no
 
 #: share of the total per surface (the slow ones — a bag read, a NodeRunner — get less)
 WEIGHTS = {"expr": 20, "trace": 20, "rosmsg": 18, "params": 8, "icreate_params": 8, "cert": 8,
-           "cli": 8, "bag": 6, "rosrunner": 4}
+           "cli": 8, "bag": 6, "rosrunner": 4, "number": 12}
 
 
 def _signature(out: Outcome) -> str:

@@ -99,8 +99,15 @@ def _short(v: Any) -> str:
     return echo(v, 100)
 
 
+def _printable(text: str) -> str:
+    """``text`` with non-printable characters escaped: field paths come from the file's keys."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def _bad(path: str, what: str, allowed: str) -> InputError:
-    return InputError(f"certificate field {path}: {what}", field=path, allowed=allowed)
+    path = _printable(path)
+    return InputError(f"certificate field {path}: {_printable(what)}", field=path,
+                      allowed=allowed)
 
 
 def _get(data: Mapping[str, Any], key: str, typ: type | tuple[type, ...], allowed: str,

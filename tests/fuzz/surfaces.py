@@ -23,6 +23,8 @@ import io
 import json
 import math
 import os
+import random
+import sys
 import tempfile
 import threading
 import time
@@ -40,6 +42,8 @@ from roscert._timelimit import time_limit
 from roscert.errors import RoscertError
 
 CORPUS = Path(__file__).resolve().parents[1] / "corpus"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import hostile  # noqa: E402 — the hostile families (issue 15), beside this file
 
 
 class Hang(BaseException):
@@ -215,7 +219,13 @@ def _run_expr(text: str) -> None:
     assert isinstance(q, Fraction)
 
 
-EXPR = Surface("expr", EXPRESSIONS, _run_expr, lambda s: s.encode("utf-8", "surrogatepass"),
+def _hostile(name: str) -> st.SearchStrategy[Any]:
+    """Inputs of the hostile families of ``name`` (:mod:`hostile`), one per drawn seed."""
+    return st.integers(0, 2**32).map(
+        lambda s: hostile.draw(name, random.Random(s), hostile_seeds))
+
+
+EXPR = Surface("expr", st.one_of(EXPRESSIONS, _hostile("expr")), _run_expr, lambda s: s.encode("utf-8", "surrogatepass"),
                lambda b: b.decode("utf-8", "surrogatepass"), ".txt", deadline=5.0)
 
 
@@ -271,7 +281,7 @@ def _run_trace(data: bytes) -> None:
     assert again == trace, "write/read round trip changed the trace"
 
 
-TRACE = Surface("trace", TRACES, _run_trace, lambda b: b, lambda b: b, ".jsonl")
+TRACE = Surface("trace", st.one_of(TRACES, _hostile("trace")), _run_trace, lambda b: b, lambda b: b, ".jsonl")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -396,7 +406,7 @@ def _run_params(text: str) -> None:
     _load_text(text, "params.toml", load_params)
 
 
-PARAMS = Surface("params", _params_toml(), _run_params, lambda s: s.encode(), lambda b: b.decode(),
+PARAMS = Surface("params", st.one_of(_params_toml(), _hostile("params")), _run_params, lambda s: s.encode(), lambda b: b.decode(),
                  ".toml")
 
 
@@ -481,7 +491,7 @@ def _run_cli(x: tuple[list[str], str]) -> None:
         raise InputError(f"exit {code}: {lines[0]}", field="argv")  # counted as a rejection
 
 
-CLI = Surface("cli", st.tuples(_argvs(), _CLI_PARAMS), _run_cli,
+CLI = Surface("cli", st.one_of(st.tuples(_argvs(), _CLI_PARAMS), _hostile("cli")), _run_cli,
               lambda x: json.dumps(list(x)).encode(),
               lambda b: (lambda v: (list(v[0]), str(v[1])))(json.loads(b)), ".json", deadline=3.0)
 
@@ -863,9 +873,51 @@ def _load_cert(data: bytes) -> bytes:
     return data.replace(_USER_TOKEN.encode(), str(_user_file()).encode())
 
 
-CERT = Surface("cert", _certs(), _run_cert, _dump_cert, _load_cert, ".json", deadline=3.0)
+CERT = Surface("cert", st.one_of(_certs(), _hostile("cert")), _run_cert, _dump_cert, _load_cert,
+               ".json", deadline=3.0)
+
+
+def hostile_seeds(kind: str) -> Any:
+    """What the hostile families edit: a valid certificate of ``kind`` (:data:`CERT_KINDS`),
+    or the train's default parameters (``"train-params"``)."""
+    return _train_defaults() if kind == "train-params" else _cert(kind)
+
+
+# ---------------------------------------------------------------------------------------------
+# numbers: the one rational reader (and the trace's "p/q" reader and eval) on the same text
+
+def _run_number(text: str) -> None:
+    """``text`` through :func:`roscert._checks.parse_rational`, :func:`roscert.loe.
+    decode_rational` and :func:`roscert.reals.parse_expr`: each returns or raises a one-line
+    ``RoscertError``; an accepted rational prints (``str`` and ``format_rational``) and reads
+    back to itself."""
+    from roscert._checks import format_rational, parse_rational
+    from roscert.loe import decode_rational
+    from roscert.reals import approx, parse_expr
+
+    first: RoscertError | None = None
+    for read in (lambda: parse_rational(text, "number", "a rational"),
+                 lambda: decode_rational(text, "number")):
+        try:
+            q = read()
+        except RoscertError as exc:
+            first = first or exc
+            continue
+        assert parse_rational(str(q), "again", "a rational") == q, "round trip changed it"
+        assert len(format_rational(q)) < 200
+    try:
+        approx(parse_expr(text), Fraction(1, 10**6))
+    except RoscertError as exc:
+        first = first or exc
+    if first is not None:
+        raise first
+
+
+NUMBER = Surface("number", _hostile("number"), _run_number,
+                 lambda s: s.encode("utf-8", "surrogatepass"),
+                 lambda b: b.decode("utf-8", "surrogatepass"), ".txt", deadline=3.0)
 
 
 SURFACES: dict[str, Surface] = {s.name: s for s in
                                 (EXPR, TRACE, BAG, PARAMS, ICREATE_PARAMS, CERT, CLI, ROSMSG,
-                                 RUNNER)}
+                                 RUNNER, NUMBER)}

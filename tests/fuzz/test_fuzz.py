@@ -21,7 +21,7 @@ from roscert.errors import InputError
 _N = int(os.environ.get("ROSCERT_FUZZ_EXAMPLES", "0"))
 #: CI sample per surface (the slow surfaces get fewer): ≈ 2,100 inputs, ≈ 20 s on this machine
 _SAMPLE = {"expr": 400, "trace": 400, "bag": 120, "params": 200, "icreate_params": 200,
-           "cert": 120, "cli": 120, "rosmsg": 500, "rosrunner": 60}
+           "cert": 120, "cli": 120, "rosmsg": 500, "rosrunner": 60, "number": 400}
 
 
 def _fuzz(name: str) -> None:

@@ -59,10 +59,12 @@ def decode_rational(s: Any, name: str = "rational") -> Fraction:
                          allowed=f'"p/q" with integers p, q > 0 of at most '
                                  f'{MAX_RATIONAL_DIGITS} digits')
     num, _, den = s.partition("/")
-    if max(len(num.lstrip("-").lstrip("0")), len(den.lstrip("0"))) > MAX_RATIONAL_DIGITS:
+    sign, num = (-1, num[1:]) if num.startswith("-") else (1, num)
+    num, den = num.lstrip("0") or "0", (den.lstrip("0") or "0") if den else "1"
+    if max(len(num), len(den)) > MAX_RATIONAL_DIGITS:  # int() counts leading zeros too
         raise InputError(f"{name} has too many digits ({len(s)} characters)", field=name,
                          allowed=f"p and q of at most {MAX_RATIONAL_DIGITS} digits")
-    p, q = int(num), int(den) if den else 1
+    p, q = sign * int(num), int(den)
     if q == 0:
         raise InputError(f"{name} has denominator 0", field=name, allowed="q > 0")
     return Fraction(p, q)
