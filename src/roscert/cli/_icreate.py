@@ -179,7 +179,15 @@ def _parse_region(text: str, min_radius: str) -> tuple[list[Fraction], Fraction]
     bounds = []
     for v in parts:
         bounds.append(parse_target(f"{v},1")[0])
-    return bounds, parse_rational(min_radius, "--min-radius", "a rational > 0 (metres)")
+    radius = parse_rational(min_radius, "--min-radius", "a rational > 0 (metres)")
+    x0, x1, y0, y1 = bounds
+    far = max(x * x + y * y for x in (x0, x1) for y in (y0, y1))  # the farthest corner, squared
+    if radius > 0 and x0 <= x1 and y0 <= y1 and far <= radius * radius:
+        raise InputError(f"--min-radius {min_radius} excludes the whole region {text} (its "
+                         f"farthest corner is within it)", field="--min-radius",
+                         allowed="a radius smaller than the distance of the region's farthest "
+                                 "corner from the start")
+    return bounds, radius
 
 
 def _run_region(args: argparse.Namespace, params: Any) -> int:
