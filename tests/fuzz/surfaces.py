@@ -852,10 +852,12 @@ def _run_cert(data: bytes) -> None:
     p = _tmp("cert.json")
     p.write_bytes(data)
     cert = load_json(str(p))
-    unchanged = any(cert == _cert(k) for k in CERT_KINDS)
+    # only the seeds made already (by the strategy) are compared: making them all takes seconds
+    unchanged = any(k in _CERTS and cert == _CERTS[k] for k in CERT_KINDS)
     # a user's code runs (in a child process: about a second) for the unchanged certificate
     # and one mutated certificate in 8; the others are checked up to the point of running it
-    trust = _user_file().parent if unchanged or data[-1] % 8 == 0 else None
+    lucky = hashlib.sha256(data).digest()[0] % 8 == 0
+    trust = _user_file().parent if unchanged or lucky else None
     res = check_certificate(cert, trust_source=trust)
     if unchanged:
         assert res.valid, res.failures
