@@ -21,7 +21,7 @@ from roscert.errors import InputError
 _N = int(os.environ.get("ROSCERT_FUZZ_EXAMPLES", "0"))
 #: CI sample per surface (the slow surfaces get fewer): ≈ 2,100 inputs, ≈ 20 s on this machine
 _SAMPLE = {"expr": 400, "trace": 400, "bag": 120, "params": 200, "icreate_params": 200,
-           "cert": 120, "cli": 120, "rosmsg": 500, "rosrunner": 60}
+           "cert": 120, "cli": 120, "rosmsg": 500, "rosrunner": 60, "number": 400}
 
 
 def _fuzz(name: str) -> None:
@@ -106,8 +106,11 @@ def test_cert_surface_seeds_every_kind_and_each_checks() -> None:
 
     kinds = {kind_of(_cert(k)) for k in CERT_KINDS}
     assert kinds == {"icreate", "icreate-region", "train", "pair", "file"}
+    from surfaces import _user_file
+
     for k in CERT_KINDS:
-        res = check_certificate(_cert(k))
+        res = check_certificate(_cert(k), trust_source=_user_file().parent)
         assert res.valid, (k, res.failures)
     data = json.dumps(_cert("user")).encode()
-    assert _load_cert(_dump_cert(data)) == data and b"wall_robot.py" not in _dump_cert(data)
+    assert _load_cert(_dump_cert(data)) == data
+    assert str(_user_file().parent).encode() not in data  # the certificate is portable

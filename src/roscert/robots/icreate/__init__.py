@@ -78,7 +78,6 @@ from roscert.robots.icreate._paramsfile import (
     params_from_mapping,
     params_from_toml,
     params_toml,
-    parse_toml,
 )
 from roscert.robots.icreate._program import (
     TARGETPOS,
@@ -161,7 +160,6 @@ __all__ = [
     "params_json",
     "params_sha256",
     "params_toml",
-    "parse_toml",
     "program_sha256",
     "robot_pure_program",
     "ros_example",
