@@ -1,6 +1,8 @@
 """Argument checks shared by the packages above ``roscert.reals`` (which imports nothing of
 roscert's): each raises the :class:`~roscert.errors.RoscertError` subclass its caller names,
-with the bad field and the allowed range."""
+with the bad field and the allowed range.
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

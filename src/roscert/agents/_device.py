@@ -21,7 +21,8 @@ starts and ends in a closed time interval rather than at a point.
 This module does no I/O and knows nothing about concrete physics types: ``physics`` is whatever the
 device's view reads (e.g. a ``roscert.physics`` signal record). Checking ``changesTo`` itself on a
 concrete signal belongs to ``roscert.physics``; this module only describes the allowed sets.
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

@@ -6,20 +6,23 @@ tested or refuted, never proved (:func:`certify_system` → :class:`SystemCertif
 label is computed; :func:`write_pictures`). ``roscert certify FILE.py:NAME`` runs
 :func:`certify_system` on the named system (``docs/tutorial.md``)."""
 
-from roscert.certify._system import (
-    SCHEMA,
+from roscert.certify._rules import (
     AllOf,
-    CertifiableSystem,
     KeepApart,
     Property,
     PropertyProof,
     Robot,
     StaysAbove,
     StaysBelow,
+    is_kernel_rule,
+    prove_property,
+)
+from roscert.certify._system import (
+    SCHEMA,
+    CertifiableSystem,
     SystemCertificate,
     Validation,
     certify_system,
-    is_kernel_rule,
     write_pictures,
 )
 
@@ -37,5 +40,6 @@ __all__ = [
     "Validation",
     "certify_system",
     "is_kernel_rule",
+    "prove_property",
     "write_pictures",
 ]

@@ -33,7 +33,8 @@ checks (each raises :class:`~roscert.errors.VerificationError` naming the locati
 Times: a send of an external agent lies in its window; delivery adds ``[lo, hi]`` of its link;
 output ``k`` of a handler invoked at a receive in ``[r_lo, r_hi]`` is received in
 ``[r_lo, r_hi] + receive_intervals(d_0..d_k, …)[k]`` (the kernel's rule, one link per output).
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

@@ -22,7 +22,8 @@ the end point suffices. The candidate invariant per mode bounds ``σ·x − s·c
 ``s`` times the sum of the previous stages' upper delays. The obligations are: the initial state
 satisfies it; every flow and jump preserves it; it implies ``|posX| ≤ safe_pos`` (spec
 ``TrainSafe``) and ``|posX| ≤ sup_pos`` (the reachability bound, i.e. the clearance claim).
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

@@ -31,7 +31,8 @@ then asking the motor spec's own :class:`~roscert.agents.VelocityEnvelope` for t
 admissible ``velX`` and integrating its upper face exactly. With the ``restart`` policy (the motor
 spec taken literally, no spacing — findings item 3) a sensor that keeps firing keeps the old
 velocity admissible, so the excursion is unbounded.
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

@@ -1,6 +1,8 @@
 """Parameters of the iCreate go-to-point CPS and the assumptions of its correctness proof
 (spec §2.3 parameter list, §2.5 hypotheses). Default values are justified in
-``docs/icreate-bounds.md``."""
+``docs/icreate-bounds.md``.
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

@@ -32,7 +32,7 @@ from roscert.geometry import Cart2D
 from roscert.robots.icreate import _params, _program, _region_schedule, _specs
 from roscert.robots.icreate._certify import params_json, sim_witness
 from roscert.robots.icreate._params import ICreateParams
-from roscert.robots.icreate._region_schedule import schedule_for_box
+from roscert.robots.icreate._region_schedule import prove_leaf
 from roscert.verify import (
     Bound,
     LeafBox,
@@ -45,9 +45,7 @@ from roscert.verify import (
     binding,
     branch_and_bound,
     interval_json,
-    prove_reach,
     prove_region_cover,
-    prove_target_error,
     q_str,
 )
 
@@ -104,12 +102,9 @@ def _prove_leaf(box: RegionBox, params: ICreateParams, reach_budget: int
                 ) -> tuple[tuple[QInterval, ...], Proved[TargetError]]:
     """The program on ``box`` and the kernel's error proof for its targets (raises
     :class:`~roscert.errors.BranchUndecided` when the program branches inside the box)."""
-    (xlo, xhi), (ylo, yhi) = box.bounds
-    cmds, schedule = schedule_for_box((xlo, xhi), (ylo, yhi), box.hi_open[1], params)
-    reach = prove_reach(schedule, events={}, rest=True, tolerance=_reach_tolerance(box),
-                        budget=reach_budget)
-    err = prove_target_error(reach, QInterval(xlo, xhi), QInterval(ylo, yhi), "rest")
-    return tuple(d for d, _ in cmds), err
+    x, y = box.bounds
+    return prove_leaf(x, y, box.hi_open[1], params, tolerance=_reach_tolerance(box),
+                      budget=reach_budget)
 
 
 def prove_box(box: RegionBox, params: ICreateParams, min_radius: Fraction,

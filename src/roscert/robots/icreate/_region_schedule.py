@@ -1,4 +1,5 @@
-"""The iCreate instantiation of the kernel for a *box* of targets (trusted: ``docs/trusted-base.md``).
+"""The iCreate instantiation of the kernel for a *box* of targets. TRUSTED
+(``docs/trusted-base.md``).
 
 Review note: for every target ``t`` of the box (``x ∈ [xlo, xhi]``, ``y ∈ [ylo, yhi]``, or
 ``[ylo, yhi)`` when ``y_open``), the program's commands for ``t`` must be behaviours of the
@@ -9,7 +10,8 @@ each delay ball is narrowed to the rationals with denominator ``delRes`` inside 
 returns ``R2ZApprox(·)/delRes``, spec §2.4), giving an interval of delays. Receive times are then
 the kernel's hull over those delay intervals (:func:`~roscert.verify.receive_intervals`),
 ``motorPrec`` and ``reacTime`` by the same ``commands_schedule`` as
-:func:`~roscert.robots.icreate.schedule_for`.
+:func:`~roscert.robots.icreate.schedule_for`. :func:`prove_leaf` proves the error bound at rest
+for exactly the targets of the box the schedule was made for.
 """
 
 from __future__ import annotations
@@ -24,9 +26,16 @@ from roscert.geometry import Cart2D, Polar2D
 from roscert.robots.icreate._params import ICreateParams
 from roscert.robots.icreate._program import robot_pure_program
 from roscert.robots.icreate._schedule import commands_schedule
-from roscert.verify import BoxField, UnicycleSchedule
+from roscert.verify import (
+    BoxField,
+    Proved,
+    TargetError,
+    UnicycleSchedule,
+    prove_reach,
+    prove_target_error,
+)
 
-__all__ = ["PREC", "schedule_for_box"]
+__all__ = ["PREC", "prove_leaf", "schedule_for_box"]
 
 PREC = 128
 """Working precision (bits) of the program's run on balls."""
@@ -66,3 +75,14 @@ def schedule_for_box(x: tuple[Fraction, Fraction], y: tuple[Fraction, Fraction],
     centre = ((x[0] + x[1]) / 2, (y[0] + y[1]) / 2)
     return out, commands_schedule(out, p, centre)
 
+
+def prove_leaf(x: tuple[Fraction, Fraction], y: tuple[Fraction, Fraction], y_open: bool,
+               params: ICreateParams, *, tolerance: Fraction, budget: int
+               ) -> tuple[tuple[QInterval, ...], Proved[TargetError]]:
+    """The program's delay intervals on the box and the kernel's error proof at rest for its
+    targets (``tolerance``/``budget``: the reach refinement, metres / bisections); raises
+    :class:`~roscert.errors.BranchUndecided` when the program branches inside the box."""
+    cmds, schedule = schedule_for_box(x, y, y_open, params)
+    reach = prove_reach(schedule, events={}, rest=True, tolerance=tolerance, budget=budget)
+    return (tuple(d for d, _ in cmds),
+            prove_target_error(reach, QInterval(*x), QInterval(*y), "rest"))

@@ -5,7 +5,8 @@ program's actual commands (exact rationals; :func:`commands_schedule`, shared wi
 instantiation ``_region_schedule.py``), ``motorPrec`` of each command (``ε_v``, ``ε_ω``),
 ``reacTime``, and the ``SwSemantics``/``accDelDelay`` timing numbers. A mistake here would prove a
 box for the wrong specs, so it is kept to exactly that.
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

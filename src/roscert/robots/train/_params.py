@@ -2,7 +2,8 @@
 
 Units: metres, seconds, m/s. Every number is an exact rational; a TOML file may give integers,
 strings such as ``"1/2"`` or ``"0.25"`` (read exactly), never floats.
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

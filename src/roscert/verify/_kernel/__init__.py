@@ -7,4 +7,5 @@ ranges), ``_timing.py`` (receive-time intervals from ``SwSemantics`` and ``accDe
 reachability), ``_target.py`` (the error relative to a box of targets), ``_smt.py`` (the
 allow-listed SMT deciders), ``_smt_rule.py`` (every obligation ``unsat`` → a proved invariant
 bound).
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""

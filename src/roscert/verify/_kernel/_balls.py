@@ -11,7 +11,8 @@ Review notes
   comparison only ever widens the result (sound), never narrows it.
 * :func:`rational` admits only exact inputs (``int``/``Fraction``, never a float or a bool) into
   a proof; :func:`rational_bounds` gives the exact ends of a ball or of an exact point.
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

@@ -31,7 +31,8 @@ Review notes (the argument, step by step)
    hull exceeds the point-wise ``sup`` by at most ``v_max·ω_max·h`` per unit time (``sin``/``cos``
    are 1-Lipschitz), so the total slack is ``Σ v_max·ω_max·h²/n`` — reported as ``slack`` and
    driven below ``tolerance`` within ``budget`` pieces. Refinement never affects soundness.
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

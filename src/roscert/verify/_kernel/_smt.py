@@ -20,7 +20,8 @@ Review notes
 * The trusted surface is the parse path (z3 ``from_string``, cvc5 ``InputParser``) and the
   status mapping below. A proof is made from answers only by the rule in ``_smt_rule.py``.
 * No floats: elapsed time is kept in integer nanoseconds.
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

@@ -17,7 +17,8 @@ Review notes
 * A witness counts only if it does not contradict the bound: ``|x| > bound``, or ``= bound`` when
   the bound is not attained, is a conflict (the witness is not a run of the same specs, or the
   argument is wrong).
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

@@ -24,7 +24,8 @@ Review notes (the argument)
 5. **Separation.** For every instant ``t`` there is a piece of each robot containing it; so the
    minimum over all pairs of time-overlapping pieces of the squared distance between their world
    boxes (exact rationals) is a lower bound on ``|p_a(t) − p_b(t)|²`` for every ``t ≥ 0``.
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

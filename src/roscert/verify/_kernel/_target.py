@@ -31,7 +31,8 @@ upper bounds of ``|p − t|`` are computed and the least is kept:
 ``xp_err`` and ``yp_err`` come from 3., each intersected with ``[−distance, distance]`` (the
 two errors are the legs of a right triangle whose hypotenuse is ``|p − t|``). Results are rounded
 outward to 10⁻¹² m.
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

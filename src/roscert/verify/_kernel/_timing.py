@@ -22,7 +22,8 @@ Times are relative to ``T0``, the software agent's receive of the triggering mes
   ``max`` and ``min`` of non-decreasing terms), so over all delay vectors in the box receive ``k``
   lies in ``[lo_k(all lower delays), hi_k(all upper delays)]`` — the hull of the per-vector
   intervals.
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 

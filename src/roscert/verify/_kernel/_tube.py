@@ -16,7 +16,8 @@ What this module adds is ``f(tm)`` for each command, which the phases need: at t
 ordered), so ``f(t_k)`` obeys phase ``k − 1``: its settled band if ``t_k`` is surely after
 ``t_{k−1} + R``, else its transition bounds (which contain the band). Before the first command the
 signal lies in ``initial`` (for the iCreate: exactly 0, from ``initialVel`` and ``motorPrec0``).
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 
