@@ -37,10 +37,9 @@ from collections.abc import Mapping, Sequence
 from fractions import Fraction
 from typing import Any
 
-from roscert._checks import parse_rational
-from roscert._io import read_input_text
 from roscert.errors import AssumptionError, InputError
 from roscert.geometry import Cart2D, Polar2D
+from roscert.inputs import parse_rational, read_input_text
 from roscert.loe import Event, Trace
 from roscert.reals import approx, pi
 from roscert.robots.icreate._certify import SCHEMA, params_sha256, program_sha256

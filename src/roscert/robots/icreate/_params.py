@@ -11,9 +11,9 @@ from dataclasses import dataclass, field, fields
 from fractions import Fraction
 from typing import Any
 
-from roscert._checks import exact_rational
 from roscert.errors import AssumptionError, InputError
 from roscert.geometry import Cart2D, Polar2D
+from roscert.inputs import exact_rational
 
 Q = Fraction
 

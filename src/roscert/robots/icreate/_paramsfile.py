@@ -17,9 +17,8 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from roscert._checks import parse_rational
-from roscert._io import read_input_text
 from roscert.errors import InputError
+from roscert.inputs import parse_rational, read_input_text
 from roscert.robots.icreate._params import (
     DEFAULT_PARAMS,
     AffineMotorPrec,

@@ -340,7 +340,7 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
 def write_counterexample_pictures(run: TrainRun, out_dir: Path) -> list[Path]:
     """Write the run's message-sequence diagram (``train-counterexample.svg``) and its position
     plot with walls and alert zones (``train-counterexample.png``) into ``out_dir``."""
-    from roscert._io import output_dir
+    from roscert.inputs import output_dir
     from roscert.report import (
         polyline_from_execution,
         position_time_png,

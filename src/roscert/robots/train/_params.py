@@ -13,9 +13,8 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any, Literal
 
-from roscert._checks import parse_rational
-from roscert._io import read_input_text
 from roscert.errors import InputError
+from roscert.inputs import parse_rational, read_input_text
 from roscert.verify import MOTOR_POLICIES, Delay, MotorPolicy, TrainSafetyModel
 
 ControllerTiming = Literal["legacy", "window", "swsemantics"]
