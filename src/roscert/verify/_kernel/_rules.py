@@ -75,7 +75,7 @@ class CoordinateBound:
         out: list[str] = []
         i = 0 if self.axis == "x" else 1
         for name, pose in witness.poses.items():
-            if name.partition("@")[0] != self.robot:
+            if name.rpartition("@")[0] != self.robot:
                 continue
             lo, hi = rational_bounds(pose[i], "witness pose")
             if (self.below and lo + self.radius > self.bound) or (
@@ -209,9 +209,10 @@ class RegionCover:
 
 
 def _side(v: Any, name: str) -> Side:
-    lo, hi, op = v
-    lo, hi = rational(lo, f"{name}.lo"), rational(hi, f"{name}.hi")
-    if lo > hi or (op and lo == hi) or not isinstance(op, bool):
+    if not (isinstance(v, tuple) and len(v) == 3 and isinstance(v[2], bool)):
+        raise SpecError(f"{name} is {v!r}", field=name, allowed="(lo, hi, hi_open: bool)")
+    lo, hi, op = rational(v[0], f"{name}.lo"), rational(v[1], f"{name}.hi"), v[2]
+    if lo > hi or (op and lo == hi):
         raise SpecError(f"{name} = ({lo}, {hi}, open {op!r})", field=name,
                         allowed="lo <= hi, open only if lo < hi")
     return lo, hi, op
