@@ -883,8 +883,9 @@ def test_proved_made_without_init_is_refused() -> None:
 
 
 def test_no_module_outside_the_kernel_uses_the_transport_door() -> None:
-    """``Proved.__reduce__`` hands out ``_restore`` (the Dask transport path, which rebuilds a
-    proof around any claim): no module outside the kernel may name either, nor the registry."""
+    """The old Dask transport door (``Proved.__reduce__`` → ``_restore``, which rebuilt a proof
+    around any claim) is closed (``test_forgeries.py``); no module outside the kernel may name
+    those hooks or the registry either, so it cannot come back from outside."""
     src = Path(roscert.__file__).resolve().parent
     kernel = src / "verify" / "_kernel"
     offenders = {}
