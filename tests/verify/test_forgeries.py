@@ -19,6 +19,7 @@ from roscert.certify import (
     CertifiableSystem,
     KeepApart,
     PropertyProof,
+    RestsWithin,
     StaysAbove,
     StaysBelow,
     certify_system,
@@ -104,6 +105,24 @@ def test_allof_of_kernel_rules_is_proved_by_the_kernel() -> None:
         "KeepApartBound", "CoordinateBound", "CoordinateBound"]
     tight = AllOf((honest.property, StaysBelow(a, Q(1))))   # A drives to x = 3/2
     assert certify_system(dataclasses.replace(honest, property=tight)).label != "proved"
+
+
+def test_rest_within_a_radius_is_a_kernel_rule() -> None:
+    honest = pair_system()
+    cert = certify_system(honest)
+    a = honest.robots[0].loc
+    s = cert.schedules[str(a)]
+    rest = s.commands[-1].receive.hi + s.reaction_time
+    # A is sent to (3/2, 0); the specs allow it to stop up to about 0.31 m away (a checked run
+    # stops 0.27 m away: 1/10 m is refuted)
+    near = RestsWithin(a, Q(3, 2), Q(0), Q(2, 5), after=rest)
+    got = certify_system(dataclasses.replace(honest, property=near))
+    assert got.label == "proved" and type(got.attached.claim).__name__ == "WithinRadius"
+    assert got.proof is not None and 0 < got.proof.margin < Q(2, 5)
+    tight = RestsWithin(a, Q(3, 2), Q(0), Q(1, 10), after=rest)
+    assert certify_system(dataclasses.replace(honest, property=tight)).label == "refuted"
+    always = RestsWithin(a, Q(3, 2), Q(0), Q(2, 5))             # but it starts at (0, 0)
+    assert certify_system(dataclasses.replace(honest, property=always)).label == "refuted"
 
 
 def test_labels_are_computed_not_stored() -> None:

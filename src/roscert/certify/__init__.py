@@ -1,6 +1,7 @@
 """Certify a user's own CPS: :class:`CertifiableSystem` (a CPS, its :class:`Robot` s, a
 :class:`Property`), validated eagerly, then proved over all time by the kernel's property rules
-(:class:`StaysBelow`, :class:`StaysAbove`, :class:`KeepApart`, :class:`AllOf` of them), witnessed
+(:class:`StaysBelow`, :class:`StaysAbove`, :class:`KeepApart`, :class:`RestsWithin`,
+:class:`AllOf` of them), witnessed
 by a checked simulation, or refuted by a shrunk counterexample; a property of your own class is
 tested or refuted, never proved (:func:`certify_system` → :class:`SystemCertificate`, whose
 label is computed; :func:`write_pictures`). ``roscert certify FILE.py:NAME`` runs
@@ -11,6 +12,7 @@ from roscert.certify._rules import (
     KeepApart,
     Property,
     PropertyProof,
+    RestsWithin,
     Robot,
     StaysAbove,
     StaysBelow,
@@ -33,6 +35,7 @@ __all__ = [
     "KeepApart",
     "Property",
     "PropertyProof",
+    "RestsWithin",
     "Robot",
     "StaysAbove",
     "StaysBelow",

@@ -38,13 +38,14 @@ from roscert.verify import (
     prove_keep_apart,
     prove_reach,
     prove_sweep,
+    prove_within_radius,
     q_str,
 )
 
 Q = Fraction
 
-__all__ = ["AllOf", "KeepApart", "Property", "PropertyProof", "Robot", "StaysAbove",
-           "StaysBelow", "is_kernel_rule", "prove_property"]
+__all__ = ["AllOf", "KeepApart", "Property", "PropertyProof", "RestsWithin", "Robot",
+           "StaysAbove", "StaysBelow", "is_kernel_rule", "prove_property"]
 
 
 def _ball(q: Fraction) -> arb:
@@ -131,8 +132,9 @@ class Property(Protocol):
     """What a certifiable system must satisfy at **every** time: ``robots`` it talks about,
     ``describe``, and ``margin_at`` — an exact interval containing the margin (metres; negative =
     violated) on a concrete run at time ``t``. The kernel's rules (:class:`StaysBelow`,
-    :class:`StaysAbove`, :class:`KeepApart`, :class:`AllOf` of them) can be **proved**; any other
-    class with these methods is only falsified (label **tested** or **refuted**)."""
+    :class:`StaysAbove`, :class:`KeepApart`, :class:`RestsWithin`, :class:`AllOf` of them) can
+    be **proved**; any other class with these methods is only falsified (label **tested** or
+    **refuted**)."""
 
     @property
     def name(self) -> str: ...
@@ -248,6 +250,47 @@ class KeepApart(_Rule):
 
 
 @dataclass(frozen=True)
+class RestsWithin(_Rule):
+    """From ``after`` seconds on, the robot's centre stays within ``radius`` metres of the world
+    point ``(x, y)`` (with ``after`` at or past its last command's reaction: the pose at rest).
+    A kernel rule."""
+
+    robot: Loc
+    x: Fraction
+    y: Fraction
+    radius: Fraction
+    after: Fraction = Q(0)
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "radius", "after"):
+            object.__setattr__(self, name, exact_rational(getattr(self, name),
+                                                          f"property.{name}", SpecError))
+        if self.radius < 0 or self.after < 0:
+            raise SpecError(f"radius {self.radius}, after {self.after}",
+                            field="property.radius/after", allowed="metres >= 0, seconds >= 0")
+
+    @property
+    def name(self) -> str:
+        return "RestsWithin"
+
+    @property
+    def robots(self) -> tuple[Loc, ...]:
+        return (self.robot,)
+
+    def describe(self) -> str:
+        return (f"{self.robot}: within {q_str(self.radius)} m of ({q_str(self.x)}, "
+                f"{q_str(self.y)}) at every time >= {q_str(self.after)} s")
+
+    def margin_at(self, execution: Execution, robots: Mapping[Loc, Robot], t: Fraction
+                  ) -> tuple[Fraction, Fraction]:
+        if t < self.after:   # nothing is required before ``after``
+            return self.radius, self.radius
+        px, py = robots[self.robot].world_enclose(execution.physics, t)
+        d = ((px - _ball(self.x)) ** 2 + (py - _ball(self.y)) ** 2).sqrt()
+        return self.radius - _hi(d), self.radius - _lo(d)
+
+
+@dataclass(frozen=True)
 class AllOf(_Rule):
     """Every one of ``parts`` holds at every time (the margin is the least of theirs). A kernel
     rule when every part is one; otherwise only tested or refuted."""
@@ -281,7 +324,7 @@ def is_kernel_rule(prop: Any) -> bool:
     """Whether ``prop`` is one of the kernel's property rules (so it can be **proved**)."""
     if type(prop) is AllOf:
         return all(is_kernel_rule(p) for p in prop.parts)
-    return type(prop) in (StaysBelow, StaysAbove, KeepApart)
+    return type(prop) in (StaysBelow, StaysAbove, KeepApart, RestsWithin)
 
 
 def _rule_proof(prop: Any, tubes: Mapping[Loc, Proved[SweptTube]], robots: Mapping[Loc, Robot]
@@ -312,6 +355,15 @@ def _rule_proof(prop: Any, tubes: Mapping[Loc, Proved[SweptTube]], robots: Mappi
                               "required_centre_distance_m": q_str(need),
                               "closest_times_s": f"{ta} / {tb}",
                               "piece_pairs": str(sep.claim.pairs)}, sep, whole)
+    if type(prop) is RestsWithin:
+        r = robots[prop.robot]
+        within, far = prove_within_radius(tubes[prop.robot], str(prop.robot), r.placement,
+                                          prop.x, prop.y, prop.radius, prop.after)
+        d_hi = _hi(_ball(far).sqrt())   # a rational ≥ the proved farthest distance
+        return PropertyProof(prop.radius - d_hi, {"max_distance_sq_m2": q_str(far),
+                                                  "max_distance_m_at_most": q_str(d_hi),
+                                                  "radius_m": q_str(prop.radius)},
+                             tubes[prop.robot], within)
     assert type(prop) is AllOf
     parts = [_rule_proof(p, tubes, robots) for p in prop.parts]
     conj = prove_all([p.proof for p in parts if p.proof is not None]) \
@@ -327,7 +379,7 @@ def prove_property(prop: Any, schedules: Mapping[Loc, UnicycleSchedule],
     :func:`~roscert.verify.prove_sweep`), then the property's kernel rule."""
     if not is_kernel_rule(prop):
         raise SpecError(f"{type(prop).__name__} is not a kernel property rule",
-                        field="property", allowed="StaysBelow, StaysAbove, KeepApart, AllOf")
+                        field="property", allowed="StaysBelow, StaysAbove, KeepApart, RestsWithin, AllOf")
     tubes: dict[Loc, Proved[SweptTube]] = {}
     for loc, s in schedules.items():
         rest = s.commands[-1].receive.hi + s.reaction_time

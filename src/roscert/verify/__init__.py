@@ -7,6 +7,7 @@
 * The closed set of property rules (each a kernel result for the whole property):
   :func:`prove_coordinate_bound` (``StaysBelow``/``StaysAbove`` at every time →
   :class:`CoordinateBound`), :func:`prove_keep_apart` (:class:`KeepApartBound`),
+  :func:`prove_within_radius` (rest within a radius of a point → :class:`WithinRadius`),
   :func:`prove_all` (:class:`AllClaims`), :func:`prove_region_cover` (the leaves tile the region,
   checked in the kernel; the bound is their maximum → :class:`RegionCover`, leaves
   :class:`LeafBox`); pose boxes at instants are :func:`prove_reach`'s claim itself.
@@ -74,10 +75,12 @@ from roscert.verify._kernel._rules import (
     KeepApartBound,
     LeafBox,
     RegionCover,
+    WithinRadius,
     prove_all,
     prove_coordinate_bound,
     prove_keep_apart,
     prove_region_cover,
+    prove_within_radius,
 )
 from roscert.verify._kernel._smt import (
     ALLOWED_SOLVERS,
@@ -197,6 +200,8 @@ __all__ = [
     "prove_coordinate_bound",
     "prove_keep_apart",
     "prove_region_cover",
+    "WithinRadius",
+    "prove_within_radius",
     "changes_to_envelope",
     "interval_json",
     "prove_reach",

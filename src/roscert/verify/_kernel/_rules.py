@@ -18,6 +18,11 @@ Review notes
    time; with ``need = r_a + r_b + clearance`` the bodies keep ``clearance`` iff the centres
    keep ``need``: ``need ≤ 0`` or ``min_sq ≥ need²`` (exact).
 3. :func:`prove_all` — the conjunction of kernel results (each checked to be issued).
+3a. :func:`prove_within_radius` — rest within a radius: every tube piece that may cover an
+   instant ``t ≥ after`` (``forever``, or ``time.hi ≥ after``) is mapped to the world
+   (``Placement.box``); the farthest corner of each box from the point, squared, is exact; the
+   property holds iff the largest is ``≤ radius²``. With ``after`` at or past the proved rest
+   time only the final (forever) piece counts: the pose at rest.
 4. :func:`prove_region_cover` — the leaves **tile** the region: checked here by taking the
    region apart along guillotine cuts (module function ``_tiles``). At each step the leaves are
    split by a cut ``c`` on one axis into those with ``hi ≤ c`` (open at ``c`` when ``hi = c``)
@@ -44,7 +49,8 @@ from roscert.verify._kernel._sweep import Placement, Separation, SweptTube, sepa
 from roscert.verify._kernel._target import TargetError
 
 __all__ = ["AllClaims", "CoordinateBound", "KeepApartBound", "LeafBox", "RegionCover",
-           "prove_all", "prove_coordinate_bound", "prove_keep_apart", "prove_region_cover"]
+           "WithinRadius", "prove_all", "prove_coordinate_bound", "prove_keep_apart",
+           "prove_region_cover", "prove_within_radius"]
 
 Q = Fraction
 
@@ -135,6 +141,59 @@ def prove_keep_apart(a: str, tube_a: Proved[SweptTube], placement_a: Placement,
         return None, sep
     return Proved(KeepApartBound(str(a), str(b), ra, rb, c, sep.claim), "keep-apart",
                   _KERNEL_TOKEN), sep
+
+
+@dataclass(frozen=True)
+class WithinRadius:
+    """For every time ``t ≥ after`` (seconds) and every behaviour the specs allow, ``robot``'s
+    centre is within ``radius`` (metres) of the world point ``(x, y)``; ``far_sq`` is the proved
+    upper bound of the squared distance (m²)."""
+
+    robot: str
+    x: Fraction
+    y: Fraction
+    radius: Fraction
+    after: Fraction
+    far_sq: Fraction
+
+    def witness_conflicts(self, witness: Witness) -> list[str]:
+        """World poses named ``"<robot>@<t>"`` with ``t ≥ after`` certainly outside the disc."""
+        out: list[str] = []
+        for name, pose in witness.poses.items():
+            who, _, t = name.rpartition("@")
+            if who != self.robot or Fraction(t) < self.after:
+                continue
+            (xl, xh), (yl, yh) = (rational_bounds(v, "witness pose") for v in pose[:2])
+            gx = max(Q(0), xl - self.x, self.x - xh)
+            gy = max(Q(0), yl - self.y, self.y - yh)
+            if gx * gx + gy * gy > self.radius * self.radius:
+                out.append(f"{name}: farther than {self.radius} m from ({self.x}, {self.y})")
+        return out
+
+
+def prove_within_radius(tube: Proved[SweptTube], robot: str, placement: Placement,
+                        x: Fraction, y: Fraction, radius: Fraction, after: Fraction
+                        ) -> tuple[Proved[WithinRadius] | None, Fraction]:
+    """Note 3a. Returns the proof (``None`` when the tube does not imply it) and the proved
+    upper bound of the squared distance (m²)."""
+    _tube(tube, "tube")
+    if not isinstance(placement, Placement):
+        raise SpecError("placement", field="placement", allowed="a Placement")
+    x, y = rational(x, "x"), rational(y, "y")
+    radius, after = rational(radius, "radius"), rational(after, "after")
+    if radius < 0:
+        raise SpecError(f"radius {radius} < 0", field="radius", allowed="metres >= 0")
+    far = Q(0)
+    for p in tube.claim.pieces:
+        if p.forever or p.time.hi >= after:
+            bx, by = placement.box(p.x, p.y)
+            dx = max(abs(bx.lo - x), abs(bx.hi - x))
+            dy = max(abs(by.lo - y), abs(by.hi - y))
+            far = max(far, dx * dx + dy * dy)
+    if far > radius * radius:
+        return None, far
+    return Proved(WithinRadius(str(robot), x, y, radius, after, far), "within-radius",
+                  _KERNEL_TOKEN), far
 
 
 @dataclass(frozen=True)
