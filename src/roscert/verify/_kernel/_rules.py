@@ -28,7 +28,9 @@ Review notes
    split by a cut ``c`` on one axis into those with ``hi ≤ c`` (open at ``c`` when ``hi = c``)
    and those with ``lo ≥ c``; the two sub-regions ``[lo, c)`` and ``[c, hi]`` are disjoint and
    their union is the region; a sub-region with one leaf must equal it (ends and open flags).
-   So every target of the region lies in exactly one leaf. Every leaf with a proof must carry a
+   So every target of the region lies in exactly one leaf. Only guillotine partitions (what a
+   bisecting search makes) are recognised: any other tiling is refused, never accepted
+   wrongly. Every leaf with a proof must carry a
    ``Proved[TargetError]`` at rest whose closed target box contains the leaf; the bound is the
    maximum (and the hulls) over **all** of them. Leaves without a proof are named in the claim
    (``unproved``): the claim is about the targets outside them.
