@@ -10,9 +10,8 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from roscert._checks import parse_rational
-from roscert._io import parse_toml, read_input_text
 from roscert.errors import InputError
+from roscert.inputs import parse_rational, parse_toml, read_input_text
 from roscert.robots.icreate import (
     DEFAULT_PARAMS,
     ICreateParams,
