@@ -242,6 +242,12 @@ def _check_label(lab: Any, where: str) -> str:
     return lab
 
 
+def is_source_label(label: str) -> bool:
+    """Whether ``label`` may name a user's file in a certificate: a ``.py`` path relative to the
+    source folder (ASCII letters, digits, ``_ . -``; no ``.``/``..`` part; not absolute)."""
+    return bool(_SOURCE_LABEL.fullmatch(label)) and not _MODULE_NAME.fullmatch(label)
+
+
 def is_user_label(label: str) -> bool:
     """Whether a module label names a user's file (not one of roscert's modules)."""
     return not _MODULE_NAME.fullmatch(label)
@@ -745,5 +751,5 @@ def checked_certificate(path: str, *, field: str = "--cert",
 
 __all__ = ["BINDING_FIELDS", "HASHED_FIELDS", "KINDS", "MAX_CERT_BYTES", "MAX_SOURCE_BYTES",
            "RECORD_FIELDS", "CertCheck", "CertificateNotAccepted", "Kind", "check_certificate",
-           "checked_certificate", "is_user_label", "kind_of", "label_path", "load_json",
-           "parse_json"]
+           "checked_certificate", "is_source_label", "is_user_label", "kind_of", "label_path",
+           "load_json", "parse_json"]

@@ -216,3 +216,16 @@ def test_no_certificate_file_hangs_or_crashes(tmp_path: Path, kind: str) -> None
     r = _cli("check-cert", str(p), timeout=30)
     assert r.returncode == 2 and r.stdout == "" and len(r.stderr.splitlines()) == 1, r
     assert r.stderr.startswith("roscert: error: CERT.json: ")
+
+
+def test_a_file_name_a_certificate_could_not_name_portably_is_refused_when_certifying(
+        tmp_path: Path, user: tuple[Path, dict[str, Any]]) -> None:
+    folder, _ = user
+    odd = tmp_path / "ünïcode folder"  # the folder's own name does not matter
+    odd.mkdir()
+    shutil.copy(folder / "wall_robot.py", odd / "my robot.py")
+    r = _cli("certify", f"{odd / 'my robot.py'}:SYSTEM", "--json")
+    assert r.returncode == 2 and "cannot be named portably" in r.stderr, r
+    shutil.copy(folder / "wall_robot.py", odd / "robot.py")
+    r = _cli("certify", f"{odd / 'robot.py'}:SYSTEM", "--json")
+    assert r.returncode == 0 and json.loads(r.stdout)["origin"]["path"] == "robot.py"

@@ -171,6 +171,12 @@ def make_portable(binding: dict[str, Any], root: Path) -> dict[str, Any]:
                                      field=key, allowed=f"the system's own files inside {root} "
                                                         "(and installed packages)")
                 lab = p.relative_to(root).as_posix()
+                from roscert.integrity import is_source_label
+
+                if not is_source_label(lab):
+                    raise InputError(f"the system's file {lab!r} cannot be named portably",
+                                     field=key, allowed="file names of ASCII letters, digits, "
+                                                        "_ . - (a .py path inside the folder)")
             labels.append(lab)
         out[key] = labels
     return out
