@@ -9,7 +9,7 @@ certificate names, the proof is re-run with the certificate's own inputs, and ev
 compared with the re-derived one. ``created``, ``seconds``, ``versions`` and ``files`` are
 records, not claims.
 
-**Checking a user's certificate runs that user's code.** A certificate of a user's CPS
+Checking a user's certificate runs that user's code. A certificate of a user's CPS
 (``FILE.py:NAME``) names files relative to their folder; check-cert opens and runs none of them
 unless you say where that code is and that you trust it: ``--trust-source DIR``. Then only files
 under DIR that hash as the certificate records are read, and the user's code runs in a child
