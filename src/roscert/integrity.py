@@ -36,6 +36,7 @@ naming the field.
 from __future__ import annotations
 
 import base64
+import dataclasses
 import importlib.util
 import json
 import os
@@ -440,8 +441,7 @@ def _pair_rerun(mutant: Any) -> dict[str, Any]:
 
     system = mutant_system() if mutant else pair_system()
     system.validate()
-    cert = system.certify()
-    cert.origin = {"kind": "pair", "mutant": mutant}
+    cert = dataclasses.replace(system.certify(), origin={"kind": "pair", "mutant": mutant})
     return cert.to_json()
 
 
@@ -485,7 +485,8 @@ def _file_rerun(inputs: Any) -> dict[str, Any]:
 
     path, name, digest, data, source_dir = inputs
     cert = rerun_user(Path(source_dir) / path, name, data, Path(source_dir))
-    cert.origin = {"kind": "file", "path": path, "name": name, "sha256": digest}
+    cert = dataclasses.replace(cert, origin={"kind": "file", "path": path, "name": name,
+                                             "sha256": digest})
     out: dict[str, Any] = cert.to_json()
     return out
 

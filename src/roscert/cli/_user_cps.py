@@ -2,21 +2,24 @@
 ``roscert simulate pair`` (the two-robot example); registered in ``cli._certify``.
 
 ``FILE.py:NAME`` — the file is loaded with :mod:`importlib` from its location (this runs the
-user's own file, at their request) and ``NAME`` is read from it. The documented protocol
-(``docs/tutorial.md``): an object with ``certify()`` returning a result with ``label``,
-``summary()`` and ``to_json()``, and optionally ``validate()`` (called first; its errors are bad
-input) — :class:`roscert.certify.CertifiableSystem` is the ready-made one. Bad input (missing
-file, missing name, an ill-formed CPS, a property that cannot be evaluated) is one line naming
-the file and the field, exit code 2; a proved result exits 0, anything else 1.
+user's own file, at their request) and ``NAME`` is read from it: a
+:class:`roscert.certify.CertifiableSystem` (``docs/tutorial.md``). The command runs the
+certification pipeline (:func:`roscert.certify.certify_system`) on it itself, so the label
+printed is the pipeline's: no object's own ``certify()`` can print PROVED. Bad input (missing
+file, missing name, not a CertifiableSystem, an ill-formed CPS, a property that cannot be
+evaluated) is one line naming the file and the field, exit code 2; a proved result exits 0,
+anything else 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.machinery
 import importlib.util
 import sys
 import time
+from fractions import Fraction as Q
 from pathlib import Path
 from typing import Any
 
@@ -66,6 +69,8 @@ def add_certify_arguments(p: argparse.ArgumentParser) -> None:
                    "witness's) sequence diagram (SVG) and trajectories (PNG) here")
     p.add_argument("--mutant", action="store_true",
                    help="pair only: the coordinator that does not wait (refuted)")
+    p.add_argument("--params", metavar="FILE.toml",
+                   help="pair only: its parameters (start from `roscert params pair`)")
 
 
 class _PinnedLoader(importlib.machinery.SourceFileLoader):
@@ -111,15 +116,16 @@ def load_system(spec: str, *, source: bytes | None = None) -> Any:
         # bad input, one line
         raise InputError(f"{path_s} failed to load: {_raised(exc)}",
                          field="system", allowed="a file that runs without error") from exc
+    from roscert.certify import CertifiableSystem
+
     if not hasattr(module, name):
-        found = [k for k, v in vars(module).items() if callable(getattr(v, "certify", None))
-                 and not isinstance(v, type)]
+        found = [k for k, v in vars(module).items() if isinstance(v, CertifiableSystem)]
         raise InputError(f"{path_s} has no {name!r}", field="system",
                          allowed=", ".join(found) or "a name bound to a CertifiableSystem")
     obj = getattr(module, name)
-    if not callable(getattr(obj, "certify", None)):
-        raise InputError(f"{path_s}:{name} is a {type(obj).__name__} without certify()",
-                         field="system", allowed="an object with certify() (CertifiableSystem)")
+    if not isinstance(obj, CertifiableSystem):
+        raise InputError(f"{path_s}:{name} is a {type(obj).__name__}, not a CertifiableSystem",
+                         field="system", allowed="a roscert.certify.CertifiableSystem")
     return obj
 
 
@@ -194,8 +200,7 @@ def rerun_user(path: Path, name: str, source: bytes, root: Path) -> Any:
     if not isinstance(cert, SystemCertificate):
         raise InputError(f"{path.name}:{name}: certify() now returns a {type(cert).__name__}",
                          field="origin", allowed="a CertifiableSystem")
-    cert.binding = make_portable(cert.binding, root)
-    return cert
+    return dataclasses.replace(cert, binding=make_portable(cert.binding, root))
 
 
 def _raised(exc: BaseException) -> str:
@@ -209,31 +214,31 @@ def _raised(exc: BaseException) -> str:
 
 
 def _certify_user(spec: str, system: Any) -> Any:
-    """``system.validate()`` (if any) then ``system.certify()`` for a ``FILE.py:NAME`` object;
-    an error raised by the user's code, or a result that is not a certificate, is bad input
-    (one line naming the file, the exception and where it was raised)."""
+    """The pipeline (:func:`roscert.certify.certify_system`) on a ``FILE.py:NAME``
+    :class:`~roscert.certify.CertifiableSystem`; an error raised by the user's code (a handler,
+    a physical model, a property) is bad input (one line naming the file, the exception and
+    where it was raised)."""
+    from roscert.certify import CertifiableSystem, certify_system
+
+    if not isinstance(system, CertifiableSystem):
+        raise InputError(f"{spec} is a {type(system).__name__}, not a CertifiableSystem",
+                         field="system", allowed="a roscert.certify.CertifiableSystem")
     try:
-        if callable(getattr(system, "validate", None)):
-            system.validate()
-        cert = system.certify()
+        system.validate()
+        return certify_system(system)
     except (RoscertError, MemoryError):
         raise
     except (Exception, SystemExit) as exc:  # noqa: BLE001 — the user's code
-        raise InputError(f"{spec}: certify() raised {_raised(exc)}", field="system",
-                         allowed="a system whose validate()/certify() return normally") from exc
-    missing = [a for a in ("label", "summary", "to_json") if not hasattr(cert, a)]
-    if missing:
-        raise InputError(f"{spec}: certify() returned a {type(cert).__name__} without "
-                         f"{', '.join(missing)}", field="system",
-                         allowed="a certificate with label, summary() and to_json() "
-                                 "(SystemCertificate)")
-    return cert
+        raise InputError(f"{spec}: certification raised {_raised(exc)}", field="system",
+                         allowed="a system whose handlers, models and property run normally"
+                         ) from exc
 
 
 def _pair_system(args: argparse.Namespace) -> Any:
-    from roscert.robots.pair import mutant_system, pair_system
+    from roscert.robots.pair import PairParams, load_params, pair_system
 
-    return mutant_system() if args.mutant else pair_system()
+    p = load_params(args.params) if getattr(args, "params", None) else PairParams()
+    return pair_system(p.icreate, wait=Q(0) if args.mutant else p.wait, clearance=p.clearance)
 
 
 def run_certify(args: argparse.Namespace) -> int:
@@ -248,6 +253,10 @@ def run_certify(args: argparse.Namespace) -> int:
         if args.mutant:
             raise InputError("--mutant is for the pair example", field="--mutant",
                              allowed="roscert certify pair --mutant")
+        if args.params:
+            raise InputError("--params is for the pair example (a user's CPS takes its "
+                             "parameters from its own file)", field="--params",
+                             allowed="roscert certify pair --params FILE.toml")
         where, source = origin(spec)
         system = load_system(spec, source=source)
     try:
@@ -267,9 +276,10 @@ def run_certify(args: argparse.Namespace) -> int:
     from roscert.certify import CertifiableSystem, SystemCertificate, write_pictures
 
     if isinstance(cert, SystemCertificate):  # how roscert check-cert rebuilds the system
-        cert.origin = {"kind": "pair", "mutant": bool(args.mutant)} if spec == "pair" else where
-        if spec != "pair":
-            cert.binding = make_portable(cert.binding, Path(spec.rpartition(":")[0]).parent)
+        binding = (cert.binding if spec == "pair" else
+                   make_portable(cert.binding, Path(spec.rpartition(":")[0]).parent))
+        cert = dataclasses.replace(cert, origin={"kind": "pair", "mutant": bool(args.mutant)}
+                                   if spec == "pair" else where, binding=binding)
     files: list[str] = []
     if args.out:
 
@@ -285,6 +295,8 @@ def add_simulate_arguments(p: argparse.ArgumentParser) -> None:
                    help="how the plant picks inside the specs (default random)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0)")
     p.add_argument("--mutant", action="store_true", help="the coordinator that does not wait")
+    p.add_argument("--params", metavar="FILE.toml",
+                   help="the pair's parameters (start from `roscert params pair`)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
 
 

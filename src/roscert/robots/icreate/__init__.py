@@ -43,7 +43,6 @@ from roscert.robots.icreate._campaign import (
 from roscert.robots.icreate._certify import (
     EVENTS,
     ICreateCertificate,
-    WitnessProvider,
     certify_target,
     params_json,
     params_sha256,
@@ -74,7 +73,12 @@ from roscert.robots.icreate._params import (
     TableMotorPrec,
     default_motor_prec,
 )
-from roscert.robots.icreate._paramsfile import load_params, params_from_toml, params_toml
+from roscert.robots.icreate._paramsfile import (
+    load_params,
+    params_from_mapping,
+    params_from_toml,
+    params_toml,
+)
 from roscert.robots.icreate._program import (
     TARGETPOS,
     VELOCITY,
@@ -126,7 +130,6 @@ __all__ = [
     "PaperBounds",
     "PaperBox",
     "TableMotorPrec",
-    "WitnessProvider",
     "adversarial_spread",
     "attack_and_report",
     "certify_region",
@@ -153,6 +156,7 @@ __all__ = [
     "paper_experiment",
     "params_from_json",
     "params_from_toml",
+    "params_from_mapping",
     "params_json",
     "params_sha256",
     "params_toml",
