@@ -24,6 +24,7 @@ import time
 import rclpy
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import Log
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -58,6 +59,9 @@ def main() -> None:
                      "y": m.pose.pose.position.y, "cov": [float(c) for c in m.pose.covariance]})
 
     node.create_subscription(Twist, a.cmd_vel, on_cmd, qos)
+    rosout: list[str] = []
+    node.create_subscription(Log, "/rosout", lambda m: rosout.append(m.msg)
+                             if m.level >= Log.WARN else None, qos)
     node.create_subscription(Odometry, a.odom, on_odom, qos)
     pub = node.create_publisher(PoseStamped, a.topic, qos)
     if a.publish_odom is not None:
@@ -100,7 +104,7 @@ def main() -> None:
             nodes.update(f"{ns.rstrip('/')}/{n}" for n, ns in node.get_node_names_and_namespaces())
             if stop:
                 break
-    out.update(nodes=sorted(nodes), cmds=len(cmds), moved=any(c[1] != 0 or c[2] != 0 for c in cmds),
+    out.update(nodes=sorted(nodes), rosout=rosout, cmds=len(cmds), moved=any(c[1] != 0 or c[2] != 0 for c in cmds),
                last_cmd=list(cmds[-1][1:]) if cmds else None, odom=len(odom),
                last_odom=odom[-1] if odom else None,
                max_speed=max((abs(c[1]) for c in cmds), default=0.0))
