@@ -5,6 +5,7 @@ stderr and /rosout, and a lost master stops the robot. The test process's own ro
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import signal
@@ -186,3 +187,51 @@ def test_goal_check_value_is_exact(cert_file: Path) -> None:
     assert c.goal_check(Cart2D(Fraction(1, 5), Fraction(1, 5))) is None
     reason = c.goal_check(Cart2D(Fraction(200001, 1000000), Fraction(1, 5)))
     assert reason is not None and "not the certificate's target" in reason
+
+
+def test_check_trace_reads_a_rosbag_record_bag(
+        env: dict[str, str], ros1: Ros1Transport, peer: dict[str, Any], cert_file: Path,
+        tmp_path: Path) -> None:
+    """``rosbag record`` (no /roscert/trace) of a certified run: check-trace checks the target,
+    HwAgent and the property from /move_base_simple/goal, /cmd_vel and /odom, names the checks
+    that need the trace, exits 4; a bag with /odom outside the rest box fails (exit 1)."""
+    raw = tmp_path / "raw.bag"
+    rec = subprocess.Popen(["rosbag", "record", "-O", str(raw), "/move_base_simple/goal",
+                            "/cmd_vel", "/odom", "/icreate_vel"], env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(1.5)  # rosbag subscribes once it has started
+        run = _start(env, "--sim-robot", "--cert", str(cert_file), "--duration", "60")
+        try:
+            _publish_when_connected(ros1, _goal(0.2, 0.2))
+            out, err = run.communicate(timeout=90)
+        finally:
+            if run.poll() is None:
+                run.kill()
+        assert run.returncode == 0, (out, err)
+    finally:
+        rec.send_signal(signal.SIGINT)
+        rec.communicate(timeout=30)
+    assert raw.exists(), rec.stderr
+    chk = subprocess.run([sys.executable, "-m", "roscert", "check-trace", str(raw), "--cert",
+                          str(cert_file), "--time-tolerance", "1/20"], env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert chk.returncode == 4, chk.stdout + chk.stderr
+    lines = chk.stdout.splitlines()
+    for name in ("programHash", "target", "HwAgent", "property"):
+        assert any(ln.split()[:2] == [name, "ok"] for ln in lines), chk.stdout
+    assert "partially checked" in lines[-2]
+    assert lines[-1].startswith("not checked, they need /roscert/trace") and \
+        "accDelDelay" in lines[-1] and "sendTimeAcc" in lines[-1], lines[-1]
+    # the same run against a certificate for another target: target and property fail
+    from roscert.robots.icreate import certify_target
+
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(
+        certify_target((Fraction(3, 10), Fraction(1, 5))).to_json(digits=9)))
+    bad = subprocess.run([sys.executable, "-m", "roscert", "check-trace", str(raw), "--cert",
+                          str(other)], env=env, capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 1, bad.stdout + bad.stderr
+    failed = bad.stdout.splitlines()[-2]
+    assert failed.startswith("failed: ") and "target" in failed and "property" in failed, \
+        bad.stdout

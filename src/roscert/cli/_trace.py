@@ -12,7 +12,13 @@ the same trace, odometry from ``/odom``).
 * Without ``--cert``: the event axioms only, with ``--min-gap Q``, streaming for a JSON Lines
   file (``--horizon`` bounds memory).
 
-Exit 0 checked (or all axioms hold), 1 failed, 2 bad input. ``roscert trace check`` is the same
+A bag recorded by ``rosbag record`` or ``ros2 bag record`` has no ``/roscert/trace``: with
+``--cert`` it is checked on what its topics allow — the goal (target), ``/cmd_vel`` (the commands
+the robot received) and ``/odom`` (HwAgent, sampled; the property at rest) — only those topics
+are read, and the output names the checks that need the trace topic (handler outputs, send
+timing, delivery delays, the event axioms). Exit 4 when those that ran passed.
+
+Exit 0 checked (or all axioms hold), 1 failed, 2 bad input, 4 partially checked. ``roscert trace check`` is the same
 command under its older name.
 """
 
@@ -81,6 +87,8 @@ def _check(args: argparse.Namespace) -> int:
     from roscert.ros import read_run
 
     cert = load_certificate(args.cert)
+    if _raw_bag(args.file):
+        return _topics_only(args, cert)
     run = read_run(args.file, odometry=args.odometry)
     if not run.odometry:
         raise InputError(f"{args.file}: the run has no odometry, so its property cannot be "
@@ -96,6 +104,56 @@ def _check(args: argparse.Namespace) -> int:
     else:
         print(res.text(args.max_report))
     return 0 if res.label == "checked" else 1
+
+
+def _raw_bag(file: str) -> bool:
+    """A bag without roscert's trace topic (recorded by ``rosbag record`` or ``ros2 bag``)."""
+    from pathlib import Path
+
+    from roscert.ros import has_trace_topic
+
+    p = Path(file)
+    return (p.is_dir() or p.name.endswith((".bag", ".mcap"))) and p.exists() \
+        and not has_trace_topic(p)
+
+
+def _topics_only(args: argparse.Namespace, cert: Any) -> int:
+    """--cert on a bag of ROS topics: the checks they allow, and which need the trace."""
+    from roscert.errors import InputError
+    from roscert.loe import decode_rational
+    from roscert.robots.icreate import TARGETPOS, VELOCITY, check_icreate_topics
+    from roscert.ros import TRACE_TOPIC, topics_run
+
+    if args.odometry is not None:
+        raise InputError("a bag carries its own odometry", field="--odometry",
+                         allowed="only with a JSON Lines trace")
+    run = topics_run(args.file, target_topic=TARGETPOS, velocity_topic=VELOCITY)
+    if not run.odometry:
+        raise InputError(f"{args.file}: the bag has no /odom, so its property cannot be checked",
+                         field="file", allowed="a bag with /odom (nav_msgs/Odometry)")
+    res = check_icreate_topics(
+        cert, run.trace, run.odometry,
+        odom_tolerance=decode_rational(args.odom_tolerance, "--odom-tolerance"),
+        time_tolerance=decode_rational(args.time_tolerance, "--time-tolerance"),
+        source=run.source)
+    missing = ", ".join(res.info["not_checked"])
+    if args.json:
+        out = res.to_json()
+        out["label"] = "partially checked" if res.label == "checked" else res.label
+        print_json(out, ensure_ascii=False)
+    else:
+        text = res.text(args.max_report).splitlines()
+        if res.label == "checked":
+            text[-1] = ("partially checked: every check the recorded topics allow passed "
+                        "(programHash, target, HwAgent, property)")
+        print("\n".join(text))
+        print(f"not checked, they need {TRACE_TOPIC} (record with `roscert run --record`): "
+              f"{missing}")
+    return EXIT_PARTIAL if res.label == "checked" else 1
+
+
+EXIT_PARTIAL = 4
+"""Exit status of ``check-trace --cert`` on a bag without the trace topic whose checks passed."""
 
 
 def _axioms_only(args: argparse.Namespace) -> int:

@@ -8,17 +8,26 @@ does not import Cyclone DDS."""
 
 from typing import TYPE_CHECKING, Any
 
-from roscert.ros._bag import BagMessage, RecordingTransport, bag_format, read_bag, write_bag
+from roscert.ros._bag import (
+    BagMessage,
+    RecordingTransport,
+    bag_format,
+    iter_bag,
+    read_bag,
+    write_bag,
+)
 from roscert.ros._bag_trace import (
     TRACE_TOPIC,
     OdometryWriter,
     RecordedRun,
     RecoveredOdometry,
     bag_run,
+    has_trace_topic,
     odometry_path,
     read_odometry_jsonl,
     read_run,
     recover_odometry_jsonl,
+    topics_run,
     trace_bag_messages,
     wall_epoch_ns,
     write_odometry_jsonl,
@@ -76,6 +85,9 @@ __all__ = [
     "RecordedRun",
     "RecoveredOdometry",
     "bag_run",
+    "has_trace_topic",
+    "iter_bag",
+    "topics_run",
     "odometry_path",
     "read_odometry_jsonl",
     "read_run",

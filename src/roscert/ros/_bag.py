@@ -23,7 +23,7 @@ import tempfile
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -174,14 +174,22 @@ def read_bag(path: str | Path) -> list[BagMessage]:
     """All messages of a bag written by :func:`write_bag` (or by ROS tools), in time order.
     A file the bag libraries cannot read (truncated, corrupt, unknown types) is an
     :class:`InputError` naming the path and the library's reason."""
+    return list(iter_bag(path))
+
+
+def iter_bag(path: str | Path, topics: Collection[str] | None = None) -> Iterator[BagMessage]:
+    """The messages of a bag on ``topics`` (default: all), in the bag's order, one at a time:
+    only those topics are deserialised, and memory does not grow with the bag. Errors as
+    :func:`read_bag`'s (raised when iteration reaches them)."""
     fmt = bag_format(path)
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path} does not exist", field="path", allowed="an existing bag")
     if fmt != "rosbag2":  # one file (a rosbag2 bag is a directory): refuse a FIFO or a device
         open_input(path, field="path", allowed=f"a {fmt} bag file").close()
+    wanted = None if topics is None else frozenset(topics)
     try:
-        return _read_bag(path, fmt)
+        yield from _iter_bag(path, fmt, wanted)
     except InputError:
         raise
     except Exception as exc:  # noqa: BLE001 — any failure of a bag parser means a malformed file
@@ -190,36 +198,41 @@ def read_bag(path: str | Path) -> list[BagMessage]:
                          field="path", allowed=f"a complete {fmt} bag") from None
 
 
-def _read_bag(path: Path, fmt: str) -> list[BagMessage]:
-    out: list[BagMessage] = []
+def _iter_bag(path: Path, fmt: str, topics: frozenset[str] | None) -> Iterator[BagMessage]:
     if fmt == "mcap":
         from mcap.reader import make_reader
 
         ts = _store(False)
         with path.open("rb") as f:
-            for schema, channel, message in make_reader(f).iter_messages():
+            for schema, channel, message in make_reader(f).iter_messages(
+                    topics=None if topics is None else sorted(topics)):
                 assert schema is not None
                 msg = ts.deserialize_cdr(message.data, schema.name)
-                out.append(BagMessage(channel.topic, _ros1_type(schema.name), message.log_time,
-                                      _from_bag(msg)))
-        return out
+                yield BagMessage(channel.topic, _ros1_type(schema.name), message.log_time,
+                                 _from_bag(msg))
+        return
     if fmt == "rosbag1":
         from rosbags.rosbag1 import Reader as Reader1
 
         ts = _store(True)
         with Reader1(path) as r1:
-            for conn, t, raw in r1.messages():
+            conns = [c for c in r1.connections if topics is None or c.topic in topics]
+            if not conns:
+                return
+            for conn, t, raw in r1.messages(connections=conns):
                 msg = ts.deserialize_ros1(raw, conn.msgtype)
-                out.append(BagMessage(conn.topic, _ros1_type(conn.msgtype), t, _from_bag(msg)))
-        return out
+                yield BagMessage(conn.topic, _ros1_type(conn.msgtype), t, _from_bag(msg))
+        return
     from rosbags.rosbag2 import Reader as Reader2
 
     ts = _store(False)
     with Reader2(path) as r2:
-        for conn, t, raw in r2.messages():
+        conns2 = [c for c in r2.connections if topics is None or c.topic in topics]
+        if not conns2:
+            return
+        for conn, t, raw in r2.messages(connections=conns2):
             msg = ts.deserialize_cdr(raw, conn.msgtype)
-            out.append(BagMessage(conn.topic, _ros1_type(conn.msgtype), t, _from_bag(msg)))
-    return out
+            yield BagMessage(conn.topic, _ros1_type(conn.msgtype), t, _from_bag(msg))
 
 
 _WIRE_HEADER = json.dumps({"format": "roscert.wire", "version": 1}, separators=(",", ":")) + "\n"

@@ -38,7 +38,11 @@ from typing import Any
 from roscert._io import atomic_writer, read_input_text
 from roscert.errors import InputError
 from roscert.loe import (
+    Event,
+    EventKind,
     JsonlAppender,
+    Loc,
+    Topic,
     Trace,
     complete_lines,
     decode_rational,
@@ -46,9 +50,10 @@ from roscert.loe import (
     event_to_json,
     iter_jsonl_lines,
     iter_trace_by_time,
+    mk_imm_mesg,
     read_jsonl,
 )
-from roscert.ros._bag import BagMessage, read_bag
+from roscert.ros._bag import BagMessage, iter_bag
 from roscert.ros._convert import OdomSample, odometry_sample
 from roscert.ros._runner import NS_PER_S, Clock
 
@@ -75,6 +80,9 @@ class RecordedRun:
     trace: Trace
     odometry: tuple[OdomRecord, ...]
     source: str
+    trace_topic: bool = True
+    """``False`` for a run rebuilt from its ROS topics alone (:func:`topics_run`): its trace holds
+    only the receives the topics show, without send events or cause links."""
 
 
 def wall_epoch_ns(clock: Clock) -> int:
@@ -103,7 +111,7 @@ def bag_run(path: str | os.PathLike[str], *, odom_topic: str = ODOM_TOPIC) -> Re
     """Read a bag written by ``roscert run --record`` (any of the three formats) as a
     :class:`RecordedRun`. A bag without the trace topic (e.g. one recorded by ``rosbag record``
     alone) is an :class:`InputError`: its receive times are not in it."""
-    msgs = read_bag(Path(path))
+    msgs = list(iter_bag(Path(path), {TRACE_TOPIC, odom_topic}))
     lines = [m for m in msgs if m.ros_name == TRACE_TOPIC]
     if not lines:
         raise InputError(f"{path}: the bag has no {TRACE_TOPIC} topic, so it holds no receive "
@@ -135,6 +143,77 @@ def bag_run(path: str | os.PathLike[str], *, odom_topic: str = ODOM_TOPIC) -> Re
             odom.append((Fraction(s.stamp_ns - epoch, NS_PER_S), s))
     odom.sort(key=lambda r: r[0])
     return RecordedRun(trace, tuple(odom), f"bag {path}")
+
+
+GOAL_TOPICS = ("/move_base_simple/goal", "/goal_pose")
+"""The goal topics :func:`topics_run` reads (RViz's and RViz2's)."""
+CMD_VEL_TOPIC = "/cmd_vel"
+
+
+def has_trace_topic(path: str | os.PathLike[str]) -> bool:
+    """Whether the bag at ``path`` has a :data:`TRACE_TOPIC` message (reads up to the first)."""
+    return next(iter(iter_bag(Path(path), {TRACE_TOPIC})), None) is not None
+
+
+def topics_run(path: str | os.PathLike[str], *, target_topic: Topic, velocity_topic: Topic,
+               controller: Loc = "SWNODE", robot: Loc = "MOVABLEBASE",
+               goal_topics: Sequence[str] = GOAL_TOPICS, cmd_vel: str = CMD_VEL_TOPIC,
+               odom_topic: str = ODOM_TOPIC, resolution: int = 10**6) -> RecordedRun:
+    """A run rebuilt from a bag's ROS topics alone (``rosbag record``, ``ros2 bag record``; no
+    :data:`TRACE_TOPIC`), reading only ``goal_topics``, ``cmd_vel`` and ``odom_topic``:
+
+    * each goal that converts (``PoseStamped``, frame map/odom, finite) is a receive of
+      ``target_topic`` at ``controller``, at its recording time;
+    * each ``Twist`` on ``cmd_vel`` that differs from the one before it (the first from zero, the
+      robot's initial velocity) is a receive of ``velocity_topic`` at ``robot``: a keep-alive
+      driver repeats the command in force, and repeats are not new commands;
+    * odometry at its header stamp, as :func:`bag_run` reads it.
+
+    Times are seconds from the first message read. There are no send events and no cause links:
+    the checks that need them (handler outputs, send timing, delivery delays) need the trace."""
+    from roscert.geometry import Polar2D
+    from roscert.ros._convert import pose_stamped_cart2d, twist_polar2d
+
+    goal_c, twist_c, odom_c = (pose_stamped_cart2d(resolution), twist_polar2d(resolution),
+                               odometry_sample())
+    events: list[Event] = []
+    index: dict[Loc, int] = {}
+    odom: list[OdomRecord] = []
+    epoch: int | None = None
+    last_cmd: Any = Polar2D(Fraction(0), Fraction(0))
+    skipped = 0
+
+    def receive(loc: Loc, t: Fraction, topic: Topic, payload: Any) -> None:
+        i = index.get(loc, 0)
+        index[loc] = i + 1
+        events.append(Event(loc, i, t, EventKind.RECEIVE, mk_imm_mesg(topic, payload)))
+
+    for m in iter_bag(Path(path), {*goal_topics, cmd_vel, odom_topic}):
+        if epoch is None:
+            epoch = m.time_ns
+        t = Fraction(max(m.time_ns - epoch, 0), NS_PER_S)
+        try:
+            if m.ros_name == odom_topic:
+                s = odom_c.from_ros(m.data)
+                if s.stamp_ns >= epoch:
+                    odom.append((Fraction(s.stamp_ns - epoch, NS_PER_S), s))
+            elif m.ros_name == cmd_vel:
+                cmd = twist_c.from_ros(m.data)
+                if cmd != last_cmd:
+                    receive(robot, t, velocity_topic, cmd)
+                    last_cmd = cmd
+            else:
+                receive(controller, t, target_topic, goal_c.from_ros(m.data))
+        except (InputError, KeyError, TypeError) as exc:
+            if m.ros_name == odom_topic:
+                raise InputError(f"{path}: {odom_topic} message is malformed ({exc})",
+                                 field=odom_topic, allowed="nav_msgs/Odometry") from None
+            skipped += 1  # a goal the runner would have rejected, a non-planar Twist
+    odom.sort(key=lambda r: r[0])
+    note = f"; {skipped} message(s) that do not convert skipped" if skipped else ""
+    return RecordedRun(Trace(events), tuple(odom),
+                       f"bag {path} (topics {', '.join((*goal_topics, cmd_vel, odom_topic))}; "
+                       f"no {TRACE_TOPIC}{note})", trace_topic=False)
 
 
 def _header(text: str, name: str) -> dict[str, Any]:

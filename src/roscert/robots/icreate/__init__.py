@@ -51,7 +51,9 @@ from roscert.robots.icreate._certify import (
     sim_witness,
 )
 from roscert.robots.icreate._check_run import (
+    TRACE_ONLY_CHECKS,
     check_icreate_run,
+    check_icreate_topics,
     load_certificate,
     params_from_json,
     sim_odometry,
@@ -131,7 +133,9 @@ __all__ = [
     "attack_and_report",
     "certify_region",
     "certify_target",
+    "TRACE_ONLY_CHECKS",
     "check_icreate_run",
+    "check_icreate_topics",
     "controller",
     "controller_handler",
     "default_motor_prec",

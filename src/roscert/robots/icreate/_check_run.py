@@ -52,7 +52,8 @@ from roscert.verify import CheckResult, Finding, RunCheck, check_cps_run, q_deci
 
 Q = Fraction
 
-__all__ = ["check_icreate_run", "load_certificate", "params_from_json", "sim_odometry"]
+__all__ = ["TRACE_ONLY_CHECKS", "check_icreate_run", "check_icreate_topics", "load_certificate",
+           "params_from_json", "sim_odometry"]
 
 OdomRecord = tuple[Fraction, OdomSample]
 
@@ -350,6 +351,45 @@ def check_icreate_run(cert: Mapping[str, Any], trace: Trace, odometry: Sequence[
     subject = (f"{source} vs iCreate certificate for target ({tx}, {ty}) "
                f"[{cert.get('label')}]; {len(trace)} events, {len(odom)} odometry samples")
     return RunCheck(subject, tuple(results), info)
+
+
+TRACE_ONLY_CHECKS = ("handlerOutput", "sendTimeAcc", "SwSemantics", "accDelDelay",
+                     "EOReliableDelivery", "eventAxioms")
+"""The checks of :func:`check_icreate_run` that need the controller's send events and cause
+links (roscert's trace, e.g. ``/roscert/trace`` in a bag), which a bag of ROS topics lacks."""
+
+
+def check_icreate_topics(cert: Mapping[str, Any], trace: Trace, odometry: Sequence[OdomRecord],
+                         *, odom_tolerance: Fraction | int = 0,
+                         time_tolerance: Fraction | int = DEFAULT_TIME_TOLERANCE,
+                         source: str = "run") -> RunCheck:
+    """What a run recorded as ROS topics alone allows (``roscert.ros.topics_run``: goal
+    receives at ``SWNODE``, new commands at ``MOVABLEBASE``, odometry): ``programHash``,
+    ``target``, ``HwAgent`` (sampled) and ``property``, each as in :func:`check_icreate_run`.
+    :data:`TRACE_ONLY_CHECKS` are not made; ``info["not_checked"]`` names them, and the caller
+    must say so (the label covers only the checks made)."""
+    if _get(cert, "schema") != SCHEMA:
+        raise InputError(f"certificate schema {cert['schema']!r} is not supported",
+                         field="schema", allowed=SCHEMA)
+    tol = _tolerance(odom_tolerance, "odom_tolerance")
+    ttol = _tolerance(time_tolerance, "time_tolerance")
+    params = params_from_json(_get(cert, "params"))
+    tx, ty = _get(cert, "target")
+    target = Cart2D(_rat(tx, "target[0]"), _rat(ty, "target[1]"))
+    odom = sorted(odometry, key=lambda r: r[0])
+    tgt, recv0 = _target_check(trace, target)
+    t0 = recv0.time if recv0 is not None else None
+    results = (_program_check(cert, params, target), tgt,
+               _hw_check(trace, odom, params, tol, ttol),
+               _property_check(cert, trace, odom, params, t0, tol, ttol))
+    info = {"certificate_label": cert.get("label"), "target": [tx, ty],
+            "odometry_samples": len(odom), "events": len(trace),
+            "odom_tolerance": str(tol), "time_tolerance_s": str(ttol), "source": source,
+            "not_checked": list(TRACE_ONLY_CHECKS)}
+    subject = (f"{source} vs iCreate certificate for target ({tx}, {ty}) "
+               f"[{cert.get('label')}]; {len(trace)} receives from the topics, {len(odom)} "
+               "odometry samples")
+    return RunCheck(subject, results, info)
 
 
 def sim_odometry(execution: Any, *, rate_hz: int = 20, until: Fraction | None = None
