@@ -195,10 +195,12 @@ def goal_to_cmd_vel(tr: Transport, n: int, tag: str, realtime: bool) -> list[flo
     drv = DriverAdapter(tr, b_vel, cmd_vel=f"/bench_{tag}/cmd_vel", rate_hz=1, timeout=None)
     runner = NodeRunner(agent, tr, [b_in, b_vel], realtime=realtime)
     got: list[int] = []
+    arrived = threading.Event()
 
     def on_twist(d: RosData, info: ReceiveInfo) -> None:
         if d["linear"]["x"] != 0.0:
             got.append(info.arrival_ns)
+            arrived.set()
 
     tr.subscribe(bind(Topic("T", Polar2D), f"/bench_{tag}/cmd_vel", twist_polar2d()), on_twist)
     tr.advertise(b_in)
@@ -207,11 +209,11 @@ def goal_to_cmd_vel(tr: Transport, n: int, tag: str, realtime: bool) -> list[flo
     lat = []
     for i in range(n):
         k = len(got)
+        arrived.clear()
         t0 = time.monotonic_ns()
         tr.publish(b_in, {"x": 1.0 + i, "y": 0.0, "z": 0.0})
-        deadline = time.monotonic() + 1
-        while len(got) == k and time.monotonic() < deadline:
-            time.sleep(0.0001)
+        # a blocking wait (no polling: this thread must not compete for the GIL meanwhile)
+        arrived.wait(1.0)
         if len(got) > k:
             lat.append((got[k] - t0) / 1e3)
         time.sleep(0.005)
@@ -232,7 +234,10 @@ def monitor_overhead(n: int) -> float:
     evs = []
     t = Fraction(0)
     for i in range(n):
-        t += Fraction(1234567, 10**9)
+        # the next receive after the previous send (4 ms after its receive): a valid run. A step
+        # of 1.23 ms put every receive before the previous send, so each event was a
+        # timeIndexConsistent breach and the figure timed breach logging, not the checks
+        t += Fraction(5234567, 10**9)
         r = Event("SWNODE", 2 * i, t, EventKind.RECEIVE, mk_imm_mesg(TARGET, None), None,
                   EventRef("X", i))
         s = Event("SWNODE", 2 * i + 1, t + Fraction(1, 1000) + Fraction(3, 1000),
@@ -242,7 +247,9 @@ def monitor_overhead(n: int) -> float:
     t0 = time.perf_counter_ns()
     for ev, key in evs:
         mon.on_event(ev, key)
-    return (time.perf_counter_ns() - t0) / len(evs) / 1e3
+    took = (time.perf_counter_ns() - t0) / len(evs) / 1e3
+    assert mon.verdict().valid, mon.verdict().first  # the checks of a valid run, not breaches
+    return took
 
 
 class GcPauses:
