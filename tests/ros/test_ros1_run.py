@@ -235,3 +235,17 @@ def test_check_trace_reads_a_rosbag_record_bag(
     failed = bad.stdout.splitlines()[-2]
     assert failed.startswith("failed: ") and "target" in failed and "property" in failed, \
         bad.stdout
+
+
+def test_region_goal_check(region_cert_file: Path) -> None:
+    """A region certificate covers the goals of its region outside min_radius, nothing else."""
+    from roscert.cli._run import RunCertificate
+
+    c = RunCertificate(str(region_cert_file))
+    assert c.goal_check(Cart2D(Fraction(27, 100), Fraction(17, 100))) is None
+    assert c.goal_check(Cart2D(Fraction(1, 4), Fraction(1, 5))) is None  # a corner, closed
+    outside = c.goal_check(Cart2D(Fraction(31, 100), Fraction(17, 100)))
+    assert outside is not None and "outside the certificate's region" in outside
+    assert c.reached(Cart2D(Fraction(27, 100), Fraction(17, 100)), Fraction(27, 100),
+                     Fraction(17, 100))
+    assert not c.reached(Cart2D(Fraction(27, 100), Fraction(17, 100)), Fraction(1), Fraction(1))

@@ -259,3 +259,24 @@ def test_a_lost_robot_stops_the_run(ros2_env: dict[str, str],
     assert "no odometry for" in err, err
     assert seen["last_cmd"] == [0.0, 0.0], seen
     assert "assumptions held" not in out
+
+
+def test_a_region_certificate_admits_goals_in_its_region_only(
+        ros2_env: dict[str, str], region_cert_file: Path,
+        procs: list[subprocess.Popen[str]]) -> None:
+    """--cert with a region certificate: a goal outside the region is rejected, one inside runs
+    and the final pose is within the certificate's distance bound of it."""
+    run = _start_run(ros2_env, "--sim-robot", "--cert", str(region_cert_file), "--duration", "60")
+    procs.append(run)
+    peer = _start_peer(ros2_env, "--goal", "0.5,0.5", "--goal", "0.27,0.17", "--listen", "60")
+    procs.append(peer)
+    out, err = run.communicate(timeout=90)
+    peer.send_signal(signal.SIGTERM)
+    seen = _peer_result(peer)
+    assert run.returncode == 0, (out, err)
+    assert sum("outside the certificate's region" in ln for ln in err.splitlines()) == 1, err
+    last = out.strip().splitlines()[-1]
+    assert "goal (0.27, 0.17) reached" in last and "of the goal" in last, last
+    d = Fraction(json.loads(region_cert_file.read_text())["distance_m"]["exact"])
+    fx, fy = Fraction(seen["last_odom"]["x"]), Fraction(seen["last_odom"]["y"])
+    assert (fx - Fraction(27, 100)) ** 2 + (fy - Fraction(17, 100)) ** 2 <= d * d, (fx, fy, d)

@@ -11,7 +11,8 @@ Goals come on ``/goal_pose`` (RViz2's "2D Goal Pose") and ``/move_base_simple/go
         '{header: {frame_id: map}, pose: {position: {x: 1.0, y: 1.0}}}'
 
 A goal that does not convert (NaN, inf, a frame other than map/odom), that the certificate does
-not cover, or that arrives while the program for the previous one runs (``--goal-policy
+not cover (a target certificate: its target; a region certificate: its region, outside
+min_radius and its excluded sub-boxes), or that arrives while the program for the previous one runs (``--goal-policy
 reject``; ``preempt`` stops the robot and starts the program for the new goal) is rejected in one
 line; the controller stays alive. With ``--cert`` one goal is run — the certificate covers one goal
 from the start pose — and the run ends by itself once the robot is at rest.
@@ -20,7 +21,8 @@ SIGINT, SIGTERM, SIGHUP, an internal error or a lost peer (the ROS master, the r
 all end the run the same way: zero velocity first, then the trace and bag are written and the
 temporary files removed. The run ends in one line (goal reached or not, the monitor's verdict, the
 number of events). Exit status: 0 goal reached (with --cert: the final pose in the certificate's
-rest box) and the assumptions held; 1 certificate void (an assumption broke); 3 goal not reached
+rest box, or for a region certificate within its distance bound of the goal) and the assumptions
+held; 1 certificate void (an assumption broke); 3 goal not reached
 (none run, cut short, or outside the rest box); 69 a peer was lost; 70 internal error; 128+N ended
 by signal N (SIGINT 130, SIGTERM 143, SIGHUP 129) with the goal not reached.
 
@@ -80,8 +82,8 @@ def register(sub: Any) -> None:
                         "them); run with the certificate's parameters to check-trace the run")
     p.add_argument("--cert", metavar="CERT.json",
                    help="run under this certificate (roscert certify icreate --target X,Y "
-                        "--json): its parameters, only its target accepted, /odom covariance "
-                        "from its rest box, goal reached = final pose in the rest box")
+                        "--json, or --region …): its parameters, only goals it covers accepted, "
+                        "/odom covariance from its claim, goal reached = final pose as claimed")
     p.add_argument("--goal-policy", choices=["reject", "preempt"], default=None,
                    help="a goal while the previous program runs: reject it (default) or "
                         "preempt (stop, then run the program for the new goal)")
@@ -153,43 +155,108 @@ def _icreate(params: Any) -> Any:
 
 
 class RunCertificate:
-    """What a live run takes from an iCreate target certificate: its parameters, its target
-    (the one goal admitted), its rest box (world ``x``, ``y``, ``theta``, exact) and ``reac_time``.
+    """What a live run takes from an iCreate certificate — a target certificate
+    (``roscert.icreate-certificate/1``) or a region certificate
+    (``roscert.icreate-region-certificate/1``): its parameters, which goals it covers
+    (:meth:`goal_check`), the claim at rest (:meth:`reached`) and the ``/odom`` covariance.
     Refused with an :class:`InputError` when the installed program or the certificate's
     parameters differ from what it was made for (the ``programHash`` check of check-trace)."""
 
     def __init__(self, path: str) -> None:
-        from roscert.geometry import Cart2D
-        from roscert.robots.icreate import load_certificate, params_from_json
-        from roscert.robots.icreate._check_run import _box, _program_check, _rat
+        import json
 
+        from roscert._io import read_input_text
+        from roscert.geometry import Cart2D
+        from roscert.robots.icreate import params_from_json
+        from roscert.robots.icreate._certify import SCHEMA, params_sha256, program_sha256
+        from roscert.robots.icreate._check_run import _box, _program_check, _rat
+        from roscert.robots.icreate._region import SCHEMA as REGION_SCHEMA
+
+        allowed = f"a {SCHEMA} or {REGION_SCHEMA} certificate JSON file"
+        try:
+            data = json.loads(read_input_text(path, field="--cert", allowed=allowed))
+        except (ValueError, RecursionError) as exc:
+            raise InputError(f"{path}: not JSON ({exc})", field="--cert",
+                             allowed=allowed) from None
+        schema = data.get("schema") if isinstance(data, dict) else type(data).__name__
+        if schema not in (SCHEMA, REGION_SCHEMA):
+            raise InputError(f"{path}: certificate schema {schema!r} is not supported",
+                             field="schema", allowed=f"{SCHEMA}, {REGION_SCHEMA}")
         self.path = path
-        self.data = load_certificate(path)
-        self.params = params_from_json(self.data.get("params", {}))
-        tgt = self.data.get("target")
-        if not isinstance(tgt, list) or len(tgt) != 2:
-            raise InputError(f"{path}: certificate target must be [x, y]", field="target",
-                             allowed="two rationals")
-        self.target = Cart2D(_rat(tgt[0], "target"), _rat(tgt[1], "target"))
-        self.box = _box(self.data)
-        bad = _program_check(self.data, self.params, self.target).findings
+        self.data = data
+        self.params = params_from_json(data.get("params", {}))
+        self.region = schema == REGION_SCHEMA
+        if self.region:
+            bad = []
+            if data.get("program_sha256") != program_sha256():
+                bad.append("installed program sha256 differs from the certificate's: the "
+                           "certificate is for another program")
+            if data.get("params_sha256") != params_sha256(self.params):
+                bad.append("the certificate's params do not hash to its params_sha256")
+            if data.get("label") != "proved":
+                bad.append(f"the certificate's label is {data.get('label')!r}, not 'proved'")
+            reg = data.get("region", {})
+            self.xs = (_rat(reg.get("x", [None])[0], "region.x"),
+                       _rat(reg.get("x", [None, None])[1], "region.x"))
+            self.ys = (_rat(reg.get("y", [None])[0], "region.y"),
+                       _rat(reg.get("y", [None, None])[1], "region.y"))
+            self.min_radius = _rat(data.get("min_radius"), "min_radius")
+            self.distance = _rat((data.get("distance_m") or {}).get("exact"), "distance_m.exact")
+            # goals in an excluded or a failed sub-box are not covered (closed boxes: a goal
+            # on an edge is refused, the safe side)
+            self.holes = [((_rat(b["x"][0], "excluded.x"), _rat(b["x"][1], "excluded.x")),
+                           (_rat(b["y"][0], "excluded.y"), _rat(b["y"][1], "excluded.y")))
+                          for b in [*(data.get("excluded") or {}).get("boxes", []),
+                                    *(data.get("failures") or [])]]
+            self.what = (f"a goal in the certified region x [{self.xs[0]}, {self.xs[1]}], "
+                         f"y [{self.ys[0]}, {self.ys[1]}] m, |goal| >= {self.min_radius} m")
+            self.claim = (f"within {float(self.distance):.4f} m of the goal (the region "
+                          "certificate's bound at rest)")
+        else:
+            tgt = data.get("target")
+            if not isinstance(tgt, list) or len(tgt) != 2:
+                raise InputError(f"{path}: certificate target must be [x, y]", field="target",
+                                 allowed="two rationals")
+            self.target = Cart2D(_rat(tgt[0], "target"), _rat(tgt[1], "target"))
+            self.box = _box(data)
+            bad = [f.reason for f in _program_check(data, self.params, self.target).findings]
+            self.what = f"the certified target ({self.target.x}, {self.target.y})"
+            self.claim = "in the certificate's rest box"
         if bad:
-            raise InputError(f"{path}: {bad[0].reason}", field="--cert",
-                             allowed="a certificate made for the installed program")
+            raise InputError(f"{path}: {bad[0]}", field="--cert",
+                             allowed="a proved certificate made for the installed program")
 
     def goal_check(self, goal: Any) -> str | None:
-        """``None`` for the certified target, else why the goal is refused."""
-        if goal == self.target:
-            return None
-        return (f"goal ({float(goal.x):g}, {float(goal.y):g}) is not the certificate's target "
-                f"({float(self.target.x):g}, {float(self.target.y):g})")
+        """``None`` for a goal the certificate covers, else why the goal is refused."""
+        at = f"goal ({float(goal.x):g}, {float(goal.y):g})"
+        if not self.region:
+            if goal == self.target:
+                return None
+            return (f"{at} is not the certificate's target ({float(self.target.x):g}, "
+                    f"{float(self.target.y):g})")
+        if not (self.xs[0] <= goal.x <= self.xs[1] and self.ys[0] <= goal.y <= self.ys[1]):
+            return (f"{at} is outside the certificate's region x [{float(self.xs[0]):g}, "
+                    f"{float(self.xs[1]):g}], y [{float(self.ys[0]):g}, {float(self.ys[1]):g}]")
+        if goal.x * goal.x + goal.y * goal.y < self.min_radius * self.min_radius:
+            return f"{at} is nearer the start than the certificate's min_radius {self.min_radius}"
+        for (xlo, xhi), (ylo, yhi) in self.holes:
+            if xlo <= goal.x <= xhi and ylo <= goal.y <= yhi:
+                return f"{at} is in a sub-box the certificate excludes"
+        return None
 
     def covariance(self) -> list[float]:
         from roscert.ros._convert import box_covariance
 
+        if self.region:  # the rest pose is within `distance` of the goal: a disc, boxed
+            return box_covariance((-self.distance, self.distance),
+                                  (-self.distance, self.distance))
         return box_covariance(self.box["x"], self.box["y"], self.box["theta"])
 
-    def in_rest_box(self, x: Fraction, y: Fraction) -> bool:
+    def reached(self, goal: Any, x: Fraction, y: Fraction) -> bool:
+        """Whether a pose (x, y) at rest satisfies the certificate's claim for ``goal``."""
+        if self.region:
+            dx, dy = x - goal.x, y - goal.y
+            return bool(dx * dx + dy * dy <= self.distance * self.distance)
         (xlo, xhi), (ylo, yhi) = self.box["x"], self.box["y"]
         return xlo <= x <= xhi and ylo <= y <= yhi
 
@@ -367,8 +434,7 @@ def _run_on(args: argparse.Namespace, inner: Any, ros_log: Any, cert: RunCertifi
         resolve = getattr(inner, "resolved_name", None)
         goal_topics = " or ".join(resolve(b) if resolve else b.ros_name
                                   for b in loop.goal_bindings)
-        what = (f"the certified target ({cert.target.x}, {cert.target.y})" if cert is not None
-                else "a goal")
+        what = cert.what if cert is not None else "a goal"
         print(f"roscert: running; publish {what} on {goal_topics}", flush=True)
         ended, internal = _watch(args, loop, inner, cert, signals)
     except InputError:
@@ -479,15 +545,13 @@ def _finish(args: argparse.Namespace, loop: Any, transport: Any, cert: RunCertif
         if odo is None or rest is None or odo[0] < rest:
             outcome = f"goal ({float(goal.x):g}, {float(goal.y):g}) not reached: the run ended " \
                       f"({ended}) before the robot was at rest"
-        elif cert.in_rest_box(odo[1].x, odo[1].y):
+        elif cert.reached(goal, odo[1].x, odo[1].y):
             reached = True
             outcome = f"goal ({float(goal.x):g}, {float(goal.y):g}) reached: final pose " \
-                      f"({float(odo[1].x):.4f}, {float(odo[1].y):.4f}) m in the certificate's " \
-                      "rest box"
+                      f"({float(odo[1].x):.4f}, {float(odo[1].y):.4f}) m {cert.claim}"
         else:
             outcome = f"goal ({float(goal.x):g}, {float(goal.y):g}) NOT reached: final pose " \
-                      f"({float(odo[1].x):.4f}, {float(odo[1].y):.4f}) m outside the " \
-                      "certificate's rest box"
+                      f"({float(odo[1].x):.4f}, {float(odo[1].y):.4f}) m not {cert.claim}"
     else:
         reached = True
         where = (f"final pose ({float(odo[1].x):.4f}, {float(odo[1].y):.4f}) m"
