@@ -350,6 +350,10 @@ class Kind:
     rerun: Callable[[Any], dict[str, Any]]
     label: str = "label"
     runs_user_code: bool = False
+    #: (input fields, fields the program derives from them directly): when one of the latter
+    #: differs, the inputs are named first as the root cause (an edited ``target`` changes the
+    #: commands, and every box follows from those)
+    derives: tuple[tuple[str, ...], tuple[str, ...]] = ((), ())
 
 
 def _icreate_params(data: Mapping[str, Any]) -> Any:
@@ -492,7 +496,8 @@ def _file_rerun(inputs: Any) -> dict[str, Any]:
 
 
 KINDS: dict[str, Kind] = {
-    "icreate": Kind("icreate target", _target_inputs, _target_rerun),
+    "icreate": Kind("icreate target", _target_inputs, _target_rerun,
+                    derives=(("target", "params"), ("commands",))),
     "icreate-region": Kind("icreate region", _region_inputs, _region_rerun),
     "train": Kind("train", _train_inputs, _train_rerun, label="verdict"),
     "pair": Kind("pair", _pair_inputs, _pair_rerun),
@@ -715,10 +720,27 @@ def check_certificate(data: Any, *, trust_source: str | os.PathLike[str] | None 
                    "the fields of a " + k.name + " certificate")
     for f in sorted(set(fresh) - skip):
         _compare(f, data[f], fresh[f], res.failures)
+    _name_root_cause(k, data, res)
     if "versions" in fresh and data.get("versions") != fresh.get("versions"):
         res.notes.append("library versions differ from this installation (the proof was re-run "
                          "here and its results compared)")
     return res
+
+
+def _name_root_cause(k: Kind, data: Mapping[str, Any], res: CertCheck) -> None:
+    """Put the inputs first when what the program derives from them directly differs: the other
+    differences follow from that one (the re-run is computed from the recorded inputs)."""
+    given, direct = k.derives
+    if not given or not any(f.split("[")[0].split(".")[0] in direct for f, _ in res.failures):
+        return
+    shown = ", ".join(f"{g} = {_short(data.get(g))}" if not isinstance(data.get(g), dict)
+                      else g for g in given)
+    n = len(res.failures)
+    res.failures.insert(0, (
+        " or ".join(given),
+        f"the recorded results do not follow from the inputs ({shown}): the program on them "
+        f"sends other {' and '.join(direct)}, so the {n} differences below follow from an "
+        f"edited input (or the {' and '.join(direct)} were edited)"))
 
 
 class CertificateNotAccepted(RoscertError):

@@ -93,7 +93,7 @@ def test_consistently_rehashed_params_still_fail_on_the_numbers(
         tmp_path: Path, cert: dict[str, Any], capsys: pytest.CaptureFixture[str]) -> None:
     c = _tampered(cert, "params.linspeed", "1/5")  # a faster robot, hash recomputed to match
     c["params_sha256"] = params_sha256(params_from_json(c["params"]))
-    code, out, _ = _check(tmp_path, c, capsys)
+    code, out, _ = _check(tmp_path, c, capsys, "--all")
     assert code == 1
     fields = {line.split(":")[1].strip().split(".")[0].split("[")[0]
               for line in out.splitlines() if line.startswith("INVALID")}
@@ -143,3 +143,27 @@ def test_malformed_fields_are_bad_input(tmp_path: Path, cert: dict[str, Any],
     c["final_box"]["exact"]["x"] = ["1"]
     code, _, err = _check(tmp_path, c, capsys)
     assert code == 2 and "final_box.exact.x" in err, err
+
+
+def test_an_edited_target_is_named_first_and_the_output_stays_short(
+        tmp_path: Path, cert: dict[str, Any], capsys: pytest.CaptureFixture[str]) -> None:
+    """An edited ``target`` changes the program's commands and every box after them: check-cert
+    names ``target`` first (the root cause), then a few of its consequences, the rest counted."""
+    bad = copy.deepcopy(cert)
+    bad["target"] = ["1", "2"]
+    code, out, err = _check(tmp_path, bad, capsys)
+    lines = out.splitlines()
+    assert code == 1 and lines[0].startswith("INVALID: target or params: ") and "commands" in lines[0]
+    assert len(lines) <= 10 and "more" in lines[-1] and "--all" in lines[-1]
+    assert "first: target or params" in err
+    code, out, _ = _check(tmp_path, bad, capsys, "--all")
+    assert code == 1 and len(out.splitlines()) > 20
+
+
+def test_an_edited_box_alone_is_not_blamed_on_the_target(
+        tmp_path: Path, cert: dict[str, Any], capsys: pytest.CaptureFixture[str]) -> None:
+    bad = copy.deepcopy(cert)
+    bad["final_box"]["exact"]["xp"][0] = "0"
+    code, out, _ = _check(tmp_path, bad, capsys)
+    assert code == 1 and out.splitlines()[0].startswith("INVALID: final_box.exact.xp[0]")
+    assert "INVALID: target" not in out and out.count("INVALID") == 1

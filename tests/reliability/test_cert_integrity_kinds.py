@@ -159,7 +159,7 @@ def test_rehashed_params_still_fail_on_the_results(tmp_path: Path,
 
     c = _tampered(certs[kind], path, value)
     c["params_sha256"] = json_sha256(c["params"])  # consistent hash: the results must betray it
-    code, out, _ = _check(tmp_path, c, capsys)
+    code, out, _ = _check(tmp_path, c, capsys, "--all")
     fields = {line.split(":")[1].strip() for line in _invalid(out)}
     assert code == 1 and "params_sha256" not in fields and result in fields, out
 

@@ -58,10 +58,17 @@ def register(subparsers: Any) -> None:
                    help=f"address space of the re-run's child process, MiB, 64..{MAX_MEMORY_MB} "
                         "(exit 3, NOT CHECKED, if it needs more); default 4096 when the re-run "
                         "is a child (a user's code, or --max-seconds given)")
+    p.add_argument("--all", action="store_true",
+                   help=f"print every failed check (default: the first {SHOWN_FAILURES}, then "
+                        "the others' names on one line)")
     p.set_defaults(func=run)
 
 
-def print_check(res: CertCheck) -> int:
+SHOWN_FAILURES = 8
+"""Failed checks printed one per line; the rest are counted and named on one line."""
+
+
+def print_check(res: CertCheck, *, every: bool = False) -> int:
     """Print a :class:`CertCheck` as ``roscert check-cert`` does (every line escaped: field paths
     and reasons come from the file) and return its exit code: 0 checked, 1 INVALID, 3 NOT
     CHECKED."""
@@ -70,8 +77,14 @@ def print_check(res: CertCheck) -> int:
     for note in res.notes:
         sys.stdout.write(f"note: {note}\n")
     if res.failures:
-        for fld, why in res.failures:
+        shown = len(res.failures) if every else SHOWN_FAILURES
+        for fld, why in res.failures[:shown]:
             sys.stdout.write(f"INVALID: {one_line(fld)}: {one_line(why)}\n")
+        if len(res.failures) > shown:
+            rest = res.failures[shown:]
+            names = ", ".join(one_line(f) for f, _ in rest[:6])
+            sys.stdout.write(f"INVALID: … and {len(rest)} more ({names}{', …' if len(rest) > 6 else ''}"
+                             f"; --all lists every one)\n")
         sys.stderr.write(f"roscert: certificate INVALID ({len(res.failures)} failed check(s), "
                          f"first: {one_line(res.failures[0][0])})\n")
         return 1
@@ -96,4 +109,5 @@ def run(args: argparse.Namespace) -> int:
               else int_option(args.max_memory, "--max-memory", 64, MAX_MEMORY_MB))
     data = load_json(args.cert)
     return print_check(check_certificate(data, trust_source=args.trust_source,
-                                         max_seconds=limit, max_memory_mb=memory))
+                                         max_seconds=limit, max_memory_mb=memory),
+                       every=args.all)
