@@ -17,8 +17,9 @@ merged in chunk order — so a run on N workers returns exactly what one process
 * :func:`add_cluster_arguments` — ``--workers N`` / ``--scheduler ADDR`` for CLI commands.
 """
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from roscert._lazy import lazy_names
 from roscert.distributed._campaign import (
     DEFAULT_CHUNK,
     chunk_seeds,
@@ -34,15 +35,8 @@ if TYPE_CHECKING:
 
 # The region part needs the verifier (numpy, the kernel): loaded on first use, so that the CLI,
 # which adds the cluster options to every distributable command, starts fast.
-_REGION_NAMES = frozenset({"Box", "RegionResult", "grid", "prove_region"})
-
-
-def __getattr__(name: str) -> Any:
-    if name in _REGION_NAMES:
-        from roscert.distributed import _region
-
-        return getattr(_region, name)
-    raise AttributeError(f"module 'roscert.distributed' has no attribute {name!r}")
+__getattr__ = lazy_names(__name__, "_region",
+                         frozenset({"Box", "RegionResult", "grid", "prove_region"}))
 
 __all__ = [
     "Box",

@@ -6,8 +6,9 @@ and its odometry, or a bag) and the runtime monitor. See ``docs/ros-mapping.md``
 The DDS names load lazily (on first use) so that importing ``roscert.ros`` for its data types
 does not import Cyclone DDS."""
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from roscert._lazy import lazy_names
 from roscert.ros._bag import (
     BagMessage,
     RecordingTransport,
@@ -66,15 +67,8 @@ from roscert.ros._simrobot import SimRobot
 if TYPE_CHECKING:
     from roscert.ros._dds import DdsTransport, check_loopback_config, connect, loopback_config
 
-_LAZY_DDS = frozenset({"DdsTransport", "check_loopback_config", "connect", "loopback_config"})
-
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY_DDS:
-        from roscert.ros import _dds
-
-        return getattr(_dds, name)
-    raise AttributeError(f"module 'roscert.ros' has no attribute {name!r}")
+__getattr__ = lazy_names(__name__, "_dds", frozenset(
+    {"DdsTransport", "check_loopback_config", "connect", "loopback_config"}))
 
 __all__ = [
     "free_port",
