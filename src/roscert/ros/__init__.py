@@ -6,19 +6,29 @@ and its odometry, or a bag) and the runtime monitor. See ``docs/ros-mapping.md``
 The DDS names load lazily (on first use) so that importing ``roscert.ros`` for its data types
 does not import Cyclone DDS."""
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from roscert.ros._bag import BagMessage, RecordingTransport, bag_format, read_bag, write_bag
+from roscert._lazy import lazy_names
+from roscert.ros._bag import (
+    BagMessage,
+    RecordingTransport,
+    bag_format,
+    iter_bag,
+    read_bag,
+    write_bag,
+)
 from roscert.ros._bag_trace import (
     TRACE_TOPIC,
     OdometryWriter,
     RecordedRun,
     RecoveredOdometry,
     bag_run,
+    has_trace_topic,
     odometry_path,
     read_odometry_jsonl,
     read_run,
     recover_odometry_jsonl,
+    topics_run,
     trace_bag_messages,
     wall_epoch_ns,
     write_odometry_jsonl,
@@ -57,15 +67,8 @@ from roscert.ros._simrobot import SimRobot
 if TYPE_CHECKING:
     from roscert.ros._dds import DdsTransport, check_loopback_config, connect, loopback_config
 
-_LAZY_DDS = frozenset({"DdsTransport", "check_loopback_config", "connect", "loopback_config"})
-
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY_DDS:
-        from roscert.ros import _dds
-
-        return getattr(_dds, name)
-    raise AttributeError(f"module 'roscert.ros' has no attribute {name!r}")
+__getattr__ = lazy_names(__name__, "_dds", frozenset(
+    {"DdsTransport", "check_loopback_config", "connect", "loopback_config"}))
 
 __all__ = [
     "free_port",
@@ -76,6 +79,9 @@ __all__ = [
     "RecordedRun",
     "RecoveredOdometry",
     "bag_run",
+    "has_trace_topic",
+    "iter_bag",
+    "topics_run",
     "odometry_path",
     "read_odometry_jsonl",
     "read_run",

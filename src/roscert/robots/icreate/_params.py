@@ -1,6 +1,8 @@
 """Parameters of the iCreate go-to-point CPS and the assumptions of its correctness proof
 (spec §2.3 parameter list, §2.5 hypotheses). Default values are justified in
-``docs/icreate-bounds.md``."""
+``docs/icreate-bounds.md``.
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 
@@ -9,9 +11,9 @@ from dataclasses import dataclass, field, fields
 from fractions import Fraction
 from typing import Any
 
-from roscert._checks import exact_rational
 from roscert.errors import AssumptionError, InputError
 from roscert.geometry import Cart2D, Polar2D
+from roscert.inputs import exact_rational
 
 Q = Fraction
 

@@ -10,14 +10,12 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from roscert._checks import parse_rational
-from roscert._io import read_input_text
 from roscert.errors import InputError
+from roscert.inputs import parse_rational, parse_toml, read_input_text
 from roscert.robots.icreate import (
     DEFAULT_PARAMS,
     ICreateParams,
     params_from_mapping,
-    parse_toml,
 )
 from roscert.robots.icreate import params_json as icreate_params_json
 from roscert.robots.icreate import params_toml as icreate_params_toml
@@ -61,7 +59,8 @@ def _rational(raw: Any, name: str) -> Fraction:
 
 def params_from_toml(text: str, source: str = "<params>") -> PairParams:
     """Parse a pair parameter file's text; ``source`` names it in errors."""
-    raw = parse_toml(text, source, "roscert params pair")
+    raw = parse_toml(text, source, field="params",
+                     allowed="a TOML file as printed by `roscert params pair`")
     table = raw.pop("pair", None)
     if not isinstance(table, dict):
         raise InputError(f"{source}: the [pair] table is missing", field="pair",

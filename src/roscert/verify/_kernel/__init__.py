@@ -8,4 +8,5 @@ reachability), ``_target.py`` (the error relative to a box of targets), ``_smt.p
 allow-listed SMT deciders), ``_smt_rule.py`` (every obligation ``unsat`` → a proved invariant
 bound), ``_rules.py`` (property rules, region cover), ``_vacuity.py`` (spec constraints ``unsat``
 for every solver → the specs admit no run: the only **vacuous**).
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""

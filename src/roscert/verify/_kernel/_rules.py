@@ -18,12 +18,19 @@ Review notes
    time; with ``need = r_a + r_b + clearance`` the bodies keep ``clearance`` iff the centres
    keep ``need``: ``need ≤ 0`` or ``min_sq ≥ need²`` (exact).
 3. :func:`prove_all` — the conjunction of kernel results (each checked to be issued).
+3a. :func:`prove_within_radius` — rest within a radius: every tube piece that may cover an
+   instant ``t ≥ after`` (``forever``, or ``time.hi ≥ after``) is mapped to the world
+   (``Placement.box``); the farthest corner of each box from the point, squared, is exact; the
+   property holds iff the largest is ``≤ radius²``. With ``after`` at or past the proved rest
+   time only the final (forever) piece counts: the pose at rest.
 4. :func:`prove_region_cover` — the leaves **tile** the region: checked here by taking the
    region apart along guillotine cuts (module function ``_tiles``). At each step the leaves are
    split by a cut ``c`` on one axis into those with ``hi ≤ c`` (open at ``c`` when ``hi = c``)
    and those with ``lo ≥ c``; the two sub-regions ``[lo, c)`` and ``[c, hi]`` are disjoint and
    their union is the region; a sub-region with one leaf must equal it (ends and open flags).
-   So every target of the region lies in exactly one leaf. Every leaf with a proof must carry a
+   So every target of the region lies in exactly one leaf. Only guillotine partitions (what a
+   bisecting search makes) are recognised: any other tiling is refused, never accepted
+   wrongly. Every leaf with a proof must carry a
    ``Proved[TargetError]`` at rest whose closed target box contains the leaf; the bound is the
    maximum (and the hulls) over **all** of them. Leaves without a proof are named in the claim
    (``unproved``): the claim is about the targets outside them.
@@ -44,7 +51,8 @@ from roscert.verify._kernel._sweep import Placement, Separation, SweptTube, sepa
 from roscert.verify._kernel._target import TargetError
 
 __all__ = ["AllClaims", "CoordinateBound", "KeepApartBound", "LeafBox", "RegionCover",
-           "prove_all", "prove_coordinate_bound", "prove_keep_apart", "prove_region_cover"]
+           "WithinRadius", "prove_all", "prove_coordinate_bound", "prove_keep_apart",
+           "prove_region_cover", "prove_within_radius"]
 
 Q = Fraction
 
@@ -75,7 +83,7 @@ class CoordinateBound:
         out: list[str] = []
         i = 0 if self.axis == "x" else 1
         for name, pose in witness.poses.items():
-            if name.partition("@")[0] != self.robot:
+            if name.rpartition("@")[0] != self.robot:
                 continue
             lo, hi = rational_bounds(pose[i], "witness pose")
             if (self.below and lo + self.radius > self.bound) or (
@@ -135,6 +143,59 @@ def prove_keep_apart(a: str, tube_a: Proved[SweptTube], placement_a: Placement,
         return None, sep
     return Proved(KeepApartBound(str(a), str(b), ra, rb, c, sep.claim), "keep-apart",
                   _KERNEL_TOKEN), sep
+
+
+@dataclass(frozen=True)
+class WithinRadius:
+    """For every time ``t ≥ after`` (seconds) and every behaviour the specs allow, ``robot``'s
+    centre is within ``radius`` (metres) of the world point ``(x, y)``; ``far_sq`` is the proved
+    upper bound of the squared distance (m²)."""
+
+    robot: str
+    x: Fraction
+    y: Fraction
+    radius: Fraction
+    after: Fraction
+    far_sq: Fraction
+
+    def witness_conflicts(self, witness: Witness) -> list[str]:
+        """World poses named ``"<robot>@<t>"`` with ``t ≥ after`` certainly outside the disc."""
+        out: list[str] = []
+        for name, pose in witness.poses.items():
+            who, _, t = name.rpartition("@")
+            if who != self.robot or Fraction(t) < self.after:
+                continue
+            (xl, xh), (yl, yh) = (rational_bounds(v, "witness pose") for v in pose[:2])
+            gx = max(Q(0), xl - self.x, self.x - xh)
+            gy = max(Q(0), yl - self.y, self.y - yh)
+            if gx * gx + gy * gy > self.radius * self.radius:
+                out.append(f"{name}: farther than {self.radius} m from ({self.x}, {self.y})")
+        return out
+
+
+def prove_within_radius(tube: Proved[SweptTube], robot: str, placement: Placement,
+                        x: Fraction, y: Fraction, radius: Fraction, after: Fraction
+                        ) -> tuple[Proved[WithinRadius] | None, Fraction]:
+    """Note 3a. Returns the proof (``None`` when the tube does not imply it) and the proved
+    upper bound of the squared distance (m²)."""
+    _tube(tube, "tube")
+    if not isinstance(placement, Placement):
+        raise SpecError("placement", field="placement", allowed="a Placement")
+    x, y = rational(x, "x"), rational(y, "y")
+    radius, after = rational(radius, "radius"), rational(after, "after")
+    if radius < 0:
+        raise SpecError(f"radius {radius} < 0", field="radius", allowed="metres >= 0")
+    far = Q(0)
+    for p in tube.claim.pieces:
+        if p.forever or p.time.hi >= after:
+            bx, by = placement.box(p.x, p.y)
+            dx = max(abs(bx.lo - x), abs(bx.hi - x))
+            dy = max(abs(by.lo - y), abs(by.hi - y))
+            far = max(far, dx * dx + dy * dy)
+    if far > radius * radius:
+        return None, far
+    return Proved(WithinRadius(str(robot), x, y, radius, after, far), "within-radius",
+                  _KERNEL_TOKEN), far
 
 
 @dataclass(frozen=True)
@@ -209,9 +270,10 @@ class RegionCover:
 
 
 def _side(v: Any, name: str) -> Side:
-    lo, hi, op = v
-    lo, hi = rational(lo, f"{name}.lo"), rational(hi, f"{name}.hi")
-    if lo > hi or (op and lo == hi) or not isinstance(op, bool):
+    if not (isinstance(v, tuple) and len(v) == 3 and isinstance(v[2], bool)):
+        raise SpecError(f"{name} is {v!r}", field=name, allowed="(lo, hi, hi_open: bool)")
+    lo, hi, op = rational(v[0], f"{name}.lo"), rational(v[1], f"{name}.hi"), v[2]
+    if lo > hi or (op and lo == hi):
         raise SpecError(f"{name} = ({lo}, {hi}, open {op!r})", field=name,
                         allowed="lo <= hi, open only if lo < hi")
     return lo, hi, op
