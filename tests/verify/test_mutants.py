@@ -9,7 +9,9 @@ the tutorial's cart, each verdict judged against the truth.
   ``0.21·(5d + 0.219999) > 1.8`` — cruise at ``v + ε = 0.21`` from the earliest receive of the
   cruise command (``0.001 + 10⁻⁶`` s after ``GO`` reaches the controller) until the latest
   receive of the stop plus ``reacTime`` (``0.001 + 5d + 0.01 + 0.01 + 0.2``), the supremum not
-  attained; so the threshold is ``d* = (60/7 − 0.219999)/5``;
+  attained; so the threshold is ``d* = (60/7 − 0.219999)/5``. A second cart sends a 2 m/s burst
+  and its stop only 0.1 s later (an inter-command delay shorter than ``reacTime``): its position's
+  supremum is ``2.1·(0.1 + 0.219999)``, and the sweep moves the wall across it;
 * **pair**: no independent oracle; truth is "unsafe" when a checked run breaks the property,
   "safe" when the kernel proves it, else undetermined.
 
@@ -70,16 +72,25 @@ class CartModel:
 SPEED, GO = Topic("SPEED", Q), Topic("GO", Q)
 CART_THRESHOLD = (Q(60, 7) - Q(219999, 10**6)) / 5
 """The largest safe drive of the tutorial's cart, metres (module doc)."""
+SHORT_DELAY = Q(1, 10)
+"""A too-short inter-command delay (< ``reacTime`` = 0.2 s): a 2 m/s burst stopped 0.1 s later."""
+SHORT_REACH = Q(21, 10) * (SHORT_DELAY + Q(219999, 10**6))
+"""The supremum of that cart's position (metres): ``(v + ε)·(Δ + 0.219999)``, as for
+:data:`CART_THRESHOLD` (the drive is held at ``2.1`` until the stop's latest receive plus
+``reacTime``); a wall at ``0.2 + SHORT_REACH`` or beyond is safe."""
 
 
-def cart_system(distance: Q, *, stop: bool = True) -> CertifiableSystem:
-    """``docs/tutorial.md``'s wall robot driving ``distance`` metres (and stopping, unless
-    ``stop`` is false)."""
+def cart_system(distance: Q, *, stop: bool = True, speed: Q = Q(1, 5),
+                drive_time: Q | None = None, wall: Q = Q(2)) -> CertifiableSystem:
+    """``docs/tutorial.md``'s wall robot driving ``distance`` metres at ``speed`` (m/s) and
+    stopping (unless ``stop`` is false) — or, with ``drive_time`` (seconds), stopping that long
+    after the drive command (the inter-command delay) — before a wall at ``wall`` metres."""
     motor = VelocityActuator(SPEED, ("v",), components=lambda c: (c,), reac_time=Q(1, 5),
                              motor_prec=lambda c: (abs(c) / 20,), initial_cmd=Q(0))
 
     def program(d: Q) -> list[tuple[Q, Q]]:
-        return [(Q(0), Q(1, 5)), (d * 5, Q(0))] if stop else [(Q(0), Q(1, 5))]
+        after = d / speed if drive_time is None else drive_time
+        return [(Q(0), speed), (after, Q(0))] if stop else [(Q(0), speed)]
 
     ctl = SoftwareAgent(PureHandler(GO, SPEED, program), None, (GO,), (SPEED,),
                         proc_time=Q(1, 1000), timing_acc=Q(1, 100))
@@ -90,7 +101,7 @@ def cart_system(distance: Q, *, stop: bool = True) -> CertifiableSystem:
            .network(NetworkModel(DelayBounds(Q(1, 1000), Q(1, 100)), min_gap=Q(1, 10**6)))
            .physics(CartModel()).build())
     cart = Robot("MOTOR", position=lambda ph: ph.x, radius=Q(1, 5))
-    return CertifiableSystem("cart", cps, (cart,), StaysBelow("MOTOR", Q(2)))
+    return CertifiableSystem("cart", cps, (cart,), StaysBelow("MOTOR", wall))
 
 
 # -- mutants ----------------------------------------------------------------------------------
@@ -186,6 +197,14 @@ def cart_mutants(offsets: Iterable[Q] = OFFSETS) -> list[Mutant]:
                   "unsafe" if f > 0 else "safe", f,
                   _judge_system(lambda f=f: cart_system(CART_THRESHOLD * (1 + f))))
            for f in offsets]
+    for f in offsets:
+        # the wall moves towards the cart as f grows: wall = front's supremum·(1 − f)
+        wall = Q(1, 5) + SHORT_REACH * (1 - f)
+        out.append(Mutant("cart", f"0.1 s burst, wall {float(wall):.5g} m "
+                          f"({'+' if f >= 0 else ''}{float(f) * 100:g}%)",
+                          "unsafe" if f > 0 else "safe", f,
+                          _judge_system(lambda wall=wall: cart_system(
+                              Q(0), speed=Q(2), drive_time=SHORT_DELAY, wall=wall))))
     out.append(Mutant("cart", "no final stop", "unsafe", None,
                       _judge_system(lambda: cart_system(Q(3, 2), stop=False))))
     return out
@@ -250,7 +269,7 @@ def problems(rows: Iterable[Row]) -> list[str]:
 REPRESENTATIVE = (
     [m for m in train_mutants((Q(-1, 100), Q(1, 100))) if m.name.startswith(("alert_dist",
                                                                             "net_delay"))]
-    + cart_mutants((Q(-1, 100), Q(1, 100)))
+    + cart_mutants((Q(-5, 100), Q(1, 100)))
     + pair_mutants((Q(7), Q(12)))
 )
 

@@ -282,18 +282,20 @@ def adversarial_search(params: TrainParams, budget: int, *, seed: int = 0, visit
     h = run_horizon(params, visits)
     cps = train_cps(params, horizon=h)
     bad = [0]
+    failed = Q(10**9)   # the value of a run that fails CPS.check: never the best
 
     def value(ex: Execution) -> Fraction:
+        # every run is checked here once (falsify's own check is switched off)
         r = TrainRun.of(params, ex, h, "adversarial")
-        if r.collided or not r.train_safe or not cps.check(ex).ok:
+        ok = cps.check(ex).ok
+        if r.collided or not r.train_safe or not ok:
             bad[0] += 1
-        return -r.max_abs_pos
+        return -r.max_abs_pos if ok else failed
 
     seeds = proof_seeds(params, "TrainSafe", seeds=2 + seed)
-    res = falsify(cps, value, seeds, budget=max(budget, 1), horizon=h, target=None)
-    best = None if res.worst is None else TrainRun.of(params, res.worst, h, "adversarial",
-                                                       None if res.seed is None else
-                                                       res.seed.seed)
+    res = falsify(cps, value, seeds, budget=max(budget, 1), horizon=h, target=None, check=False)
+    best = None if res.worst is None or res.worst_value == failed else TrainRun.of(
+        params, res.worst, h, "adversarial", None if res.seed is None else res.seed.seed)
     return SearchCampaign(res.evaluations - res.infeasible, bad[0], res.infeasible, best,
                           f"roscert.sim.falsify: the proof's worst corners (late timing, the motor "
                           f"holding), then coordinate search on max |posX|, seed {seed}",
