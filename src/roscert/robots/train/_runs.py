@@ -31,12 +31,14 @@ from roscert.robots.train._program import PSENSOR
 from roscert.robots.train._specs import LEFT, RIGHT, proxsensor, train_cps
 from roscert.sim import (
     AdversarialPlant,
+    InfeasibleRun,
     NominalPlant,
     Objective,
     Plant,
     Schedule,
     Seed,
     ShrinkResult,
+    Simulator,
     falsify,
     make_plant,
     resolution_for,
@@ -372,11 +374,33 @@ def find_counterexample(params: TrainParams, *, goal: Goal = "wall", search_budg
                   seconds=seconds, horizon=h)
     if res.execution is None or res.seed is None:
         return None
+    # the shortest observation that keeps the failure: the same choices (decisions are keyed,
+    # so a shorter horizon only drops the sensor sends after it), horizons doubling from 4 s
+    # after the first alert — a shorter run shrinks faster (restart: 344 events -> ~100)
+    first = min((e.time for e in res.execution.trace if e.is_send and e.message.topic == PSENSOR),
+                default=h)
+    k = 2
+    while first + 2**k < h:
+        hk = first + 2**k
+        cps_k = train_cps(params, horizon=hk)
+        try:
+            ex_k = Simulator(cps_k, res.seed.plant(res.overrides), horizon=hk).run()
+        except InfeasibleRun:
+            ex_k = None
+        if ex_k is not None and _margin(params, TrainRun.of(params, ex_k, hk, "adversarial"),
+                                        goal) < 0 and cps_k.check(ex_k).ok:
+            h, cps = hk, cps_k
+            break
+        k += 1
+
+    def margin_h(ex: Execution) -> Fraction:
+        return _margin(params, TrainRun.of(params, ex, h, "adversarial"), goal)
+
     base = functools.partial(_schedule_base, res.seed, dict(res.overrides))
     sched, ex = Schedule.of(cps, res.seed.plant(res.overrides), horizon=h, base=base)
 
     def still_fails(ex: Execution) -> bool:
-        return margin(ex) < 0 and cps.check(ex).ok
+        return margin_h(ex) < 0 and cps.check(ex).ok
 
     try:
         sh = shrink(sched, still_fails, budget=shrink_budget)
