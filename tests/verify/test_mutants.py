@@ -81,11 +81,13 @@ SHORT_REACH = Q(21, 10) * (SHORT_DELAY + Q(219999, 10**6))
 
 
 def cart_system(distance: Q, *, stop: bool = True, speed: Q = Q(1, 5),
-                drive_time: Q | None = None, wall: Q = Q(2)) -> CertifiableSystem:
+                drive_time: Q | None = None, wall: Q = Q(2), reac_time: Q = Q(1, 5)
+                ) -> CertifiableSystem:
     """``docs/tutorial.md``'s wall robot driving ``distance`` metres at ``speed`` (m/s) and
     stopping (unless ``stop`` is false) — or, with ``drive_time`` (seconds), stopping that long
-    after the drive command (the inter-command delay) — before a wall at ``wall`` metres."""
-    motor = VelocityActuator(SPEED, ("v",), components=lambda c: (c,), reac_time=Q(1, 5),
+    after the drive command (the inter-command delay) — before a wall at ``wall`` metres; the
+    motor obeys within ``reac_time`` seconds."""
+    motor = VelocityActuator(SPEED, ("v",), components=lambda c: (c,), reac_time=reac_time,
                              motor_prec=lambda c: (abs(c) / 20,), initial_cmd=Q(0))
 
     def program(d: Q) -> list[tuple[Q, Q]]:
@@ -298,3 +300,9 @@ def test_a_cart_that_never_stops_is_refuted_not_an_error() -> None:
     # a prefix of a run: checked up to the instant the property breaks
     assert s.cps.check(c.counterexample, until=c.counterexample_at).ok
     assert c.counterexample_margin is not None and c.counterexample_margin[1] < 0
+
+
+def test_a_cart_with_reaction_time_zero_is_vacuous_with_its_reason() -> None:
+    c = cart_system(Q(3, 2), reac_time=Q(0)).certify()
+    assert c.label == "vacuous" and "a continuous speed cannot jump" in c.conflicts[0]
+    assert "MOTOR: VelocityActuator (reacTime 0)" in c.conflicts[0]

@@ -504,8 +504,18 @@ class CertifiableSystem:
         for r in self.robots:
             spec = self.cps.agents[r.loc]
             assert isinstance(spec, DeviceAgent)
-            check_device_commands(self.cps, r.loc,
-                                  [d.message for d in flow.receives.get(r.loc, ())])
+            try:
+                check_device_commands(self.cps, r.loc,
+                                      [d.message for d in flow.receives.get(r.loc, ())])
+            except SpecError as exc:
+                if exc.field != f"{r.loc}.reac_time":
+                    raise
+                # every execution delivers this command (the flow is exact), and a continuous
+                # signal cannot jump: the specs admit no run — vacuous, with the specs named
+                text = str(exc).removeprefix(f"{exc.field}: ").split(" (allowed:")[0]
+                conflicts.append(Conflict(
+                    (f"{r.loc}: VelocityActuator (reacTime 0)", "TContR (continuous signals)"),
+                    f"{text}: a continuous speed cannot jump"))
         for loc, blocks in flow.outputs.items():
             for outs in blocks:
                 conflicts += check_output_timing(self.cps, loc, outs)
