@@ -284,8 +284,10 @@ class TrainCertificate(Bound):
                          f"in {cx.steps} steps), {what}; passes CPS.check")
         if self.gap:
             g = self.gap
+            worst = g["worst_run_max_abs_pos"]
+            shown = worst if worst == "none" else f"{float(Fraction(worst)):.4f}"
             lines.append(f"  gap      proved bound {g['proved_bound']}, worst admissible run "
-                         f"found |posX| = {g['worst_run_max_abs_pos']} (wall at "
+                         f"found |posX| = {shown} (wall at "
                          f"{g['wall_at']}, TrainSafe {g['TrainSafe_bound']}); the gap lies in "
                          f"{g['where']}")
         if self.reason and self.verdict == "unknown":
@@ -390,13 +392,16 @@ def _gap(cert: TrainCertificate, best: TrainRun | None) -> dict[str, str]:
     found and the spec where the difference lies."""
     p, e = cert.params, cert.excursion
     assert e is not None
-    st = p.safety_model().controller_stage()
+    cap = p.max_delay + p.net_delay
+    reach = p.net_delay + p.controller_delay().hi   # first alert's send to the answer
     if e.sup_pos is None:
         where = (f"SlowMotorQ (motor policy {p.motor_policy}): the reachability has no bound "
                  f"(each alert may restart the reaction window)")
-    elif st.hi != p.controller_delay().hi:
-        where = ("the controller stage: its bound is capped by one message at a time, which the "
-                 "reachability over-approximates")
+    elif reach > cap - p.min_gap:
+        where = (f"the controller stage: one message at a time and eventSpacing leave the answer "
+                 f"less than maxDelay + netDelay - minGap = {cap - p.min_gap} s after the alert's "
+                 f"send, the proof's cap is maxDelay + netDelay = {cap} s (up to minGap·speed = "
+                 f"{p.min_gap * p.speed} m)")
     else:
         where = ("the alert chain's open delay ends and the motor's reaction window (the bound "
                  "is a supremum the runs approach)")
@@ -478,8 +483,9 @@ def certify(params: TrainParams, *, campaign_runs: int = 20, seed: int = 0,
     if cert.proof is not None and cert.proof.label == "proved" and safe_implied:
         cert.verdict = "proved"
         return cert
-    best = cert.campaign.best if cert.campaign is not None else None
-    cert.gap = _gap(cert, best)
+    # the gap's worst admissible run: the campaign's, or a search of the falsifier's size
+    search = cert.campaign or adversarial_search(params, search_budget, seed=seed)
+    cert.gap = _gap(cert, search.best)
     if cert.proof is not None and cert.proof.label != "proved":
         cert.reason = ("the bound is proved but no witness run passed CPS.check, so the specs "
                        "are not shown satisfiable (no conflict is proved either)")
