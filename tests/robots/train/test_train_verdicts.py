@@ -158,3 +158,15 @@ def test_one_message_at_a_time_both_sides_on_a_train_run():
         kinds = [e.kind.value for e in simulate_run(p, plant, seed=1).execution.trace
                  .at("SWCONTROLLER")]
         assert kinds == ["receive", "send"] * (len(kinds) // 2)
+
+
+def test_unknown_reports_its_gap():
+    # window reading, alert_dist 7.99: the proof's sup is 95.01 > 95, but one message at a time
+    # and minGap keep every run below 95 (true supremum 95.00, not attained): unknown, with the
+    # proved bound, the worst run found and the spec where the gap lies
+    c = certify(TrainParams(alert_dist=Q(799, 100)), campaign_runs=0, cross_check=False)
+    assert c.verdict == "unknown" and c.counterexample is None
+    g = c.gap
+    assert g["proved_bound"] == "9501/100" and "controller stage" in g["where"]
+    assert Q(949, 10) < Q(g["worst_run_max_abs_pos"]) <= 95
+    assert "gap" in c.summary() and c.to_json()["gap"] == g
