@@ -159,7 +159,8 @@ def _schedules(args: argparse.Namespace, rng: random.Random) -> int:
 
 def _mutants(long_budget: int) -> int:
     """The full mutant sweep and its confusion table; returns 1 on any problem."""
-    ms = mutants.train_mutants() + mutants.cart_mutants() + mutants.pair_mutants()
+    ms = (mutants.train_mutants() + mutants.cart_mutants() + mutants.goto_mutants()
+          + mutants.pair_mutants())
     print(f"{'family':6} {'mutant':40} {'truth':12} {'verdict':9} {'check':5} {'s':>6}  note")
     rows = []
     t_all = time.perf_counter()

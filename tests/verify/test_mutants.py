@@ -12,7 +12,9 @@ the tutorial's cart, each verdict judged against the truth.
   attained; so the threshold is ``d* = (60/7 − 0.219999)/5``. A second cart sends a 2 m/s burst
   and its stop only 0.1 s later (an inter-command delay shorter than ``reacTime``): its position's
   supremum is ``2.1·(0.1 + 0.219999)``, and the sweep moves the wall across it;
-* **pair**: no independent oracle; truth is "unsafe" when a checked run breaks the property,
+* **go-to-point** (a user's iCreate-style CPS: ``GoToPoint`` and ``HwAgent`` from
+  :mod:`roscert.robots.icreate` sent to ``(3/2, 1/2)``, ``StaysBelow`` on ``y``) with the bound
+  swept across the proved supremum of ``y``, and the **pair**: no independent oracle; truth is "unsafe" when a checked run breaks the property,
   "safe" when the kernel proves it, else undetermined.
 
 Each verdict is checked: proved — a longer campaign finds no counterexample; refuted — the
@@ -42,8 +44,10 @@ from roscert.cps import (
     ExternalSend,
     NetworkModel,
 )
+from roscert.geometry import Cart2D, Polar2D
 from roscert.loe import Topic, mk_imm_mesg
-from roscert.physics import PiecewisePolynomial, VelocityActuator
+from roscert.physics import ICreate, PiecewisePolynomial, VelocityActuator
+from roscert.robots.icreate import DEFAULT_PARAMS, GoToPoint, hw_agent, network_model
 from roscert.robots.pair import pair_system
 from roscert.robots.train import TrainParams, adversarial_search, certify
 
@@ -212,6 +216,55 @@ def cart_mutants(offsets: Iterable[Q] = OFFSETS) -> list[Mutant]:
     return out
 
 
+TARGET = Topic("TARGET", Cart2D)
+VELOCITY = Topic("VELOCITY", Polar2D)
+
+
+class UnicycleModel:
+    def initial_signals(self) -> dict[str, Q]:
+        return {"lin_vel": Q(0), "omega": Q(0)}
+
+    def assemble(self, signals: Any) -> ICreate:
+        return ICreate.from_velocities(signals["lin_vel"], signals["omega"])
+
+
+GOTO_TARGET = Cart2D(Q(3, 2), Q(1, 2))
+"""The go-to-point robot's target (metres, its start frame)."""
+
+
+def goto_system(bound: Q, target: Cart2D[Q] = GOTO_TARGET) -> CertifiableSystem:
+    """A user's go-to-point CPS from :mod:`roscert.robots.icreate`'s public parts (the iCreate
+    ``HwAgent``, ``GoToPoint``, its network model), the target sent at 0.1 s, and the property
+    ``StaysBelow(y ≤ bound)``."""
+    import dataclasses
+
+    p = DEFAULT_PARAMS
+    base = DeviceAgent(dataclasses.replace(hw_agent(p), topic=VELOCITY), subscribes=(VELOCITY,),
+                       view=lambda ph: {"linear": ph.lin_vel, "angular": ph.omega},
+                       drives={"linear": "lin_vel", "angular": "omega"})
+    ctl = SoftwareAgent(PureHandler(TARGET, VELOCITY, GoToPoint(p)), None, (TARGET,),
+                        (VELOCITY,), p.proc_time, p.send_time_acc)
+    user = ExternalAgent((ExternalSend.at(Q(1, 10), mk_imm_mesg(TARGET, target)),))
+    cps = (CPSBuilder().add_topic(TARGET, VELOCITY).add_agent("USER", user)
+           .add_agent("CONTROLLER", ctl).add_agent("BASE", base)
+           .network(network_model(p)).physics(UnicycleModel()).build())
+    return CertifiableSystem("go-to-point", cps, (Robot("BASE", lambda ph: ph.position),),
+                             StaysBelow("BASE", bound, axis="y"))
+
+
+GOTO_SUP = Q(803705895781, 10**12)
+"""The proved supremum of the go-to-point robot's ``y`` (metres, the kernel's tube)."""
+
+
+def goto_mutants(offsets: Iterable[Q] = (Q(-5, 100), Q(-1, 100), Q(-1, 1000), Q(0),
+                                         Q(1, 100))) -> list[Mutant]:
+    """The bound at ``GOTO_SUP·(1 + f)``: below the tube's top (f < 0) a run may break it."""
+    return [Mutant("goto", f"y <= {float(GOTO_SUP * (1 + f)):.5g} m "
+                   f"({'+' if f >= 0 else ''}{float(f) * 100:g}% of the proved sup)", None, None,
+                   _judge_system(lambda f=f: goto_system(GOTO_SUP * (1 + f))))
+            for f in offsets]
+
+
 def pair_mutants(waits: Iterable[Q] = (Q(0), Q(6), Q(13, 2), Q(7), Q(15, 2), Q(8), Q(9),
                                        Q(10), Q(12))) -> list[Mutant]:
     """The pair's coordinator wait (no oracle: truth from the verdict's own evidence)."""
@@ -306,3 +359,11 @@ def test_a_cart_with_reaction_time_zero_is_vacuous_with_its_reason() -> None:
     c = cart_system(Q(3, 2), reac_time=Q(0)).certify()
     assert c.label == "vacuous" and "a continuous speed cannot jump" in c.conflicts[0]
     assert "MOTOR: VelocityActuator (reacTime 0)" in c.conflicts[0]
+
+
+def test_go_to_point_is_decided_on_both_sides_of_its_proved_reach() -> None:
+    # the kernel's tube top for y is what the falsifier reaches to within 1 %: a bound 1 % below
+    # it is refuted with a checked run, the bound at it is proved
+    below, at = (judge(m, long_budget=24) for m in goto_mutants((Q(-1, 100), Q(0))))
+    assert below.verdict == "refuted" and below.ok, below.note
+    assert at.verdict == "proved" and at.ok, at.note
