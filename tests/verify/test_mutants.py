@@ -9,8 +9,12 @@ the tutorial's cart, each verdict judged against the truth.
   ``0.21·(5d + 0.219999) > 1.8`` — cruise at ``v + ε = 0.21`` from the earliest receive of the
   cruise command (``0.001 + 10⁻⁶`` s after ``GO`` reaches the controller) until the latest
   receive of the stop plus ``reacTime`` (``0.001 + 5d + 0.01 + 0.01 + 0.2``), the supremum not
-  attained; so the threshold is ``d* = (60/7 − 0.219999)/5``;
-* **pair**: no independent oracle; truth is "unsafe" when a checked run breaks the property,
+  attained; so the threshold is ``d* = (60/7 − 0.219999)/5``. A second cart sends a 2 m/s burst
+  and its stop only 0.1 s later (an inter-command delay shorter than ``reacTime``): its position's
+  supremum is ``2.1·(0.1 + 0.219999)``, and the sweep moves the wall across it;
+* **go-to-point** (a user's iCreate-style CPS: ``GoToPoint`` and ``HwAgent`` from
+  :mod:`roscert.robots.icreate` sent to ``(3/2, 1/2)``, ``StaysBelow`` on ``y``) with the bound
+  swept across the proved supremum of ``y``, and the **pair**: no independent oracle; truth is "unsafe" when a checked run breaks the property,
   "safe" when the kernel proves it, else undetermined.
 
 Each verdict is checked: proved — a longer campaign finds no counterexample; refuted — the
@@ -40,8 +44,10 @@ from roscert.cps import (
     ExternalSend,
     NetworkModel,
 )
+from roscert.geometry import Cart2D, Polar2D
 from roscert.loe import Topic, mk_imm_mesg
-from roscert.physics import PiecewisePolynomial, VelocityActuator
+from roscert.physics import ICreate, PiecewisePolynomial, VelocityActuator
+from roscert.robots.icreate import DEFAULT_PARAMS, GoToPoint, hw_agent, network_model
 from roscert.robots.pair import pair_system
 from roscert.robots.train import TrainParams, adversarial_search, certify
 
@@ -70,16 +76,27 @@ class CartModel:
 SPEED, GO = Topic("SPEED", Q), Topic("GO", Q)
 CART_THRESHOLD = (Q(60, 7) - Q(219999, 10**6)) / 5
 """The largest safe drive of the tutorial's cart, metres (module doc)."""
+SHORT_DELAY = Q(1, 10)
+"""A too-short inter-command delay (< ``reacTime`` = 0.2 s): a 2 m/s burst stopped 0.1 s later."""
+SHORT_REACH = Q(21, 10) * (SHORT_DELAY + Q(219999, 10**6))
+"""The supremum of that cart's position (metres): ``(v + ε)·(Δ + 0.219999)``, as for
+:data:`CART_THRESHOLD` (the drive is held at ``2.1`` until the stop's latest receive plus
+``reacTime``); a wall at ``0.2 + SHORT_REACH`` or beyond is safe."""
 
 
-def cart_system(distance: Q, *, stop: bool = True) -> CertifiableSystem:
-    """``docs/tutorial.md``'s wall robot driving ``distance`` metres (and stopping, unless
-    ``stop`` is false)."""
-    motor = VelocityActuator(SPEED, ("v",), components=lambda c: (c,), reac_time=Q(1, 5),
+def cart_system(distance: Q, *, stop: bool = True, speed: Q = Q(1, 5),
+                drive_time: Q | None = None, wall: Q = Q(2), reac_time: Q = Q(1, 5)
+                ) -> CertifiableSystem:
+    """``docs/tutorial.md``'s wall robot driving ``distance`` metres at ``speed`` (m/s) and
+    stopping (unless ``stop`` is false) — or, with ``drive_time`` (seconds), stopping that long
+    after the drive command (the inter-command delay) — before a wall at ``wall`` metres; the
+    motor obeys within ``reac_time`` seconds."""
+    motor = VelocityActuator(SPEED, ("v",), components=lambda c: (c,), reac_time=reac_time,
                              motor_prec=lambda c: (abs(c) / 20,), initial_cmd=Q(0))
 
     def program(d: Q) -> list[tuple[Q, Q]]:
-        return [(Q(0), Q(1, 5)), (d * 5, Q(0))] if stop else [(Q(0), Q(1, 5))]
+        after = d / speed if drive_time is None else drive_time
+        return [(Q(0), speed), (after, Q(0))] if stop else [(Q(0), speed)]
 
     ctl = SoftwareAgent(PureHandler(GO, SPEED, program), None, (GO,), (SPEED,),
                         proc_time=Q(1, 1000), timing_acc=Q(1, 100))
@@ -90,7 +107,7 @@ def cart_system(distance: Q, *, stop: bool = True) -> CertifiableSystem:
            .network(NetworkModel(DelayBounds(Q(1, 1000), Q(1, 100)), min_gap=Q(1, 10**6)))
            .physics(CartModel()).build())
     cart = Robot("MOTOR", position=lambda ph: ph.x, radius=Q(1, 5))
-    return CertifiableSystem("cart", cps, (cart,), StaysBelow("MOTOR", Q(2)))
+    return CertifiableSystem("cart", cps, (cart,), StaysBelow("MOTOR", wall))
 
 
 # -- mutants ----------------------------------------------------------------------------------
@@ -186,9 +203,66 @@ def cart_mutants(offsets: Iterable[Q] = OFFSETS) -> list[Mutant]:
                   "unsafe" if f > 0 else "safe", f,
                   _judge_system(lambda f=f: cart_system(CART_THRESHOLD * (1 + f))))
            for f in offsets]
+    for f in offsets:
+        # the wall moves towards the cart as f grows: wall = front's supremum·(1 − f)
+        wall = Q(1, 5) + SHORT_REACH * (1 - f)
+        out.append(Mutant("cart", f"0.1 s burst, wall {float(wall):.5g} m "
+                          f"({'+' if f >= 0 else ''}{float(f) * 100:g}%)",
+                          "unsafe" if f > 0 else "safe", f,
+                          _judge_system(lambda wall=wall: cart_system(
+                              Q(0), speed=Q(2), drive_time=SHORT_DELAY, wall=wall))))
     out.append(Mutant("cart", "no final stop", "unsafe", None,
                       _judge_system(lambda: cart_system(Q(3, 2), stop=False))))
     return out
+
+
+TARGET = Topic("TARGET", Cart2D)
+VELOCITY = Topic("VELOCITY", Polar2D)
+
+
+class UnicycleModel:
+    def initial_signals(self) -> dict[str, Q]:
+        return {"lin_vel": Q(0), "omega": Q(0)}
+
+    def assemble(self, signals: Any) -> ICreate:
+        return ICreate.from_velocities(signals["lin_vel"], signals["omega"])
+
+
+GOTO_TARGET = Cart2D(Q(3, 2), Q(1, 2))
+"""The go-to-point robot's target (metres, its start frame)."""
+
+
+def goto_system(bound: Q, target: Cart2D[Q] = GOTO_TARGET) -> CertifiableSystem:
+    """A user's go-to-point CPS from :mod:`roscert.robots.icreate`'s public parts (the iCreate
+    ``HwAgent``, ``GoToPoint``, its network model), the target sent at 0.1 s, and the property
+    ``StaysBelow(y ≤ bound)``."""
+    import dataclasses
+
+    p = DEFAULT_PARAMS
+    base = DeviceAgent(dataclasses.replace(hw_agent(p), topic=VELOCITY), subscribes=(VELOCITY,),
+                       view=lambda ph: {"linear": ph.lin_vel, "angular": ph.omega},
+                       drives={"linear": "lin_vel", "angular": "omega"})
+    ctl = SoftwareAgent(PureHandler(TARGET, VELOCITY, GoToPoint(p)), None, (TARGET,),
+                        (VELOCITY,), p.proc_time, p.send_time_acc)
+    user = ExternalAgent((ExternalSend.at(Q(1, 10), mk_imm_mesg(TARGET, target)),))
+    cps = (CPSBuilder().add_topic(TARGET, VELOCITY).add_agent("USER", user)
+           .add_agent("CONTROLLER", ctl).add_agent("BASE", base)
+           .network(network_model(p)).physics(UnicycleModel()).build())
+    return CertifiableSystem("go-to-point", cps, (Robot("BASE", lambda ph: ph.position),),
+                             StaysBelow("BASE", bound, axis="y"))
+
+
+GOTO_SUP = Q(803705895781, 10**12)
+"""The proved supremum of the go-to-point robot's ``y`` (metres, the kernel's tube)."""
+
+
+def goto_mutants(offsets: Iterable[Q] = (Q(-5, 100), Q(-1, 100), Q(-1, 1000), Q(0),
+                                         Q(1, 100))) -> list[Mutant]:
+    """The bound at ``GOTO_SUP·(1 + f)``: below the tube's top (f < 0) a run may break it."""
+    return [Mutant("goto", f"y <= {float(GOTO_SUP * (1 + f)):.5g} m "
+                   f"({'+' if f >= 0 else ''}{float(f) * 100:g}% of the proved sup)", None, None,
+                   _judge_system(lambda f=f: goto_system(GOTO_SUP * (1 + f))))
+            for f in offsets]
 
 
 def pair_mutants(waits: Iterable[Q] = (Q(0), Q(6), Q(13, 2), Q(7), Q(15, 2), Q(8), Q(9),
@@ -250,7 +324,7 @@ def problems(rows: Iterable[Row]) -> list[str]:
 REPRESENTATIVE = (
     [m for m in train_mutants((Q(-1, 100), Q(1, 100))) if m.name.startswith(("alert_dist",
                                                                             "net_delay"))]
-    + cart_mutants((Q(-1, 100), Q(1, 100)))
+    + cart_mutants((Q(-5, 100), Q(1, 100)))
     + pair_mutants((Q(7), Q(12)))
 )
 
@@ -279,3 +353,17 @@ def test_a_cart_that_never_stops_is_refuted_not_an_error() -> None:
     # a prefix of a run: checked up to the instant the property breaks
     assert s.cps.check(c.counterexample, until=c.counterexample_at).ok
     assert c.counterexample_margin is not None and c.counterexample_margin[1] < 0
+
+
+def test_a_cart_with_reaction_time_zero_is_vacuous_with_its_reason() -> None:
+    c = cart_system(Q(3, 2), reac_time=Q(0)).certify()
+    assert c.label == "vacuous" and "a continuous speed cannot jump" in c.conflicts[0]
+    assert "MOTOR: VelocityActuator (reacTime 0)" in c.conflicts[0]
+
+
+def test_go_to_point_is_decided_on_both_sides_of_its_proved_reach() -> None:
+    # the kernel's tube top for y is what the falsifier reaches to within 1 %: a bound 1 % below
+    # it is refuted with a checked run, the bound at it is proved
+    below, at = (judge(m, long_budget=24) for m in goto_mutants((Q(-1, 100), Q(0))))
+    assert below.verdict == "refuted" and below.ok, below.note
+    assert at.verdict == "proved" and at.ok, at.note

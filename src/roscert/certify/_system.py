@@ -59,6 +59,7 @@ from roscert.cps import (
     Execution,
     check_device_commands,
     check_output_timing,
+    jump_conflicts,
     validate,
 )
 from roscert.errors import InputError, RoscertError, SpecError
@@ -362,8 +363,14 @@ class CertifiableSystem:
         for r in self.robots:
             spec = self.cps.agents[r.loc]
             assert isinstance(spec, DeviceAgent)
-            check_device_commands(self.cps, r.loc,
-                                  [d.message for d in flow.receives.get(r.loc, ())])
+            msgs = [d.message for d in flow.receives.get(r.loc, ())]
+            # every execution delivers these commands (the flow is exact), so a jump a
+            # continuous signal cannot make means no run: a conflict, with its SMT statement
+            jumps = jump_conflicts(self.cps, r.loc, msgs)
+            if jumps:
+                conflicts += jumps
+            else:
+                check_device_commands(self.cps, r.loc, msgs)
         for loc, blocks in flow.outputs.items():
             for outs in blocks:
                 conflicts += check_output_timing(self.cps, loc, outs)

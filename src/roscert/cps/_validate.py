@@ -9,12 +9,14 @@ naming the agent, topic or field.
 * :func:`check_device_commands` — a device's envelope for the commands it will actually receive
   (an empty one — e.g. a negative accuracy, or a jump a continuous signal cannot make — is a
   :class:`~roscert.errors.SpecError` naming the device and the command);
+* :func:`jump_conflicts` — the same for commands every execution delivers: a jump is a
+  :class:`Conflict` (no execution), not bad input;
 * :func:`check_output_timing` — a software agent's output block against ``minGap``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -102,11 +104,11 @@ def _envelope(loc: Loc, a: DeviceAgent, events: Sequence[Event]) -> Any:
                         allowed="a spec whose envelope is a non-empty set of signals") from exc
 
 
-def check_device_commands(cps: CPS, loc: Loc, commands: Sequence[Message]) -> None:
+def _jumps(cps: CPS, loc: Loc, commands: Sequence[Message]) -> Iterator[tuple[int, str, Any]]:
     """The envelope of device ``loc`` for ``commands`` received in this order (one second apart;
-    only the order matters for emptiness) must be non-empty: each phase computable, and no phase
-    asking a continuous signal to jump (reaction time 0, current value outside the new band).
-    Raises :class:`~roscert.errors.SpecError` naming the device, the command and the field."""
+    only the order matters for emptiness), phase by phase: yields ``(i, signal, phase)`` for
+    every phase that asks a continuous signal to jump (reaction time 0, current value outside
+    the new band); an envelope that cannot be computed is a :class:`SpecError`."""
     a = cps.agents[loc]
     if not isinstance(a, DeviceAgent):
         raise SpecError(f"{loc!r} is not a device", field="loc", allowed="a device location")
@@ -124,10 +126,41 @@ def check_device_commands(cps: CPS, loc: Loc, commands: Sequence[Message]) -> No
             for i, ph in enumerate(e.phases):
                 if ph.reaction_time == 0 and (ph.before.hi < ph.target - ph.eps
                                               or ph.before.lo > ph.target + ph.eps):
-                    raise SpecError(f"device {loc!r}: command {i - 1 if i else 'init'} asks "
-                                    f"{sig} to jump from {ph.before} to {ph.target} ± {ph.eps} "
-                                    f"with reacTime 0 (signals are continuous, TContR)",
-                                    field=f"{loc}.reac_time", allowed="> 0 seconds")
+                    yield i, sig, ph
+
+
+def check_device_commands(cps: CPS, loc: Loc, commands: Sequence[Message]) -> None:
+    """The envelope of device ``loc`` for ``commands`` received in this order must be non-empty:
+    each phase computable, and no phase asking a continuous signal to jump (reaction time 0,
+    current value outside the new band). Raises :class:`~roscert.errors.SpecError` naming the
+    device, the command and the field."""
+    for i, sig, ph in _jumps(cps, loc, commands):
+        raise SpecError(f"device {loc!r}: command {i - 1 if i else 'init'} asks "
+                        f"{sig} to jump from {ph.before} to {ph.target} ± {ph.eps} "
+                        f"with reacTime 0 (signals are continuous, TContR)",
+                        field=f"{loc}.reac_time", allowed="> 0 seconds")
+
+
+def jump_conflicts(cps: CPS, loc: Loc, commands: Sequence[Message]) -> list[Conflict]:
+    """The first command (if any) of ``commands``, all of which device ``loc`` receives in every
+    execution, that asks a continuous signal to jump (reaction time 0, the value before outside
+    the new band): no execution exists, a :class:`Conflict` whose ``smt`` is ``v(t_r)`` in both
+    the value before (``TContR``) and the settled band. An envelope that cannot be computed is a
+    :class:`~roscert.errors.SpecError`, as in :func:`check_device_commands`."""
+    from roscert.verify import smt_real as n
+
+    for i, sig, ph in _jumps(cps, loc, commands):
+        a = cps.agents[loc]
+        assert isinstance(a, DeviceAgent)   # _jumps refuses anything else
+        spec, band = type(a.spec).__name__, ph.settled_bounds()
+        return [Conflict((f"{loc}: {spec} (reacTime 0)", "TContR (continuous signals)"),
+                         f"command {i - 1 if i else 'init'} asks {sig} to jump from {ph.before} "
+                         f"to {ph.target} ± {ph.eps} with reacTime 0: a continuous speed cannot "
+                         f"jump",
+                         f"(declare-fun v () Real)"
+                         f"(assert (<= {n(ph.before.lo)} v))(assert (<= v {n(ph.before.hi)}))"
+                         f"(assert (<= {n(band.lo)} v))(assert (<= v {n(band.hi)}))")]
+    return []
 
 
 def check_output_timing(cps: CPS, loc: Loc, outputs: Sequence[Message]) -> list[Conflict]:

@@ -31,12 +31,14 @@ from roscert.robots.train._program import PSENSOR
 from roscert.robots.train._specs import LEFT, RIGHT, proxsensor, train_cps
 from roscert.sim import (
     AdversarialPlant,
+    InfeasibleRun,
     NominalPlant,
     Objective,
     Plant,
     Schedule,
     Seed,
     ShrinkResult,
+    Simulator,
     falsify,
     make_plant,
     resolution_for,
@@ -282,18 +284,20 @@ def adversarial_search(params: TrainParams, budget: int, *, seed: int = 0, visit
     h = run_horizon(params, visits)
     cps = train_cps(params, horizon=h)
     bad = [0]
+    failed = Q(10**9)   # the value of a run that fails CPS.check: never the best
 
     def value(ex: Execution) -> Fraction:
+        # every run is checked here once (falsify's own check is switched off)
         r = TrainRun.of(params, ex, h, "adversarial")
-        if r.collided or not r.train_safe or not cps.check(ex).ok:
+        ok = cps.check(ex).ok
+        if r.collided or not r.train_safe or not ok:
             bad[0] += 1
-        return -r.max_abs_pos
+        return -r.max_abs_pos if ok else failed
 
     seeds = proof_seeds(params, "TrainSafe", seeds=2 + seed)
-    res = falsify(cps, value, seeds, budget=max(budget, 1), horizon=h, target=None)
-    best = None if res.worst is None else TrainRun.of(params, res.worst, h, "adversarial",
-                                                       None if res.seed is None else
-                                                       res.seed.seed)
+    res = falsify(cps, value, seeds, budget=max(budget, 1), horizon=h, target=None, check=False)
+    best = None if res.worst is None or res.worst_value == failed else TrainRun.of(
+        params, res.worst, h, "adversarial", None if res.seed is None else res.seed.seed)
     return SearchCampaign(res.evaluations - res.infeasible, bad[0], res.infeasible, best,
                           f"roscert.sim.falsify: the proof's worst corners (late timing, the motor "
                           f"holding), then coordinate search on max |posX|, seed {seed}",
@@ -370,11 +374,33 @@ def find_counterexample(params: TrainParams, *, goal: Goal = "wall", search_budg
                   seconds=seconds, horizon=h)
     if res.execution is None or res.seed is None:
         return None
+    # the shortest observation that keeps the failure: the same choices (decisions are keyed,
+    # so a shorter horizon only drops the sensor sends after it), horizons doubling from 4 s
+    # after the first alert — a shorter run shrinks faster (restart: 344 events -> ~100)
+    first = min((e.time for e in res.execution.trace if e.is_send and e.message.topic == PSENSOR),
+                default=h)
+    k = 2
+    while first + 2**k < h:
+        hk = first + 2**k
+        cps_k = train_cps(params, horizon=hk)
+        try:
+            ex_k = Simulator(cps_k, res.seed.plant(res.overrides), horizon=hk).run()
+        except InfeasibleRun:
+            ex_k = None
+        if ex_k is not None and _margin(params, TrainRun.of(params, ex_k, hk, "adversarial"),
+                                        goal) < 0 and cps_k.check(ex_k).ok:
+            h, cps = hk, cps_k
+            break
+        k += 1
+
+    def margin_h(ex: Execution) -> Fraction:
+        return _margin(params, TrainRun.of(params, ex, h, "adversarial"), goal)
+
     base = functools.partial(_schedule_base, res.seed, dict(res.overrides))
     sched, ex = Schedule.of(cps, res.seed.plant(res.overrides), horizon=h, base=base)
 
     def still_fails(ex: Execution) -> bool:
-        return margin(ex) < 0 and cps.check(ex).ok
+        return margin_h(ex) < 0 and cps.check(ex).ok
 
     try:
         sh = shrink(sched, still_fails, budget=shrink_budget)
