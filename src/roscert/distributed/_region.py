@@ -8,7 +8,9 @@ bound is loose or a branch undecided) is the one region driver's business,
 and region certificates that refine (e.g. :func:`roscert.robots.icreate.certify_region`) call it
 with :func:`grid` cells and a :func:`~roscert.distributed.run_chunks` mapper. A sub-box the prover
 rejects (e.g. one touching an excluded zone) must come back as a result saying so — it is
-reported, never dropped.
+reported, never dropped. Results from workers are data: a kernel result
+(:class:`~roscert.verify.Proved`) refuses to be pickled, so the coordinator proves again what it
+certifies (as ``certify_region`` does).
 """
 
 from __future__ import annotations
