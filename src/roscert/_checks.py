@@ -1,8 +1,7 @@
 """Argument checks shared by the packages above ``roscert.reals`` (which imports nothing of
 roscert's): each raises the :class:`~roscert.errors.RoscertError` subclass its caller names,
-with the bad field and the allowed range.
-
-TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
+with the bad field and the allowed range. :func:`exact_rational`, the one check the kernel
+relies on, lives in :mod:`roscert._exact` (trusted) and is re-exported here."""
 
 from __future__ import annotations
 
@@ -10,21 +9,8 @@ import re
 from fractions import Fraction
 from typing import Any
 
-from roscert.errors import InputError, RoscertError
-
-
-def exact_rational(value: Any, name: str, error: type[RoscertError] = InputError) -> Fraction:
-    """``value`` as a :class:`~fractions.Fraction` if it is exact — an ``int`` or a ``Fraction``,
-    not a ``bool`` and never a float (floats would enter exact claims); otherwise ``error``
-    naming the field ``name``. A ``Fraction`` is returned as is (no copy: hot paths and identity
-    caches rely on it)."""
-    if type(value) is Fraction:
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, Fraction)):
-        raise error(f"{name} must be an exact rational (int or Fraction), got {value!r}",
-                    field=name, allowed="int or fractions.Fraction")
-    return Fraction(value)
-
+from roscert._exact import exact_rational as exact_rational  # re-exported
+from roscert.errors import InputError
 
 MAX_DECIMAL_EXPONENT = 1000
 """Largest accepted ``|e|`` in a decimal such as ``"1e-3"``: ``Fraction("1e99999999")`` computes

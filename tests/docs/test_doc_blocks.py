@@ -3,7 +3,8 @@ its own runner, ``test_tutorial.py``).
 
 A fenced block is one of: ``sh``/``shell`` (run with bash, line by line, in a fresh directory),
 ``python`` (run with this Python in that directory), or ``text``/``json`` (output and data,
-shown, not run). A line whose comment says ``exit N`` must exit with N (``exit 0, or 1 if …``: either,
+shown, not run). A ``shell ros2`` block runs with the ROS 2 venv first on ``PATH``
+(``ROSCERT_ROS2_PYTHON``, set by scripts/test: ROS 2's wheels shadow ROS 1's packages). A line whose comment says ``exit N`` must exit with N (``exit 0, or 1 if …``: either,
 for a live run whose monitor may void the certificate on a loaded machine); every other line
 must exit 0. ROS lines run against their own real ``roscore`` (the block starts it; the port is
 swapped for a free one so parallel runs cannot collide).
@@ -109,6 +110,17 @@ def _env(tmp_path: Path) -> dict[str, str]:
     return env
 
 
+def _ros2_env(env: dict[str, str], tmp_path: Path) -> dict[str, str]:
+    """``env`` with the ROS 2 venv's commands first, this tree's roscert, a graph of its own."""
+    exe = os.environ.get("ROSCERT_ROS2_PYTHON") or str(ROOT / ".venv-ros2" / "bin" / "python")
+    if not Path(exe).exists():
+        pytest.fail(f"no ROS 2 Python at {exe}: run scripts/test or set ROSCERT_ROS2_PYTHON")
+    out = dict(env, PATH=f"{Path(exe).parent}{os.pathsep}{env['PATH']}",
+               PYTHONPATH=str(ROOT / "src"), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               ROS_DOMAIN_ID=str(200 + os.getpid() % 30), ROS_LOG_DIR=str(tmp_path / "roslog"))
+    return out
+
+
 def test_every_block_is_run_or_marked_as_output() -> None:
     for doc in [*DOCS, ROOT / "docs" / "tutorial.md"]:
         text = doc.read_text()
@@ -136,8 +148,9 @@ def test_the_blocks_of_each_doc_run_as_written(doc: Path, tmp_path: Path) -> Non
             r = subprocess.run([sys.executable, "-c", body], cwd=work, env=env,
                                capture_output=True, text=True, timeout=600)
         elif kind in ("sh", "shell"):
-            r = subprocess.run(["bash", "-c", _script(body, _free_port())], cwd=work, env=env,
-                               capture_output=True, text=True, timeout=600,
+            block_env = _ros2_env(env, tmp_path) if info.split()[1:] == ["ros2"] else env
+            r = subprocess.run(["bash", "-c", _script(body, _free_port())], cwd=work,
+                               env=block_env, capture_output=True, text=True, timeout=600,
                                stdin=subprocess.DEVNULL)
         else:
             continue

@@ -188,11 +188,14 @@ def test_cli_and_check_cert_never_confirm_the_liar(tmp_path: Path,
     js = json.loads(capsys.readouterr().out)
     assert js["label"] == "refuted"
     cert = _write(tmp_path, "liar.json", json.dumps(js))
-    assert main(["check-cert", str(cert)]) == 0   # honestly refuted: that is what it says
+    # the user's own code runs only with --trust-source (issue 15); without it: NOT CHECKED
+    assert main(["check-cert", str(cert)]) == 3
+    capsys.readouterr()
+    assert main(["check-cert", str(cert), "--trust-source", str(tmp_path)]) == 0  # honestly refuted
     assert "refuted" in capsys.readouterr().out
     js["label"] = "proved"
     forged = _write(tmp_path, "forged.json", json.dumps(js))
-    assert main(["check-cert", str(forged)]) != 0
+    assert main(["check-cert", str(forged), "--trust-source", str(tmp_path)]) != 0
     out = capsys.readouterr()
     assert "label" in out.out + out.err
 
