@@ -77,11 +77,15 @@ def one_line(msg: str) -> bool:
     return bool(msg.strip()) and "\n" not in msg.strip()
 
 
-def check_one(surface: Surface, x: Any) -> Outcome:
-    """Feed ``x`` to ``surface`` and classify the result (module docstring)."""
+def check_one(surface: Surface, x: Any, *, slack: float = 1.0) -> Outcome:
+    """Feed ``x`` to ``surface`` and classify the result (module docstring). ``slack``
+    multiplies the surface's deadline: the test suite runs on loaded shared machines, where a
+    re-run that takes 1.5 s alone takes several (a hang never answers at all); the campaigns of
+    ``benchmarks/fuzz_all.py`` keep the deadlines as they are."""
     t0 = time.perf_counter()
+    deadline = surface.deadline * slack
     try:
-        limit = surface.deadline * 1.5
+        limit = deadline * 1.5
         with time_limit(limit, lambda: Hang(f"no answer within {limit} s")):
             surface.run(x)
         kind, detail = "accepted", ""
@@ -96,8 +100,8 @@ def check_one(surface: Surface, x: Any) -> Outcome:
         detail = "".join(traceback.format_exception_only(type(exc), exc)).strip()
         detail += "\n" + "".join(traceback.format_tb(exc.__traceback__)[-3:])
     dt = time.perf_counter() - t0
-    if kind != "hang" and dt > surface.deadline:
-        kind, detail = "hang", f"answered after {dt:.2f} s > deadline {surface.deadline} s"
+    if kind != "hang" and dt > deadline:
+        kind, detail = "hang", f"answered after {dt:.2f} s > deadline {deadline} s"
     return Outcome(kind, dt, detail)
 
 

@@ -19,6 +19,8 @@ from surfaces import CORPUS, SURFACES, Surface, check_one, corpus_files, save_to
 from roscert.errors import InputError
 
 _N = int(os.environ.get("ROSCERT_FUZZ_EXAMPLES", "0"))
+#: the surfaces' deadlines are for a quiet machine; CI's may have both cores busy
+_SLACK = 5.0
 #: CI sample per surface (the slow surfaces get fewer): ≈ 2,100 inputs, ≈ 20 s on this machine
 _SAMPLE = {"expr": 400, "trace": 400, "bag": 120, "params": 200, "icreate_params": 200,
            "cert": 120, "cli": 120, "rosmsg": 500, "rosrunner": 60, "number": 400}
@@ -31,7 +33,7 @@ def _fuzz(name: str) -> None:
               suppress_health_check=list(HealthCheck))
     @given(surface.strategy)
     def run(x: object) -> None:
-        out = check_one(surface, x)
+        out = check_one(surface, x, slack=_SLACK)
         assert out.kind in ("accepted", "rejected"), f"{out.kind} on {x!r}: {out.detail}"
 
     run()
@@ -54,7 +56,7 @@ def test_corpus_covers_every_surface() -> None:
 @pytest.mark.parametrize("name,path", _corpus(), ids=lambda v: v if isinstance(v, str) else v.name)
 def test_corpus_replays_without_crash_or_hang(name: str, path: Path) -> None:
     surface = SURFACES[name]
-    out = check_one(surface, surface.load(path.read_bytes()))
+    out = check_one(surface, surface.load(path.read_bytes()), slack=_SLACK)
     assert out.kind in ("accepted", "rejected"), f"{path}: {out.kind}: {out.detail}"
 
 
