@@ -1,4 +1,4 @@
-"""The kernel's SMT rule: every obligation unsat -> a Proved bound (vacuous until a witness)."""
+"""The kernel's SMT rule: every obligation unsat -> a Proved bound (unknown until a witness)."""
 
 from __future__ import annotations
 
@@ -42,13 +42,13 @@ def _witness(x: F, ok: bool = True) -> Witness:
 
 def test_all_unsat_gives_a_kernel_proof_labelled_by_its_witness() -> None:
     out = prove_invariant("x", F(2), True, OBS, {"below 3": F(3)})
-    assert isinstance(out.proof, Proved) and out.proof.label == "vacuous"
+    assert isinstance(out.proof, Proved) and out.proof.label == "unknown"
     claim = out.proof.claim
     assert claim.bound == 2 and claim.properties == (("below 3", F(3)),)
     assert {a.solver for a in out.answers} == {"z3", "cvc5"} and len(out.answers) == 6
     assert len(claim.solver_tags()) == 2 and all(a.sha256 for a in out.answers)
     assert out.proof.with_witness(_witness(F(2))).label == "proved"
-    assert out.proof.with_witness(_witness(F(1), ok=False)).label == "vacuous"
+    assert out.proof.with_witness(_witness(F(1), ok=False)).label == "unknown"
     with pytest.raises(VerificationError, match="beyond the proved"):
         out.proof.with_witness(_witness(F(5, 2)))
     strict = prove_invariant("x", F(2), False, OBS, cross_check=()).proof

@@ -16,6 +16,7 @@ from roscert.cps._validate import (
     Conflict,
     check_device_commands,
     check_output_timing,
+    jump_conflicts,
     validate,
 )
 from roscert.loe import DelayBounds  # the network model's delay bounds are loe's accDelDelay
@@ -38,5 +39,6 @@ __all__ = [
     "ZoneAlert",
     "check_device_commands",
     "check_output_timing",
+    "jump_conflicts",
     "validate",
 ]

@@ -173,7 +173,8 @@ def _icreate_page(data: Mapping[str, Any], pictures: Sequence[Picture],
     page_notes = list(notes)
     if w is None:
         page_notes.append("No witness execution is attached: the specs might admit no execution "
-                          "at all, so the boxes are vacuous until one is found.")
+                          "at all (no conflict is proved either), so the boxes are unknown until "
+                          "one is found.")
     else:
         viol = "; ".join(f"{k}: {', '.join(v)}" for k, v in w.get("violations", {}).items())
         tables.append(Table("Witness execution (non-vacuity)", ("source", "passed every check",

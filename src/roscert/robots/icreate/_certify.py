@@ -127,7 +127,7 @@ def sim_witness(target: Cart2D[Fraction], params: ICreateParams) -> Witness | No
 class ICreateCertificate(Bound):
     """The result of :func:`certify_target`.
 
-    * ``label`` — ``"proved"`` (kernel proof + passing witness) or ``"vacuous"`` (no witness);
+    * ``label`` — ``"proved"`` (kernel proof + passing witness) or ``"unknown"`` (no passing witness);
     * ``commands`` — the program's exact output ``[(delay, Polar2D command)]``;
     * ``receive_times`` — when the robot may receive each command (seconds after ``T0``, the
       controller's receipt of the target);
@@ -226,7 +226,7 @@ def certify_target(target: Cart2D[Fraction] | tuple[Any, Any], params: ICreatePa
     rest for **all** behaviours ``HwAgent``, ``SwSemantics`` and the network model allow
     (:func:`roscert.verify.prove_reach`), attaches its own witness (:func:`sim_witness`: the
     simulator's nominal run, checked by ``CPS.check``; ``witness=False`` skips it → label
-    ``vacuous``; no caller-made witness is accepted), and evaluates the paper's box for
+    ``unknown``; no caller-made witness is accepted), and evaluates the paper's box for
     comparison.
     """
     start = time.perf_counter()
