@@ -858,7 +858,8 @@ def _run_cert(data: bytes) -> None:
     # and one mutated certificate in 8; the others are checked up to the point of running it
     lucky = hashlib.sha256(data).digest()[0] % 8 == 0
     trust = _user_file().parent if unchanged or lucky else None
-    res = check_certificate(cert, trust_source=trust)
+    # a mutated one's re-run is bounded the way a stranger's certificate is (NOT CHECKED after)
+    res = check_certificate(cert, trust_source=trust, max_seconds=None if unchanged else 4)
     if unchanged:
         assert res.valid, res.failures
     elif not res.valid:
@@ -875,8 +876,10 @@ def _load_cert(data: bytes) -> bytes:
     return data.replace(_USER_TOKEN.encode(), str(_user_file()).encode())
 
 
+#: 5 s: a trusted user CPS is re-run in a child process (start-up and imports: 1 s idle, 3 s on
+#: the loaded machine), bounded by --max-seconds 4
 CERT = Surface("cert", st.one_of(_certs(), _hostile("cert")), _run_cert, _dump_cert, _load_cert,
-               ".json", deadline=3.0)
+               ".json", deadline=5.0)
 
 
 def hostile_seeds(kind: str) -> Any:
