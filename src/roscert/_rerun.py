@@ -141,6 +141,8 @@ def _child(fd: int) -> None:
         answer = _answer(json.loads(sys.stdin.buffer.read().decode("utf-8")))
     except MemoryError:
         answer = {"memory": True}
+    except BaseException as exc:  # noqa: BLE001 — the user's code (SystemExit, anything): one
+        answer = {"error": f"{type(exc).__name__}: {exc}"[:2000]}  # line, not a traceback
     out.write(json.dumps(answer))
     out.flush()
     os._exit(0)  # no finalisers or atexit hooks of the user's code after the answer

@@ -162,18 +162,26 @@ def _object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     return out
 
 
+MAX_DEPTH = 64
+"""Deepest nesting of objects and lists a certificate may have (roscert writes at most 8; a
+child process re-reading a certificate near the interpreter's limit would fail)."""
+
+
 def _find_duplicate(v: Any, path: str) -> None:
-    stack = [(v, path)]
+    stack = [(v, path, 0)]
     while stack:  # iterative: a deep certificate must not exhaust the stack here
-        v, path = stack.pop()
+        v, path, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise _bad(path, f"nested deeper than {MAX_DEPTH} levels", "a certificate roscert "
+                                                                       "wrote")
         if isinstance(v, _Pairs):
             where = f"{path}.{v.dup}" if path else v.dup
             raise _bad(where, "appears twice (a JSON reader keeping the first would read "
                               "another claim from the same bytes)", "each key once per object")
         if isinstance(v, dict):
-            stack.extend((x, f"{path}.{k}" if path else k) for k, x in v.items())
+            stack.extend((x, f"{path}.{k}" if path else k, depth + 1) for k, x in v.items())
         elif isinstance(v, list):
-            stack.extend((x, f"{path}[{i}]") for i, x in enumerate(v))
+            stack.extend((x, f"{path}[{i}]", depth + 1) for i, x in enumerate(v))
 
 
 def _float(text: str) -> float:
@@ -187,8 +195,8 @@ def _float(text: str) -> float:
 def parse_json(text: str, where: str, field: str = "CERT.json") -> Any:
     """A certificate's JSON text, read strictly: a duplicate key (at any depth), ``NaN`` or
     ``Infinity``, a number out of range (``1e999999`` is not infinity; ``1e-999999`` not 0),
-    an integer of more than 4,300 digits or nesting too deep is an :class:`InputError` naming
-    the JSON path where it can be named."""
+    an integer of more than 4,300 digits or nesting deeper than :data:`MAX_DEPTH` is an
+    :class:`InputError` naming the JSON path where it can be named."""
     def no_constant(name: str) -> Any:
         raise ValueError(f"{name} is not a JSON number")
 
@@ -750,7 +758,7 @@ def checked_certificate(path: str, *, field: str = "--cert",
     return data
 
 
-__all__ = ["BINDING_FIELDS", "HASHED_FIELDS", "KINDS", "MAX_CERT_BYTES", "MAX_SOURCE_BYTES",
-           "RECORD_FIELDS", "CertCheck", "CertificateNotAccepted", "Kind", "check_certificate",
-           "checked_certificate", "is_source_label", "is_user_label", "kind_of", "label_path",
-           "load_json", "parse_json"]
+__all__ = ["BINDING_FIELDS", "HASHED_FIELDS", "KINDS", "MAX_CERT_BYTES", "MAX_DEPTH",
+           "MAX_SOURCE_BYTES", "RECORD_FIELDS", "CertCheck", "CertificateNotAccepted", "Kind",
+           "check_certificate", "checked_certificate", "is_source_label", "is_user_label",
+           "kind_of", "label_path", "load_json", "parse_json"]

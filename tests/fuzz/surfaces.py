@@ -858,8 +858,12 @@ def _run_cert(data: bytes) -> None:
     # and one mutated certificate in 8; the others are checked up to the point of running it
     lucky = hashlib.sha256(data).digest()[0] % 8 == 0
     trust = _user_file().parent if unchanged or lucky else None
-    # a mutated one's re-run is bounded the way a stranger's certificate is (NOT CHECKED after)
-    res = check_certificate(cert, trust_source=trust, max_seconds=None if unchanged else 4)
+    # a mutated one whose user code may run is bounded the way a stranger's certificate is
+    # (NOT CHECKED after 4 s); roscert's own kinds re-run in-process, as without a limit
+    user = isinstance(cert, dict) and isinstance(cert.get("origin"), dict) and \
+        cert["origin"].get("kind") == "file"
+    limit = 4 if trust is not None and user and not unchanged else None
+    res = check_certificate(cert, trust_source=trust, max_seconds=limit)
     if unchanged:
         assert res.valid, res.failures
     elif not res.valid:

@@ -127,7 +127,10 @@ def test_eval_reads_values_starting_with_a_minus_sign() -> None:
 def test_check_cert_refuses_json_numbers_out_of_range(tmp_path: Path) -> None:
     for raw in ('{"schema": 1e999999}', '{"schema": -1e999999}', '{"schema": 1e-999999}',
                 '{"schema": NaN}', '{"schema": Infinity}', '{"a": 1, "a": 2}',
-                '{"schema": ' + "9" * 5000 + "}", "[" * 100_000 + "]" * 100_000):
+                '{"schema": ' + "9" * 5000 + "}", "[" * 100_000 + "]" * 100_000,
+                # parsed by Python's reader, but deeper than any certificate (a child process
+                # re-reading it near the interpreter's limit once printed a traceback)
+                '{"schema": ' + "[" * 900 + "]" * 900 + "}"):
         p = tmp_path / "c.json"
         p.write_text(raw)
         code, out, err, _ = _cli("check-cert", str(p))
