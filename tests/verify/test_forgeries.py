@@ -19,6 +19,7 @@ from roscert.certify import (
     CertifiableSystem,
     KeepApart,
     PropertyProof,
+    RestsWithin,
     StaysAbove,
     StaysBelow,
     certify_system,
@@ -106,6 +107,24 @@ def test_allof_of_kernel_rules_is_proved_by_the_kernel() -> None:
     assert certify_system(dataclasses.replace(honest, property=tight)).label != "proved"
 
 
+def test_rest_within_a_radius_is_a_kernel_rule() -> None:
+    honest = pair_system()
+    cert = certify_system(honest)
+    a = honest.robots[0].loc
+    s = cert.schedules[str(a)]
+    rest = s.commands[-1].receive.hi + s.reaction_time
+    # A is sent to (3/2, 0); the specs allow it to stop up to about 0.31 m away (a checked run
+    # stops 0.27 m away: 1/10 m is refuted)
+    near = RestsWithin(a, Q(3, 2), Q(0), Q(2, 5), after=rest)
+    got = certify_system(dataclasses.replace(honest, property=near))
+    assert got.label == "proved" and type(got.attached.claim).__name__ == "WithinRadius"
+    assert got.proof is not None and 0 < got.proof.margin < Q(2, 5)
+    tight = RestsWithin(a, Q(3, 2), Q(0), Q(1, 10), after=rest)
+    assert certify_system(dataclasses.replace(honest, property=tight)).label == "refuted"
+    always = RestsWithin(a, Q(3, 2), Q(0), Q(2, 5))             # but it starts at (0, 0)
+    assert certify_system(dataclasses.replace(honest, property=always)).label == "refuted"
+
+
 def test_labels_are_computed_not_stored() -> None:
     cert = certify_system(_liar_system())
     with pytest.raises(AttributeError):
@@ -169,11 +188,14 @@ def test_cli_and_check_cert_never_confirm_the_liar(tmp_path: Path,
     js = json.loads(capsys.readouterr().out)
     assert js["label"] == "refuted"
     cert = _write(tmp_path, "liar.json", json.dumps(js))
-    assert main(["check-cert", str(cert)]) == 0   # honestly refuted: that is what it says
+    # the user's own code runs only with --trust-source (issue 15); without it: NOT CHECKED
+    assert main(["check-cert", str(cert)]) == 3
+    capsys.readouterr()
+    assert main(["check-cert", str(cert), "--trust-source", str(tmp_path)]) == 0  # honestly refuted
     assert "refuted" in capsys.readouterr().out
     js["label"] = "proved"
     forged = _write(tmp_path, "forged.json", json.dumps(js))
-    assert main(["check-cert", str(forged)]) != 0
+    assert main(["check-cert", str(forged), "--trust-source", str(tmp_path)]) != 0
     out = capsys.readouterr()
     assert "label" in out.out + out.err
 

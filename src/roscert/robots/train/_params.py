@@ -2,7 +2,8 @@
 
 Units: metres, seconds, m/s. Every number is an exact rational; a TOML file may give integers,
 strings such as ``"1/2"`` or ``"0.25"`` (read exactly), never floats.
-"""
+
+TRUSTED (``docs/trusted-base.md``): a bug here could make a false **proved**."""
 
 from __future__ import annotations
 
@@ -11,9 +12,8 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any, Literal
 
-from roscert._checks import parse_rational
-from roscert._io import parse_toml, read_input_text
 from roscert.errors import InputError
+from roscert.inputs import parse_rational, parse_toml, read_input_text
 from roscert.verify import MOTOR_POLICIES, Delay, MotorPolicy, TrainSafetyModel
 
 ControllerTiming = Literal["legacy", "window", "swsemantics"]
