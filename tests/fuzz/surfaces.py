@@ -862,7 +862,12 @@ def _run_cert(data: bytes) -> None:
     # and one mutated certificate in 8; the others are checked up to the point of running it
     lucky = hashlib.sha256(data).digest()[0] % 8 == 0
     trust = _user_file().parent if unchanged or lucky else None
-    res = check_certificate(cert, trust_source=trust)
+    # a mutated one whose user code may run is bounded the way a stranger's certificate is
+    # (NOT CHECKED after 4 s); roscert's own kinds re-run in-process, as without a limit
+    user = isinstance(cert, dict) and isinstance(cert.get("origin"), dict) and \
+        cert["origin"].get("kind") == "file"
+    limit = 4 if trust is not None and user and not unchanged else None
+    res = check_certificate(cert, trust_source=trust, max_seconds=limit)
     if unchanged:
         assert res.valid, res.failures
     elif not res.valid:
@@ -879,8 +884,10 @@ def _load_cert(data: bytes) -> bytes:
     return data.replace(_USER_TOKEN.encode(), str(_user_file()).encode())
 
 
+#: 5 s: a trusted user CPS is re-run in a child process (start-up and imports: 1 s idle, 3 s on
+#: the loaded machine), bounded by --max-seconds 4
 CERT = Surface("cert", st.one_of(_certs(), _hostile("cert")), _run_cert, _dump_cert, _load_cert,
-               ".json", deadline=3.0)
+               ".json", deadline=5.0)
 
 
 def hostile_seeds(kind: str) -> Any:
