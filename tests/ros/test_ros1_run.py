@@ -79,7 +79,9 @@ def peer(_peer: dict[str, Any]) -> Iterator[dict[str, Any]]:
 
 
 def _start(env: dict[str, str], *args: str) -> subprocess.Popen[str]:
-    p = subprocess.Popen([sys.executable, "-m", "roscert", "run", "icreate", "--ros1", *args],
+    # --watchdog 3: a loaded CI machine stalled runs beyond the default 0.5 s
+    p = subprocess.Popen([sys.executable, "-m", "roscert", "run", "icreate", "--ros1",
+                          "--watchdog", "3", *args],
                          env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert p.stdout is not None
     first = p.stdout.readline()
@@ -100,9 +102,9 @@ def _publish_when_connected(ros1: Ros1Transport, *goals: dict[str, Any],
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_a_signal_stops_the_robot_writes_the_bag_and_removes_spools(
         sig: signal.Signals, env: dict[str, str], ros1: Ros1Transport, peer: dict[str, Any],
-        tmp_path: Path) -> None:
+        tmp_path: Path, run_params: Path) -> None:
     bag = tmp_path / "run.bag"
-    run = _start(env, "--sim-robot", "--record", str(bag))
+    run = _start(env, "--sim-robot", "--params", str(run_params), "--record", str(bag))
     try:
         _publish_when_connected(ros1, _goal(1.0, 1.0))
         assert _wait(lambda: any(c.theta != 0 for c in peer["cmds"]), 30), peer["cmds"][-3:]
@@ -142,7 +144,7 @@ def test_bad_goals_are_rejected_on_stderr_and_rosout_and_the_certified_goal_runs
 
 
 def test_losing_the_master_stops_the_robot_and_exits_69(
-        tmp_path: Path, ros1: Ros1Transport) -> None:
+        tmp_path: Path, ros1: Ros1Transport, run_params: Path) -> None:
     """A roscore of its own (not the session's): killed mid-run, the runner notices within its
     probe period, stops the robot (the last /cmd_vel in its bag is zero) and exits 69."""
     bag = tmp_path / "run.bag"
@@ -159,7 +161,8 @@ def test_losing_the_master_stops_the_robot_and_exits_69(
             else:
                 os.environ[k] = v
     try:
-        run = _start(env, "--sim-robot", "--record", str(bag), "--duration", "60")
+        run = _start(env, "--sim-robot", "--params", str(run_params), "--record", str(bag),
+                     "--duration", "60")
         try:
             time.sleep(1.0)
             master.stop()
@@ -214,7 +217,7 @@ def test_check_trace_reads_a_rosbag_record_bag(
         rec.communicate(timeout=30)
     assert raw.exists(), rec.stderr
     chk = subprocess.run([sys.executable, "-m", "roscert", "check-trace", str(raw), "--cert",
-                          str(cert_file), "--time-tolerance", "1/20"], env=env,
+                          str(cert_file), "--time-tolerance", "1/5"], env=env,
                          capture_output=True, text=True, timeout=120)
     assert chk.returncode == 4, chk.stdout + chk.stderr
     lines = chk.stdout.splitlines()

@@ -47,6 +47,8 @@ MAX_RATE = Fraction(1000)
 """Highest driver keep-alive ``--rate`` (Hz); the loop itself polls every 50 ms."""
 MAX_CALIBRATION = Fraction(10)
 """Largest driver velocity factor ``--calibration`` (a calibration, not a different robot)."""
+MAX_TIMEOUT = Fraction(60)
+"""Longest ``--watchdog`` (s): a watchdog that waits longer is not a safety stop."""
 
 EXIT_OK = 0
 EXIT_VOID = 1
@@ -100,6 +102,10 @@ def register(sub: Any) -> None:
                    help=f"driver keep-alive rate, Hz (rational, 0 < rate <= {MAX_RATE})")
     p.add_argument("--calibration", default="1",
                    help=f"driver velocity factor (rational, 0 < factor <= {MAX_CALIBRATION})")
+    p.add_argument("--watchdog", default="1/2", metavar="S",
+                   help="stop the robot when the controller (no command, no heartbeat) or the "
+                        "robot (no /odom, from the first goal on) is silent for more than S "
+                        f"seconds (rational, 0 < S <= {MAX_TIMEOUT}; default 1/2)")
     p.add_argument("--odom-box", metavar="XLO,XHI,YLO,YHI",
                    help="odometry envelope for the runtime monitor (metres)")
     p.add_argument("--no-tune", action="store_true",
@@ -345,6 +351,7 @@ def _run(args: argparse.Namespace) -> int:
     check_seed(args.seed)
     rate, calibration = _q(args.rate, "--rate", MAX_RATE), _q(args.calibration, "--calibration",
                                                                MAX_CALIBRATION)
+    timeout = _q(args.watchdog, "--watchdog", MAX_TIMEOUT)
     box = _odom_box(args.odom_box) if args.odom_box else None
     plant = make_plant(args.plant, seed=args.seed) if args.sim_robot else None
     if args.trace:
@@ -370,13 +377,14 @@ def _run(args: argparse.Namespace) -> int:
         inner = _ros1_transport()
         ros_log = _ros1_logger()
     try:
-        return _run_on(args, inner, ros_log, cert, plant, box, rate, calibration)
+        return _run_on(args, inner, ros_log, cert, plant, box, rate, calibration, timeout)
     finally:
         inner.close()
 
 
 def _run_on(args: argparse.Namespace, inner: Any, ros_log: Any, cert: RunCertificate | None,
-            plant: Any, box: Any, rate: Fraction, calibration: Fraction) -> int:
+            plant: Any, box: Any, rate: Fraction, calibration: Fraction,
+            timeout: Fraction) -> int:
     import logging.handlers
     import queue
     import sys
@@ -424,7 +432,8 @@ def _run_on(args: argparse.Namespace, inner: Any, ros_log: Any, cert: RunCertifi
                         velocity_topic=ex.velocity_topic,
                         actuator=ex.actuator if args.sim_robot else None, plant=plant,
                         bounds=MonitorBounds(delivery=ex.delivery, odometry=box),
-                        rate_hz=rate, calibration=calibration, trace_file=args.trace,
+                        rate_hz=rate, calibration=calibration, timeout=timeout,
+                        odom_timeout=timeout, trace_file=args.trace,
                         goal_check=cert.goal_check if cert is not None else None,
                         goal_policy=policy or "reject", one_goal=cert is not None,
                         odom_covariance=cert.covariance() if cert is not None else None)
