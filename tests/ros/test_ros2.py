@@ -179,9 +179,12 @@ def test_a_signal_stops_the_robot_then_writes_the_bag_and_removes_spools(
     peer = _start_peer(ros2_env, "--goal", "1,1", "--listen", "60")
     procs.append(peer)
     assert run.stdout is not None
-    first = run.stdout.readline()  # set up; the peer matches within ~1 s, then the robot turns
+    first = run.stdout.readline()
     assert first.startswith("roscert: running"), first
-    time.sleep(3)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and "MOVABLEBASE" not in _text(trace):
+        time.sleep(0.1)  # until the driver has the first command: the robot moves
+    time.sleep(0.5)
     run.send_signal(sig)
     out, err = run.communicate(timeout=60)
     out = first + out
@@ -200,6 +203,13 @@ def test_a_signal_stops_the_robot_then_writes_the_bag_and_removes_spools(
     assert cmd and cmd[-1].data["linear"]["x"] == 0.0 and cmd[-1].data["angular"]["z"] == 0.0
     assert any(m.ros_name == "/roscert/trace" for m in msgs)
     assert trace.exists() and not list(Path(ros2_env["TMPDIR"]).iterdir())
+
+
+def _text(path: Path) -> str:
+    try:
+        return path.read_text()
+    except FileNotFoundError:
+        return ""
 
 
 def test_goal_while_busy_is_rejected_by_default(
