@@ -294,6 +294,8 @@ def run_live_fault(ros1: Any, fault: str, tmp: Path, *, prefix: str,
             notes.append(f"{flood_n} goals at {rates[0]:.0f}/s")
         time.sleep(0.3)  # let the zero Twist stream be observed
         loop.poll()
+        if fault == "flood":
+            notes.append(f"{loop.goals_rejected} goals rejected by the goal gate")
     finally:
         v = loop.verdict()
         loop.close()

@@ -45,6 +45,13 @@ def test_live_fault_is_detected_stops_the_robot_and_keeps_the_data(ros1, fault: 
     if fault == "none":
         assert not r.detected, r.first
         return
+    if fault == "flood":
+        # the goal gate rejects goals while the program runs (goal policy reject): the flood
+        # never reaches the controller, the certified run goes on unharmed
+        assert not r.detected, r.first
+        assert any(n.endswith("goals rejected by the goal gate") and not n.startswith("0 ")
+                   for n in r.notes), r.notes
+        return
     assert r.detected, f"monitor missed {fault}: {r}"
     assert set(r.assumptions) & EXPECTED[fault], r
     assert r.stopped, f"no zero Twist after the breach: {r}"

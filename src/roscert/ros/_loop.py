@@ -80,6 +80,9 @@ class LoopNames:
     heartbeat: str = "/roscert/heartbeat"
 
 
+REJECTS_LOGGED = 5
+"""At most this many rejected goals are logged per second (the rest are counted)."""
+
 GOAL_POLICIES = ("reject", "preempt")
 """What a :class:`LiveLoop` does with a goal that arrives while the controller is still running
 the program for the previous one: ``reject`` it (one logged line; the running program goes on),
@@ -149,6 +152,9 @@ class LiveLoop:
         self._goal_lock = threading.Lock()
         self.goals: list[GoalRecord] = []
         self.goals_rejected = 0
+        self._reject_window_ns = 0
+        self._rejects_in_window = 0
+        self._rejects_unlogged = 0
         self.lost: str | None = None
         self._odom_timeout_ns = (None if odom_timeout is None
                                  else round(Fraction(odom_timeout) * NS_PER_S))
@@ -253,8 +259,20 @@ class LiveLoop:
 
     def _reject(self, reason: str, info: ReceiveInfo) -> None:
         self.goals_rejected += 1
+        # a flood of goals must not become a flood of log lines: at most REJECTS_LOGGED a
+        # second, the rest counted into the next line
+        now = info.arrival_ns
+        if now - self._reject_window_ns >= NS_PER_S:
+            self._reject_window_ns, self._rejects_in_window = now, 0
+        self._rejects_in_window += 1
+        if self._rejects_in_window > REJECTS_LOGGED:
+            self._rejects_unlogged += 1
+            return
         who = f" from {info.sender}" if info.sender else ""
-        _log.warning("goal rejected%s: %s", who, reason)
+        more = (f" ({self._rejects_unlogged} more rejected since the last line)"
+                if self._rejects_unlogged else "")
+        self._rejects_unlogged = 0
+        _log.warning("goal rejected%s: %s%s", who, reason, more)
 
     def _on_goal(self, data: RosData, info: ReceiveInfo) -> None:
         """The goal gate (class docstring): admit, reject or preempt."""
