@@ -592,8 +592,10 @@ def test_cli_run_icreate_dds_sim_robot(domain: int, tmp_path: Path) -> None:
     from roscert.robots.icreate import TARGETPOS
 
     trace_file = tmp_path / "run.jsonl"
+    # --watchdog 3: a loaded machine stalled runs beyond the default 0.5 s (robot stopped at 0)
     run = subprocess.Popen([sys.executable, "-m", "roscert", "run", "icreate", "--dds",
-                            "--sim-robot", "--duration", "6", "--trace", str(trace_file)],
+                            "--sim-robot", "--watchdog", "3", "--duration", "6", "--trace",
+                            str(trace_file)],
                            text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                            env=dict(os.environ))
     goal = bind(TARGETPOS, "/move_base_simple/goal", pose_stamped_cart2d())
