@@ -445,7 +445,11 @@ def _run_on(args: argparse.Namespace, inner: Any, ros_log: Any, cert: RunCertifi
                                   for b in loop.goal_bindings)
         what = cert.what if cert is not None else "a goal"
         print(f"roscert: running; publish {what} on {goal_topics}", flush=True)
-        ended, internal = _watch(args, loop, inner, cert, signals)
+        from roscert._progress import progress
+
+        # the live status line: on a terminal only (stderr), as the other long commands do
+        with progress(None, "roscert run", unit="events") as bar:
+            ended, internal = _watch(args, loop, inner, cert, signals, bar)
     except InputError:
         signals.restore()
         if loop is not None:
@@ -475,12 +479,19 @@ def _run_on(args: argparse.Namespace, inner: Any, ros_log: Any, cert: RunCertifi
 
 
 def _watch(args: argparse.Namespace, loop: Any, inner: Any, cert: RunCertificate | None,
-           signals: _Signals) -> tuple[str, BaseException | None]:
-    """Poll the loop until the run ends; returns why it ended (and the internal error, if any)."""
+           signals: _Signals, bar: Any) -> tuple[str, BaseException | None]:
+    """Poll the loop until the run ends; returns why it ended (and the internal error, if any).
+    ``bar`` (a :class:`roscert._progress.Progress`) shows :meth:`LiveLoop.status` twice a
+    second."""
     t_end = time.monotonic() + args.duration if args.duration > 0 else None
     probe = getattr(inner, "master_lost", None)
     next_probe = time.monotonic() + MASTER_PROBE_PERIOD
+    next_status = 0.0
     while True:
+        if bar.enabled and time.monotonic() >= next_status:
+            next_status = time.monotonic() + 0.5
+            bar.update(loop.recorder.event_count, None)
+            bar.describe(loop.status())
         if signals.received is not None:
             import signal
 

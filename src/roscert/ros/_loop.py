@@ -352,6 +352,25 @@ class LiveLoop:
                                   f"controller's inbox, beyond the delivery bound "
                                   f"{float(d.hi) * 1e3:.3f} ms")
 
+    def status(self) -> str:
+        """One line on the run's state, for a live status display: the goal and the program's
+        state, the events so far, the latest odometry pose, the monitor's verdict."""
+        if not self.goals:
+            state = "waiting for a goal"
+        else:
+            g = self.goals[-1].goal
+            state = (f"goal ({float(g.x):g}, {float(g.y):g}) "
+                     f"{'program sent' if self.goal_done else 'program running'}")
+        if self.lost is not None:
+            state = f"robot stopped, peer lost: {self.lost}"
+        odo = self._last_odom
+        pose = (f"odom ({float(odo[1].x):.3f}, {float(odo[1].y):.3f}) m" if odo is not None
+                else "no odometry")
+        v = self.monitor.verdict()
+        monitor = "ok" if v.valid else f"VOID ({v.first.assumption if v.first else '?'})"
+        return (f"{state} | {self.recorder.event_count} events | {pose} | monitor {monitor}"
+                f"{f' | {self.goals_rejected} rejected' if self.goals_rejected else ''}")
+
     def robot_lost(self, reason: str) -> None:
         """A peer the run depends on is gone (the robot's odometry stopped, the ROS master
         died): stop the robot (zero velocity, latched) and void the run. First call counts."""

@@ -375,6 +375,12 @@ class TraceRecorder:
         with self._lock:
             return self._sends.get(key)
 
+    @property
+    def event_count(self) -> int:
+        """How many events were recorded so far (all locations)."""
+        with self._lock:
+            return sum(self._next_index.values())
+
     def retained(self) -> int:
         """How many objects the recorder holds now (events, wire keys, arrival records, held
         receives): constant in the run's length with ``retain=False``."""
