@@ -16,7 +16,8 @@ conditions):
    included); and the publish call's own duration (begins → returns), p50/p99/max;
 2. end-to-end latency goal → first ``/cmd_vel`` Twist (controller + driver adapter), p50/p99;
 3. runtime-monitor overhead per message (µs), target ≤ 50 µs;
-4. the raw rospy Twist round trip (the transport's own floor) for comparison.
+4. the raw rospy Twist round trip (the transport's own floor) for comparison, and a raw rospy
+   relay with the same three hops as figure 2 (goal, command, Twist: the same topology).
 
 Conditions: ``--stress N`` runs N CPU-burning processes throughout (``benchmarks/_load.py``);
 ``--busy-hz HZ`` makes rospy busy in this process — a child process publishes
@@ -46,6 +47,7 @@ import threading
 import time
 from collections.abc import Callable
 from fractions import Fraction
+from typing import Any
 
 from _load import CpuStress, load_text
 from roscert.agents import PureHandler, QInterval, SoftwareAgent
@@ -337,6 +339,53 @@ def raw_round_trip(n: int) -> list[float]:
     return lat
 
 
+def raw_relay(n: int) -> list[float]:
+    """The same three hops as ``goal_to_cmd_vel`` in plain rospy — a goal ``Vector3``, a
+    callback that publishes a ``Vector3`` command, a callback that publishes the ``Twist`` —
+    timed the same way (a blocking wait per goal): the peer with the same topology."""
+    import rospy
+    from geometry_msgs.msg import Twist, Vector3
+
+    got: list[int] = []
+    arrived = threading.Event()
+
+    def on_twist(_m: Any) -> None:
+        got.append(time.monotonic_ns())
+        arrived.set()
+
+    vel = rospy.Publisher("/bench_relay/vel", Vector3, queue_size=100)
+    cmd = rospy.Publisher("/bench_relay/cmd_vel", Twist, queue_size=100)
+
+    def on_goal(m: Any) -> None:
+        vel.publish(Vector3(m.x, m.y, 0.0))
+
+    def on_vel(m: Any) -> None:
+        t = Twist()
+        t.linear.x, t.angular.z = m.x, m.y
+        cmd.publish(t)
+
+    subs = [rospy.Subscriber("/bench_relay/goal", Vector3, on_goal),
+            rospy.Subscriber("/bench_relay/vel", Vector3, on_vel),
+            rospy.Subscriber("/bench_relay/cmd_vel", Twist, on_twist)]
+    goal = rospy.Publisher("/bench_relay/goal", Vector3, queue_size=100)
+    for p in (goal, vel, cmd):
+        while p.get_num_connections() == 0:
+            time.sleep(0.01)
+    lat = []
+    for i in range(n):
+        k = len(got)
+        arrived.clear()
+        t0 = time.monotonic_ns()
+        goal.publish(Vector3(1.0 + i, 0.0, 0.0))
+        arrived.wait(1.0)
+        if len(got) > k:
+            lat.append((got[k] - t0) / 1e3)
+        time.sleep(0.005)
+    for x in (*subs, goal, vel, cmd):
+        x.unregister()
+    return lat
+
+
 def _row(label: str, a: float, b: float | None) -> str:
     if b is None:
         return f"{label:58} {a:>10.1f} {'—':>10} {'—':>7}"
@@ -404,6 +453,7 @@ def main() -> int:
             gc.callbacks.remove(gcp)
             mon = monitor_overhead(20000)
             raw = raw_round_trip(args.goals)
+            relay = raw_relay(args.goals)
             after = load_text()
         print(f"conditions: scheduler {policy} (margin now {margin / 1e3:.0f} µs), "
               f"stress {args.stress} proc, rospy busy "
@@ -423,6 +473,9 @@ def main() -> int:
             for p in (50, 99):
                 print(_row(f"[{name}] goal→/cmd_vel p{p} (peer: raw rospy Twist RTT)",
                            pct(lat, p), pct(raw, p)))
+            for p in (50, 99):
+                print(_row(f"[{name}] goal→/cmd_vel p{p} (peer: raw rospy 3-hop relay)",
+                           pct(lat, p), pct(relay, p)))
         print(_row("monitor overhead per event (target 50)", mon, 50.0))
     finally:
         if busy is not None:
