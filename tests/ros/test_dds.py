@@ -613,15 +613,17 @@ def test_cli_run_icreate_dds_sim_robot(domain: int, tmp_path: Path) -> None:
         if run.poll() is None:
             run.kill()
             run.wait()
-    # no turn, pause 1 s, drive 0.3 m at 1/10 m/s (3 s): at rest well before 6 s
-    end = seen[-1]
-    assert abs(end.x - Fraction(3, 10)) < Fraction(3, 100) and abs(end.y) < Fraction(1, 100), \
-        (float(end.x), float(end.y))
-    assert end.v == 0 and end.omega == 0
     # exit 0 = the monitor saw every assumption hold; on this shared machine a timing assumption
-    # (10 ms delivery, 10 ms send accuracy) may break under load, and then it must say which
+    # (10 ms delivery, 10 ms send accuracy) may break under load, and then it must say which —
+    # and the monitor has stopped the robot short of the target (seen twice in loaded full runs)
     assert run.returncode == 0 or (run.returncode == 1 and "CERTIFICATE VOID" in out and
                                    ("accDelDelay" in out or "timingAcc" in out)), out + err
+    end = seen[-1]
+    assert end.v == 0 and end.omega == 0
+    if run.returncode == 0:
+        # no turn, pause 1 s, drive 0.3 m at 1/10 m/s (3 s): at rest well before 6 s
+        assert abs(end.x - Fraction(3, 10)) < Fraction(3, 100) and \
+            abs(end.y) < Fraction(1, 100), (float(end.x), float(end.y))
     trace = read_jsonl(trace_file)
     sw = list(trace.at("SWNODE"))
     assert [e.kind for e in sw] == [EventKind.RECEIVE] + [EventKind.SEND] * 4
