@@ -159,13 +159,15 @@ def pct(xs: list[float], p: float) -> float:
 
 
 def main() -> int:
-    _reexec_with_ros2_python()
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--goals", type=int, default=200)
-    ap.add_argument("--monitor-events", type=int, default=20000)
+    # the options first: --help (and run_all's flag check) answers without the ROS 2 Python
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    ap.add_argument("--goals", type=int, default=200, help="goals sent (default 200)")
+    ap.add_argument("--monitor-events", type=int, default=20000,
+                    help="events fed to the monitor (default 20000)")
     ap.add_argument("--no-tune", action="store_true",
                     help="keep Python's 5 ms GIL switch interval (no tune_for_timing())")
     args = ap.parse_args()
+    _reexec_with_ros2_python()
     os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
     from roscert.ros._ros2 import ensure_localhost_env
 

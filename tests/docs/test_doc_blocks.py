@@ -146,11 +146,11 @@ def test_the_blocks_of_each_doc_run_as_written(doc: Path, tmp_path: Path) -> Non
         kind = info.split()[0] if info else ""
         if kind == "python":
             r = subprocess.run([sys.executable, "-c", body], cwd=work, env=env,
-                               capture_output=True, text=True, timeout=600)
+                               capture_output=True, text=True, timeout=300)
         elif kind in ("sh", "shell"):
             block_env = _ros2_env(env, tmp_path) if info.split()[1:] == ["ros2"] else env
             r = subprocess.run(["bash", "-c", _script(body, _free_port())], cwd=work,
-                               env=block_env, capture_output=True, text=True, timeout=600,
+                               env=block_env, capture_output=True, text=True, timeout=300,
                                stdin=subprocess.DEVNULL)
         else:
             continue
