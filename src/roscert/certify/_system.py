@@ -6,18 +6,24 @@ The pipeline of :meth:`CertifiableSystem.certify`:
 
 1. :meth:`CertifiableSystem.validate` — bad input raises :class:`~roscert.errors.SpecError` naming
    the agent, topic or field (undeclared topic, empty device envelope, unknown robot, a property
-   that cannot be evaluated); specs that admit no execution are collected as conflicts and the
-   result is ``vacuous`` with the conflicting specs named — before any proof starts;
+   that cannot be evaluated); specs that admit no execution are collected as conflicts, each
+   with its constraints as SMT-LIB; the result is ``vacuous`` with the conflicting specs named
+   only when the kernel's :func:`~roscert.verify.prove_spec_conflict` proves one (every solver
+   ``unsat``), else ``unknown`` — before any proof starts;
 2. :func:`roscert.verify.cps_message_flow` / :func:`~roscert.verify.cps_schedules` — each robot's
-   commands and their receive-time intervals; :func:`~roscert.verify.prove_reach` with a time
-   index every ``sample_step`` seconds, :func:`~roscert.verify.prove_sweep` → boxes covering all
-   time;
-3. the property's proof from those tubes (:class:`StaysBelow`, :class:`KeepApart`);
+   commands and their receive-time intervals; a robot whose last command is not an exact stop
+   never comes to rest and is refuted by a nominal run that breaks the property (or unknown);
+   :func:`~roscert.verify.prove_reach` with a time index every ``sample_step`` seconds,
+   :func:`~roscert.verify.prove_sweep` → boxes covering all time;
+3. the kernel's property rule from those tubes (:class:`StaysBelow`, :class:`StaysAbove`,
+   :class:`KeepApart`, :class:`AllOf`);
 4. a witness execution from :mod:`roscert.sim` (nominal plant), checked by ``CPS.check``, in
    which every robot receives all its commands and the property holds at every sampled instant;
-5. if the proof fails: the nominal run, then an adversarial search
-   (:func:`roscert.sim.search_extreme`) for a run that passes ``CPS.check`` and certainly breaks
-   the property at some instant; it is shrunk (:func:`roscert.sim.shrink`).
+   no run is **unknown** (never vacuous);
+5. if the proof fails: the nominal run, then the proof-driven falsifier
+   (:func:`roscert.sim.falsify` from :func:`roscert.sim.corner_seeds`) for a run that passes
+   ``CPS.check`` and certainly breaks the property at some instant; it is shrunk
+   (:func:`roscert.sim.shrink`); else **unknown** with the proved margin and the closest run.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ import functools
 import sys
 import sysconfig
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
@@ -53,6 +59,7 @@ from roscert.cps import (
     Execution,
     check_device_commands,
     check_output_timing,
+    jump_conflicts,
     validate,
 )
 from roscert.errors import InputError, RoscertError, SpecError
@@ -62,12 +69,15 @@ from roscert.verify import (
     Bound,
     MessageFlow,
     Proved,
+    SmtQuery,
+    SpecConflict,
     UnicycleSchedule,
     Witness,
     binding,
     checked_witness,
     cps_message_flow,
     cps_schedules,
+    prove_spec_conflict,
     q_str,
 )
 
@@ -150,15 +160,17 @@ def _canonical(value: Any, name: str) -> Any:
 @dataclass(frozen=True)
 class SystemCertificate(Bound):
     """What :func:`certify_system` established. ``label`` is computed, never stored (design §3):
-    ``vacuous`` (conflicting specs or no execution: ``conflicts``; or a kernel proof without a
-    passing witness), ``proved`` (the kernel's result for the whole property — only a kernel
-    rule gives one — with the pipeline's own passing witness attached: ``attached``),
-    ``refuted`` (a checked counterexample run), ``tested`` (a property that is not a kernel rule:
-    ``falsifier_runs`` runs found no violation), ``unknown`` (neither proved nor refuted)."""
+    ``vacuous`` (``vacuity``: the kernel's proofs that the specs admit no run, every solver
+    ``unsat``; ``conflicts`` names them), ``proved`` (the kernel's result for the whole property
+    — only a kernel rule gives one — with the pipeline's own passing witness attached:
+    ``attached``), ``refuted`` (a counterexample run that passed ``CPS.check``), ``tested`` (a
+    property that is not a kernel rule: ``falsifier_runs`` runs found no violation), ``unknown``
+    (neither; ``reason`` says why: a proof without a passing witness, no run found by the
+    simulator, or the proved margin against what the falsifier found)."""
 
     system: str
     property: str
-    conflicts: tuple[str, ...] = ()
+    vacuity: tuple[Proved[SpecConflict], ...] = ()
     proof: PropertyProof | None = None
     attached: Proved[Any] | None = None
     schedules: Mapping[str, UnicycleSchedule] = field(default_factory=dict)
@@ -177,7 +189,7 @@ class SystemCertificate(Bound):
 
     @builtins.property   # the field ``property`` shadows the builtin in this class body
     def label(self) -> str:
-        if self.conflicts:
+        if self.vacuity and all(v.label == "vacuous" for v in self.vacuity):
             return "vacuous"
         if self.attached is not None:
             return self.attached.label   # the kernel's: proved only with a passing witness
@@ -186,6 +198,11 @@ class SystemCertificate(Bound):
         if not self.kernel_rule and self.falsifier_runs > 0:
             return "tested"
         return "unknown"
+
+    @builtins.property
+    def conflicts(self) -> tuple[str, ...]:
+        """The conflicts the kernel proved (``"spec vs spec: reason"``; empty unless vacuous)."""
+        return tuple(f"{' vs '.join(v.claim.specs)}: {v.claim.reason}" for v in self.vacuity)
 
     def to_json(self) -> dict[str, Any]:
         """JSON-ready data (exact rationals as ``p/q``). ``binding``
@@ -204,8 +221,8 @@ class SystemCertificate(Bound):
             out["reason"] = self.reason
         if not self.kernel_rule:
             out["falsifier"] = {"label": "tested" if self.counterexample is None else "refuted",
-                                "strategy": "nominal run, then roscert.sim.search_extreme "
-                                            "(adversarial plants, least margin)",
+                                "strategy": "nominal run, then roscert.sim.falsify from "
+                                            "the envelopes' corners (least margin)",
                                 "runs": self.falsifier_runs,
                                 "note": "not a kernel property rule: it can be tested or "
                                         "refuted, never proved"}
@@ -346,8 +363,14 @@ class CertifiableSystem:
         for r in self.robots:
             spec = self.cps.agents[r.loc]
             assert isinstance(spec, DeviceAgent)
-            check_device_commands(self.cps, r.loc,
-                                  [d.message for d in flow.receives.get(r.loc, ())])
+            msgs = [d.message for d in flow.receives.get(r.loc, ())]
+            # every execution delivers these commands (the flow is exact), so a jump a
+            # continuous signal cannot make means no run: a conflict, with its SMT statement
+            jumps = jump_conflicts(self.cps, r.loc, msgs)
+            if jumps:
+                conflicts += jumps
+            else:
+                check_device_commands(self.cps, r.loc, msgs)
         for loc, blocks in flow.outputs.items():
             for outs in blocks:
                 conflicts += check_output_timing(self.cps, loc, outs)
@@ -473,42 +496,79 @@ class CertifiableSystem:
         return min(self.property.margin_at(ex, robots, t)[1]
                    for t in _sample_times(ex, self.sample_step, Q(1)))
 
+    def _refute_moving(self, robots: Mapping[Loc, Robot],
+                       schedules: Mapping[Loc, UnicycleSchedule], moving: Sequence[Loc]
+                       ) -> tuple[_Refutation | None, str]:
+        """Robots whose last command is not an exact stop never come to rest: simulate the
+        nominal run (``CPS.check``-ed up to its horizon) over horizons doubling from twice the
+        last command's latest receive up to 2¹⁶ s, and refute with the first that breaks the
+        property; else ``None`` and why (the label stays unknown)."""
+        from roscert.sim import InfeasibleRun, simulate
+
+        names = ", ".join(map(str, moving))
+        last = max(schedules[loc].commands[-1].receive.hi + schedules[loc].reaction_time
+                   for loc in moving)
+        horizon = max(2 * last, Q(1))
+        while horizon <= 2**16:
+            try:
+                ex = simulate(self.cps, "nominal", until=horizon)
+            except InfeasibleRun as exc:
+                return None, f"{names} never comes to rest; the simulator found no run: {exc}"
+            step = max(self.sample_step, horizon / 4096)
+            n = int(horizon / step)
+            worst: tuple[Fraction, tuple[Fraction, Fraction]] | None = None
+            for k in range(n + 1):
+                m = self.property.margin_at(ex, robots, step * k)
+                if m[1] < 0:
+                    worst = (step * k, m)
+                    break
+            if worst is not None and CPS.check(self.cps, ex, until=horizon).ok:
+                return _Refutation(ex, worst[0], worst[1], 0), (
+                    f"{names} never comes to rest within the horizon (its last command is not "
+                    f"an exact stop): the nominal run breaks the property at t = "
+                    f"{float(worst[0]):.4g} s")
+            horizon *= 2
+        return None, (f"{names} never comes to rest (its last command is not an exact stop), so "
+                      f"no bound is proved; no run broke the property within {2**16} s")
+
     def _refute(self, robots: Mapping[Loc, Robot], search_budget: int, shrink_budget: int
-                ) -> tuple[_Refutation | None, int]:
-        """The falsifier: the nominal run, then an adversarial search for the least margin; a
-        run that passes ``CPS.check`` and certainly breaks the property is shrunk. Returns it
-        (or ``None``) and the number of runs tried."""
-        from roscert.sim import InfeasibleRun, NominalPlant, Schedule, search_extreme, shrink
+                ) -> tuple[_Refutation | None, int, str]:
+        """The falsifier: the nominal run, then the proof-driven search
+        (:func:`roscert.sim.falsify` from the envelopes' corners, :func:`roscert.sim.corner_seeds`)
+        for the least margin; a run that passes ``CPS.check`` and certainly breaks the property
+        is shrunk. Returns it (or ``None``), the number of runs tried and the search's outcome
+        (infeasible runs are counted there, never raised)."""
+        from roscert.sim import NominalPlant, Schedule, corner_seeds, falsify, shrink
 
         def fails(ex: Execution) -> bool:
-            return self._violation(ex, robots) is not None and self.cps.check(ex).ok
+            # CPS.check itself: a CPS subclass overriding check cannot pass a run
+            return self._violation(ex, robots) is not None and CPS.check(self.cps, ex).ok
 
         base: Callable[[], Any] = NominalPlant
         sched, ex = Schedule.of(self.cps, NominalPlant())
         runs = 1
+        outcome = "the nominal run breaks the property"
         if not fails(ex):
-            try:
-                res = search_extreme(self.cps, lambda e: self._min_margin(e, robots),
-                                     budget=search_budget, maximize=False)
-            except InfeasibleRun:
-                return None, runs
+            res = falsify(self.cps, lambda e: self._min_margin(e, robots),
+                          corner_seeds(self.cps), budget=max(search_budget, 120))
             runs += res.evaluations
-            if not fails(res.execution):
-                return None, runs
-            from roscert.sim import AdversarialPlant, Objective
+            outcome = f"falsifier: {res.outcome()}"
+            if res.execution is None or res.seed is None or not fails(res.execution):
+                return None, runs, outcome
+            seed, overrides = res.seed, dict(res.overrides)
 
             def base_fn() -> Any:
-                return AdversarialPlant(Objective(overrides=res.overrides), seed=res.plant_seed)
+                return seed.plant(overrides)
 
             base = base_fn
             sched, ex = Schedule.of(self.cps, base(), base=base)
             if not fails(ex):
-                return None, runs
+                return None, runs, f"{outcome}, but its schedule does not replay the failure"
         sr = shrink(sched, fails, budget=shrink_budget)
         final = sr.execution if sr.execution is not None else ex
         found = self._violation(final, robots)
         assert found is not None
-        return _Refutation(final, found[0], found[1], sr.steps), runs
+        return _Refutation(final, found[0], found[1], sr.steps), runs, outcome
 
 
 @dataclass(frozen=True)
@@ -524,7 +584,8 @@ def certify_system(system: CertifiableSystem, *, refute: bool = True, search_bud
     """The certification pipeline for a user's system (module doc): validate, run the program
     (message flow and schedules), the kernel's property rule (only :func:`is_kernel_rule`
     properties), the pipeline's own witness, the falsifier, the label, the binding. Nothing a
-    caller supplies can set the label."""
+    caller supplies can set the label: **vacuous** only with the kernel's proof that the specs
+    conflict, **refuted** only with a run that passes ``CPS.check``, **unknown** says why."""
     if not isinstance(system, CertifiableSystem):
         raise SpecError(f"certify_system needs a CertifiableSystem, not a "
                         f"{type(system).__name__}", field="system",
@@ -538,12 +599,32 @@ def certify_system(system: CertifiableSystem, *, refute: bool = True, search_bud
     v = system.validate()
     seconds["validate"] = time.perf_counter() - t_all
     if v.conflicts:
-        return dataclasses.replace(base, conflicts=tuple(str(c) for c in v.conflicts),
-                                   reason="the specs admit no execution; nothing was verified")
+        # vacuous needs the kernel's proof (every solver unsat) of a conflict validate found
+        results = [prove_spec_conflict(SmtQuery(f"conflict:{i}", "QF_LRA", c.smt), c.specs,
+                                       c.reason)[0]
+                   for i, c in enumerate(v.conflicts) if c.smt]
+        proved = tuple(pr for pr in results if pr is not None)
+        seconds["total"] = time.perf_counter() - t_all
+        if proved:
+            return dataclasses.replace(
+                base, vacuity=proved, reason="the specs admit no execution; nothing was verified")
+        return dataclasses.replace(base, reason=(
+            "validation found conflicting specs but no conflict is proved: "
+            + "; ".join(map(str, v.conflicts))))
     robots = system._robots()
     t0 = time.perf_counter()
     schedules = cps_schedules(system.cps, [r.loc for r in system.robots], flow=v.flow)
     base = dataclasses.replace(base, schedules={str(k): s for k, s in schedules.items()})
+    moving = [loc for loc, s in schedules.items() if not s.commands[-1].stops_exactly]
+    if moving:
+        # no rest instant, so no tube to prove: refute with a run that keeps moving
+        found, why = system._refute_moving(robots, schedules, moving)
+        seconds["total"] = time.perf_counter() - t_all
+        if found is None:
+            return dataclasses.replace(base, reason=why)
+        return dataclasses.replace(base, counterexample=found.execution,
+                                   counterexample_at=found.at, counterexample_margin=found.margin,
+                                   falsifier_runs=1, reason=why)
     pp: PropertyProof | None = None
     if base.kernel_rule:   # the trusted map: this system's property and schedules
         pp = prove_property(system.property, schedules, robots, system.sample_step)
@@ -552,8 +633,10 @@ def certify_system(system: CertifiableSystem, *, refute: bool = True, search_bud
     w, infeasible = system._witness(schedules, robots)
     seconds["witness"] = time.perf_counter() - t0
     if infeasible is not None:
-        return dataclasses.replace(base, proof=pp, conflicts=(infeasible,),
-                                   reason="the simulator found no execution of these specs")
+        # not vacuous: only a proof that the specs conflict makes a system vacuous
+        return dataclasses.replace(base, proof=pp, reason=(
+            f"the simulator found no execution of these specs ({infeasible}); no conflict "
+            f"between them is proved"))
     assert w is not None
     base = dataclasses.replace(base, proof=pp, witness=w, witness_execution=w.execution)
     if pp is not None and pp.proof is not None:
@@ -562,21 +645,32 @@ def certify_system(system: CertifiableSystem, *, refute: bool = True, search_bud
         except RoscertError as exc:
             return dataclasses.replace(base, reason=str(exc))
         seconds["total"] = time.perf_counter() - t_all
-        reason = "" if attached.label == "proved" else "no witness execution passed every check"
+        reason = "" if attached.label == "proved" else (
+            "the property is proved but no witness execution passed every check, so the specs "
+            "are not shown satisfiable (no conflict is proved either)")
         return dataclasses.replace(base, attached=attached, reason=reason)
-    found: _Refutation | None = None
-    runs = 0
+    found_run: _Refutation | None = None
+    runs, outcome = 0, ""
     if refute:
         t0 = time.perf_counter()
-        found, runs = system._refute(robots, search_budget, shrink_budget)
+        found_run, runs, outcome = system._refute(robots, search_budget, shrink_budget)
         seconds["refute"] = time.perf_counter() - t0
     seconds["total"] = time.perf_counter() - t_all
-    if found is not None:
-        return dataclasses.replace(base, counterexample=found.execution,
-                                   counterexample_at=found.at, counterexample_margin=found.margin,
-                                   shrink_steps=found.steps, falsifier_runs=runs)
-    reason = ("the proved margin is negative and no counterexample was found" if pp is not None
-              else f"not a kernel property rule: {runs} falsifier runs found no violation")
+    if found_run is not None:
+        return dataclasses.replace(base, counterexample=found_run.execution,
+                                   counterexample_at=found_run.at,
+                                   counterexample_margin=found_run.margin,
+                                   shrink_steps=found_run.steps, falsifier_runs=runs)
+    gap = f"; {outcome}" if outcome else ""
+    if pp is not None:
+        # unknown: say how big the gap is (the proved margin against the closest run found)
+        tubes_of = ", ".join(map(str, system.property.robots))
+        reason = (f"the proved margin of {system.property.describe()} is "
+                  f"{float(pp.margin):.6f} m and no counterexample was found{gap}; the gap lies "
+                  f"between the swept tubes of {tubes_of} (VelocityActuator envelopes, "
+                  f"over-approximated) and the runs the falsifier reached")
+    else:
+        reason = f"not a kernel property rule: {runs} falsifier runs found no violation{gap}"
     return dataclasses.replace(base, falsifier_runs=runs, reason=reason)
 
 

@@ -9,17 +9,19 @@ naming the agent, topic or field.
 * :func:`check_device_commands` — a device's envelope for the commands it will actually receive
   (an empty one — e.g. a negative accuracy, or a jump a continuous signal cannot make — is a
   :class:`~roscert.errors.SpecError` naming the device and the command);
+* :func:`jump_conflicts` — the same for commands every execution delivers: a jump is a
+  :class:`Conflict` (no execution), not bad input;
 * :func:`check_output_timing` — a software agent's output block against ``minGap``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
-from roscert.agents import SoftwareAgent
+from roscert.agents import QInterval, SoftwareAgent
 from roscert.cps._parts import DeviceAgent
 from roscert.cps._system import CPS, CPSBuilder
 from roscert.errors import RoscertError, SpecError
@@ -32,10 +34,13 @@ Q = Fraction
 class Conflict:
     """Specs that together admit no execution: ``specs`` names each (e.g.
     ``"MOTOR: VelocityActuator.initial_values"``, ``"physics: initial_signals"``), ``reason``
-    says why in plain words."""
+    says why in plain words, ``smt`` states the specs' constraints at the conflict as SMT-LIB
+    (QF_LRA declarations and assertions): its ``unsat``, given by the kernel's
+    :func:`roscert.verify.prove_spec_conflict`, is what makes the system **vacuous**."""
 
     specs: tuple[str, ...]
     reason: str
+    smt: str = ""
 
     def __str__(self) -> str:
         return f"{' vs '.join(self.specs)}: {self.reason}"
@@ -69,15 +74,25 @@ def validate(cps: CPS) -> list[Conflict]:
                 conflicts.append(Conflict(
                     (f"{loc}: {type(a.spec).__name__} initial {sig} = {e.initial}",
                      f"physics: initial {model_sig} = {v0}"),
-                    "the device and the physical model disagree about the value at time 0"))
+                    "the device and the physical model disagree about the value at time 0",
+                    _value_at_0(v0, e.initial)))
             elif e.phases:
                 ph = e.phases[0]
                 if ph.reaction_time == 0 and not ph.settled_bounds().contains(v0):
                     conflicts.append(Conflict(
                         (f"{loc}: initial command {sig} -> {ph.target} ± {ph.eps} with "
                          f"reacTime 0", f"physics: initial {model_sig} = {v0}"),
-                        "a continuous signal cannot jump at time 0"))
+                        "a continuous signal cannot jump at time 0",
+                        _value_at_0(v0, ph.settled_bounds())))
     return conflicts
+
+
+def _value_at_0(v0: Fraction, band: QInterval) -> str:
+    """The physics' value ``v(0) = v0`` and the device's ``v(0) ∈ band`` (QF_LRA)."""
+    from roscert.verify import smt_real as n
+
+    return (f"(declare-fun v () Real)(assert (= v {n(v0)}))"
+            f"(assert (<= {n(band.lo)} v))(assert (<= v {n(band.hi)}))")
 
 
 def _envelope(loc: Loc, a: DeviceAgent, events: Sequence[Event]) -> Any:
@@ -89,11 +104,11 @@ def _envelope(loc: Loc, a: DeviceAgent, events: Sequence[Event]) -> Any:
                         allowed="a spec whose envelope is a non-empty set of signals") from exc
 
 
-def check_device_commands(cps: CPS, loc: Loc, commands: Sequence[Message]) -> None:
+def _jumps(cps: CPS, loc: Loc, commands: Sequence[Message]) -> Iterator[tuple[int, str, Any]]:
     """The envelope of device ``loc`` for ``commands`` received in this order (one second apart;
-    only the order matters for emptiness) must be non-empty: each phase computable, and no phase
-    asking a continuous signal to jump (reaction time 0, current value outside the new band).
-    Raises :class:`~roscert.errors.SpecError` naming the device, the command and the field."""
+    only the order matters for emptiness), phase by phase: yields ``(i, signal, phase)`` for
+    every phase that asks a continuous signal to jump (reaction time 0, current value outside
+    the new band); an envelope that cannot be computed is a :class:`SpecError`."""
     a = cps.agents[loc]
     if not isinstance(a, DeviceAgent):
         raise SpecError(f"{loc!r} is not a device", field="loc", allowed="a device location")
@@ -111,10 +126,41 @@ def check_device_commands(cps: CPS, loc: Loc, commands: Sequence[Message]) -> No
             for i, ph in enumerate(e.phases):
                 if ph.reaction_time == 0 and (ph.before.hi < ph.target - ph.eps
                                               or ph.before.lo > ph.target + ph.eps):
-                    raise SpecError(f"device {loc!r}: command {i - 1 if i else 'init'} asks "
-                                    f"{sig} to jump from {ph.before} to {ph.target} ± {ph.eps} "
-                                    f"with reacTime 0 (signals are continuous, TContR)",
-                                    field=f"{loc}.reac_time", allowed="> 0 seconds")
+                    yield i, sig, ph
+
+
+def check_device_commands(cps: CPS, loc: Loc, commands: Sequence[Message]) -> None:
+    """The envelope of device ``loc`` for ``commands`` received in this order must be non-empty:
+    each phase computable, and no phase asking a continuous signal to jump (reaction time 0,
+    current value outside the new band). Raises :class:`~roscert.errors.SpecError` naming the
+    device, the command and the field."""
+    for i, sig, ph in _jumps(cps, loc, commands):
+        raise SpecError(f"device {loc!r}: command {i - 1 if i else 'init'} asks "
+                        f"{sig} to jump from {ph.before} to {ph.target} ± {ph.eps} "
+                        f"with reacTime 0 (signals are continuous, TContR)",
+                        field=f"{loc}.reac_time", allowed="> 0 seconds")
+
+
+def jump_conflicts(cps: CPS, loc: Loc, commands: Sequence[Message]) -> list[Conflict]:
+    """The first command (if any) of ``commands``, all of which device ``loc`` receives in every
+    execution, that asks a continuous signal to jump (reaction time 0, the value before outside
+    the new band): no execution exists, a :class:`Conflict` whose ``smt`` is ``v(t_r)`` in both
+    the value before (``TContR``) and the settled band. An envelope that cannot be computed is a
+    :class:`~roscert.errors.SpecError`, as in :func:`check_device_commands`."""
+    from roscert.verify import smt_real as n
+
+    for i, sig, ph in _jumps(cps, loc, commands):
+        a = cps.agents[loc]
+        assert isinstance(a, DeviceAgent)   # _jumps refuses anything else
+        spec, band = type(a.spec).__name__, ph.settled_bounds()
+        return [Conflict((f"{loc}: {spec} (reacTime 0)", "TContR (continuous signals)"),
+                         f"command {i - 1 if i else 'init'} asks {sig} to jump from {ph.before} "
+                         f"to {ph.target} ± {ph.eps} with reacTime 0: a continuous speed cannot "
+                         f"jump",
+                         f"(declare-fun v () Real)"
+                         f"(assert (<= {n(ph.before.lo)} v))(assert (<= v {n(ph.before.hi)}))"
+                         f"(assert (<= {n(band.lo)} v))(assert (<= v {n(band.hi)}))")]
+    return []
 
 
 def check_output_timing(cps: CPS, loc: Loc, outputs: Sequence[Message]) -> list[Conflict]:
@@ -126,16 +172,31 @@ def check_output_timing(cps: CPS, loc: Loc, outputs: Sequence[Message]) -> list[
         return []
     gap = cps.network.min_gap
     out: list[Conflict] = []
+    from roscert.verify import smt_real as n
+
     acc = Q(a.timing_acc)
     first = Q(a.proc_time) + outputs[0].delay + acc
+    # r: the receive, s_k: send k; SwSemantics: |s_k − (r + procTime + d_0 + … + d_k)| <=
+    # timingAcc; eventSpacing: consecutive events at loc at least minGap apart
+    due = Q(a.proc_time)
     if first < gap:
         out.append(Conflict((f"{loc}: SwSemantics procTime {a.proc_time} + timingAcc {acc} "
                              f"(+ delay {outputs[0].delay})", f"network: minGap {gap}"),
-                            "the first send would be less than minGap after its receive"))
-    for k in range(1, len(outputs)):
-        if outputs[k].delay + 2 * acc < gap:
+                            "the first send would be less than minGap after its receive",
+                            f"(declare-fun r () Real)(declare-fun s () Real)"
+                            f"(assert (<= s (+ r {n(first)})))"
+                            f"(assert (>= s (+ r {n(gap)})))"))
+    for k in range(len(outputs)):
+        due += outputs[k].delay
+        if k and outputs[k].delay + 2 * acc < gap:
+            before, at = due - outputs[k].delay, due
             out.append(Conflict((f"{loc}: output {k} delay {outputs[k].delay} ± timingAcc {acc}",
                                  f"network: minGap {gap}"),
-                                f"sends {k - 1} and {k} would be less than minGap apart"))
+                                f"sends {k - 1} and {k} would be less than minGap apart",
+                                f"(declare-fun r () Real)(declare-fun a () Real)"
+                                f"(declare-fun b () Real)"
+                                f"(assert (>= a (+ r {n(before - acc)})))"
+                                f"(assert (<= b (+ r {n(at + acc)})))"
+                                f"(assert (>= b (+ a {n(gap)})))"))
     return out
 

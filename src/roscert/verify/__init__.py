@@ -2,8 +2,10 @@
 
 * :class:`Proved` — a claim established for all behaviours its specs allow; only the kernel
   (``roscert.verify._kernel``, see ``docs/trusted-base.md``) can create one. Its ``label`` is
-  ``"proved"`` once a passing :class:`Witness` execution is attached, ``"vacuous"`` before;
+  ``"proved"`` once a passing :class:`Witness` execution is attached, ``"unknown"`` before;
   a witness is made only by :func:`checked_witness` (which runs ``CPS.check`` itself).
+* :func:`prove_spec_conflict` — the only way to **vacuous**: every solver answers ``unsat`` to
+  the spec constraints (:class:`SpecConflict`, naming the conflicting specs).
 * The closed set of property rules (each a kernel result for the whole property):
   :func:`prove_coordinate_bound` (``StaysBelow``/``StaysAbove`` at every time →
   :class:`CoordinateBound`), :func:`prove_keep_apart` (:class:`KeepApartBound`),
@@ -89,6 +91,7 @@ from roscert.verify._kernel._smt import (
     SolverName,
     decide,
     decide_all,
+    smt_real,
     solver_version,
 )
 from roscert.verify._kernel._smt_rule import InvariantBound, SmtOutcome, prove_invariant
@@ -103,6 +106,7 @@ from roscert.verify._kernel._sweep import (
 from roscert.verify._kernel._target import TargetError, prove_target_error
 from roscert.verify._kernel._timing import receive_intervals
 from roscert.verify._kernel._tube import changes_to_envelope
+from roscert.verify._kernel._vacuity import SpecConflict, prove_spec_conflict
 from roscert.verify._provenance import (
     Bound,
     binding,
@@ -152,6 +156,7 @@ __all__ = [
     "decide",
     "decide_all",
     "prove_invariant",
+    "smt_real",
     "solver_version",
     "worst_case_excursion",
     "CheckResult",
@@ -180,9 +185,11 @@ __all__ = [
     "cps_schedules",
     "Placement",
     "Separation",
+    "SpecConflict",
     "SweptPiece",
     "SweptTube",
     "prove_sweep",
+    "prove_spec_conflict",
     "separation_bound",
     "PoseBox",
     "Proved",

@@ -30,6 +30,7 @@ import hashlib
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Literal
 
 import cvc5
@@ -99,6 +100,14 @@ class SmtAnswer:
     def tag(self) -> str:
         """``"<solver> <version>"``, the tag a certificate records."""
         return f"{self.solver} {self.version}"
+
+
+def smt_real(q: Fraction | int) -> str:
+    """An exact rational as an SMT-LIB real term (``3.0``, ``(/ 1.0 10.0)``, ``(- 2.0)``)."""
+    q = Fraction(q)
+    n, d = q.numerator, q.denominator
+    body = f"{abs(n)}.0" if d == 1 else f"(/ {abs(n)}.0 {d}.0)"
+    return f"(- {body})" if n < 0 else body
 
 
 @functools.cache
