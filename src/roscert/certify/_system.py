@@ -60,6 +60,7 @@ from roscert.verify import (
     binding,
     cps_message_flow,
     cps_schedules,
+    periodic_sensors,
     prove_reach,
     prove_sweep,
     q_str,
@@ -552,6 +553,11 @@ class CertifiableSystem:
         program, specs = self.source_modules()
         cert = SystemCertificate(self.name, self.property.describe(), "unknown",
                                  binding=binding(program, specs, self.params_json()))
+        if periodic_sensors(self.cps):  # a feedback loop: the closed-loop rule
+            from roscert.certify._closed_loop import certify_closed_loop
+
+            return certify_closed_loop(self, cert, refute=refute, search_budget=search_budget,
+                                       shrink_budget=shrink_budget)
         v = self.validate()
         cert.seconds["validate"] = time.perf_counter() - t_all
         if v.conflicts:

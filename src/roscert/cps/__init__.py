@@ -11,6 +11,7 @@ from roscert.cps._parts import (
     NetworkModel,
     PhysicalModel,
 )
+from roscert.cps._periodic import PeriodicSensor, controller_timer
 from roscert.cps._system import CPS, CheckReport, CPSBuilder, Execution
 from roscert.cps._validate import (
     Conflict,
@@ -32,11 +33,13 @@ __all__ = [
     "ExternalAgent",
     "ExternalSend",
     "NetworkModel",
+    "PeriodicSensor",
     "PhysicalModel",
     "SendWindow",
     "SensorEmission",
     "ZoneAlert",
     "check_device_commands",
     "check_output_timing",
+    "controller_timer",
     "validate",
 ]

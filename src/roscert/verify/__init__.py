@@ -51,6 +51,7 @@ from roscert.verify._check_run import (
     check_sw_structure,
     q_decimal,
 )
+from roscert.verify._closed_loop import closed_loop, periodic_sensors
 from roscert.verify._cps_reach import Delivery, MessageFlow, cps_message_flow, cps_schedules
 from roscert.verify._format import interval_json, q_str
 from roscert.verify._kernel._proved import Claim, Proved, Witness
@@ -61,6 +62,7 @@ from roscert.verify._kernel._reach import (
     VelocityCommand,
     prove_reach,
 )
+from roscert.verify._kernel._sampled import ClosedLoopTube, SampledLoop, prove_closed_loop
 from roscert.verify._kernel._smt import (
     ALLOWED_SOLVERS,
     SmtAnswer,
@@ -106,6 +108,11 @@ from roscert.verify._train_reach import (
 )
 
 __all__ = [
+    "ClosedLoopTube",
+    "SampledLoop",
+    "closed_loop",
+    "periodic_sensors",
+    "prove_closed_loop",
     "Bound",
     "binding",
     "files_sha256",
