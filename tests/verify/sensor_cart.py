@@ -11,7 +11,7 @@ from roscert.agents import QInterval, SoftwareAgent
 from roscert.certify import CertifiableSystem, Robot, StaysBelow
 from roscert.cps import CPSBuilder, DelayBounds, DeviceAgent, NetworkModel, PeriodicSensor
 from roscert.loe import Message, Topic, mk_imm_mesg
-from roscert.physics import PiecewisePolynomial, VelocityActuator
+from roscert.physics import PiecewisePolynomial, RateLimitedActuator, VelocityActuator
 
 
 @dataclass(frozen=True)
@@ -89,3 +89,12 @@ BANG_BANG = CertifiableSystem("sensor-cart", loop_cps(BangBang(), "idle"), (cart
                               StaysBelow("MOTOR", Q(2)))
 PROPORTIONAL = CertifiableSystem("p-cart", loop_cps(Proportional(), None), (cart,),
                                  StaysBelow("MOTOR", Q(2)))
+
+
+#: The streamed-command motor: the setpoint follows the latest command at 1 m/s², the speed
+#: tracks it within 5 %.
+streamed_motor = RateLimitedActuator(SPEED, ("v",), components=lambda c: (c,),
+                                     max_accel=(Q(1),), rel_error=Q(1, 20), initial_cmd=Q(0))
+PROPORTIONAL_STREAMED = CertifiableSystem(
+    "p-cart-streamed", loop_cps(Proportional(), None, actuator=streamed_motor), (cart,),
+    StaysBelow("MOTOR", Q(2)))

@@ -14,6 +14,7 @@ time (the ``timingAcc`` of ``SwSemantics``).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -53,8 +54,9 @@ class PeriodicSensor:
       be generic over the number type (the verifier calls it on intervals of readings);
     * ``reading_of`` — payload → reading, for :meth:`check` (default: the payload itself).
 
-    The simulator's readings are exact (``bias`` 0); :meth:`emission` gives an emission model whose
-    readings are off by a chosen ``bias`` (``|bias| ≤ error``), e.g. for an adversarial run."""
+    The simulator's readings are the quantity plus ``bias`` (default 0) on a grid of ``error/4``
+    (a sensor's resolution); :meth:`emission` gives the same spec with readings off by a chosen
+    ``bias`` (``|bias| ≤ error``), e.g. for an adversarial run."""
 
     topic: Topic
     measure: Callable[[Any], PiecewisePolynomial]
@@ -154,6 +156,18 @@ class PeriodicSensor:
                                  f"only {len(sends)} of {len(ts)} readings were sent"))
         return out
 
+    def _quantised(self, true: Fraction) -> Fraction:
+        """The simulated reading of ``true``: ``true + bias`` on the grid of ``error/4`` (a real
+        sensor's finite resolution; it also keeps a feedback loop's exact rationals short),
+        rounded towards ``true`` so it stays within ``error``."""
+        r = true + self.bias
+        if self.error == 0:
+            return r
+        res = self.error / 4
+        k = r / res
+        n = math.floor(k) if self.bias > 0 else math.ceil(k) if self.bias < 0 else round(k)
+        return n * res
+
     # -- SensorEmission --------------------------------------------------------------------
     def next_send(self, view: Any, sends: Sequence[Fraction], after: Fraction
                   ) -> SendWindow | None:
@@ -163,7 +177,7 @@ class PeriodicSensor:
         t = self.first + i * self.period
         if t > self.until:
             return None
-        r = self.measure(view)(t) + self.bias
+        r = self._quantised(self.measure(view)(t))
         msg = mk_imm_mesg(self.topic, self.payload(r))
         return SendWindow(t + self.delay.lo, t + self.delay.hi, msg, lo_open=False,
                           hi_open=False)

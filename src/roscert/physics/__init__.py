@@ -13,6 +13,7 @@ from roscert.physics._predicates import (
     non_pos_during,
 )
 from roscert.physics._signal import PiecewisePolynomial, arb_of, breakpoints_between
+from roscert.physics._streamed import RateLimitedActuator, approach
 from roscert.physics._train import Train, TrainModel, check_train_physics
 from roscert.physics._unicycle import (
     ICreate,
@@ -29,11 +30,13 @@ __all__ = [
     "PiecewisePolynomial",
     "PlanarPath",
     "PolynomialPath",
+    "RateLimitedActuator",
     "Train",
     "TrainModel",
     "UnicycleModel",
     "UnicyclePath",
     "VelocityActuator",
+    "approach",
     "arb_of",
     "between",
     "breakpoints_between",

@@ -145,6 +145,7 @@ class Simulator:
         self._plans: dict[Loc, _Plan | None] = {}
         self._physics_version = 0
         self._physics_cache: tuple[int, Any] | None = None
+        self._scales: dict[tuple[Loc, str], Fraction] = {}
 
     # -- exact integer time ------------------------------------------------------------------
     def _tk(self, q: Fraction) -> int:
@@ -424,6 +425,9 @@ class Simulator:
         starts = getattr(spec, "starts_phase", None)
         if starts is not None and not starts(st.events):
             return  # the spec ignores this command (e.g. a repeat of the one in force)
+        if hasattr(spec, "setpoint") and hasattr(spec, "rel_error"):
+            self._follow_setpoint(loc, agent, e)   # a rate-limited motor (RateLimitedActuator)
+            return
         names = list(agent.drives)
         before = [self._signals[agent.drives[s]](e.time) for s in names]
         phases_for = getattr(spec, "phases_for", None)
@@ -448,6 +452,38 @@ class Simulator:
             if tail(e.time) != b:
                 raise SpecError(f"plant {self.plant.name} broke continuity of {model_sig} at "
                                 f"{e.time}", field="plant", allowed="f(tm) = value before")
+            self._signals[model_sig] = self._signals[model_sig].restricted_after(e.time, tail)
+            changed = True
+        if changed and self._emitters:
+            self._physics_version += 1
+            for em in self._emitters:
+                self._plan(em, e.time)
+
+    def _follow_setpoint(self, loc: Loc, agent: DeviceAgent, e: Event) -> None:
+        """A rate-limited motor: each driven signal is ``λ·g`` with ``g`` the spec's exact
+        setpoint under the commands so far and ``λ`` in ``[1 − rel_error, 1 + rel_error]``,
+        chosen once per signal by the plant (``"scale"``; 1 unless the signal starts at 0, so
+        the signal stays continuous)."""
+        spec: Any = agent.spec
+        st = self._locs[loc]
+        changed = False
+        for i, s in enumerate(spec.signals):
+            if s not in agent.drives:
+                continue
+            model_sig = agent.drives[s]
+            lam = self._scales.get((loc, s))
+            if lam is None:
+                lam = Q(1)
+                if spec.initial_values[i] == 0 and spec.rel_error > 0:
+                    lam = self.plant.choose_time("scale", (loc, s), 1 - spec.rel_error,
+                                                 1 + spec.rel_error)
+                self._scales[(loc, s)] = lam
+            tail = spec.setpoint(st.events, i).scale(lam)
+            b = self._signals[model_sig](e.time)
+            if tail(e.time) != b:
+                raise SpecError(f"rate-limited motor {loc!r}: {model_sig} would jump at "
+                                f"{e.time} from {b} to {tail(e.time)}", field=f"{loc}.spec",
+                                allowed="initial values matching the physical model's")
             self._signals[model_sig] = self._signals[model_sig].restricted_after(e.time, tail)
             changed = True
         if changed and self._emitters:
@@ -542,6 +578,7 @@ class Simulator:
         self._locs = {loc: _Loc() for loc in cps.agents}
         self._ext_last = {}
         self._plans = {}
+        self._scales = {}
         self._L = self._initial_base()
         self._retick()
         self._seq = 0
