@@ -61,11 +61,12 @@ def parse_target(text: str) -> tuple[Fraction, Fraction]:
     return out[0], out[1]
 
 
-def allow_negative_values(parser: argparse.ArgumentParser, pattern: str = r"^-[\d.]") -> None:
-    """Let values such as ``-1,1`` (or, with ``pattern``, ``-pi``) start with a minus sign
-    (argparse would take them for an option: its own test only accepts ``-1`` or ``-1.5``).
-    Safe when no option of the parser matches ``pattern``; argparse still tries the parser's own
-    options first."""
+def allow_negative_values(parser: argparse.ArgumentParser, pattern: str = r"^-[^-]") -> None:
+    """Let values such as ``-1,1``, ``-1/2`` or ``-inf,1`` (refused then by the value's own
+    check, as one clear line) start with a minus sign (argparse would take them for an option:
+    its own test only accepts ``-1`` or ``-1.5``). argparse still tries the parser's own options
+    (and their abbreviations) first; an option added *after* this call that matches
+    ``pattern`` (a short ``-d``) would switch the whole rule off, so call it after those."""
     parser._negative_number_matcher = re.compile(pattern)  # noqa: SLF001
 
 
@@ -177,7 +178,15 @@ def _parse_region(text: str, min_radius: str) -> tuple[list[Fraction], Fraction]
     bounds = []
     for v in parts:
         bounds.append(parse_target(f"{v},1")[0])
-    return bounds, parse_rational(min_radius, "--min-radius", "a rational > 0 (metres)")
+    radius = parse_rational(min_radius, "--min-radius", "a rational > 0 (metres)")
+    x0, x1, y0, y1 = bounds
+    far = max(x * x + y * y for x in (x0, x1) for y in (y0, y1))  # the farthest corner, squared
+    if radius > 0 and x0 <= x1 and y0 <= y1 and far <= radius * radius:
+        raise InputError(f"--min-radius {min_radius} excludes the whole region {text} (its "
+                         f"farthest corner is within it)", field="--min-radius",
+                         allowed="a radius smaller than the distance of the region's farthest "
+                                 "corner from the start")
+    return bounds, radius
 
 
 def _run_region(args: argparse.Namespace, params: Any) -> int:

@@ -2,17 +2,19 @@
 ``roscert simulate pair`` (the two-robot example); registered in ``cli._certify``.
 
 ``FILE.py:NAME`` — the file is loaded with :mod:`importlib` from its location (this runs the
-user's own file, at their request) and ``NAME`` is read from it. The documented protocol
-(``docs/tutorial.md``): an object with ``certify()`` returning a result with ``label``,
-``summary()`` and ``to_json()``, and optionally ``validate()`` (called first; its errors are bad
-input) — :class:`roscert.certify.CertifiableSystem` is the ready-made one. Bad input (missing
-file, missing name, an ill-formed CPS, a property that cannot be evaluated) is one line naming
-the file and the field, exit code 2; a proved result exits 0, anything else 1.
+user's own file, at their request) and ``NAME`` is read from it: a
+:class:`roscert.certify.CertifiableSystem` (``docs/tutorial.md``). The command runs the
+certification pipeline (:func:`roscert.certify.certify_system`) on it itself, so the label
+printed is the pipeline's: no object's own ``certify()`` can print PROVED. Bad input (missing
+file, missing name, not a CertifiableSystem, an ill-formed CPS, a property that cannot be
+evaluated) is one line naming the file and the field, exit code 2; a proved result exits 0,
+anything else 1.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.machinery
 import importlib.util
 import sys
@@ -108,19 +110,22 @@ def load_system(spec: str, *, source: bytes | None = None) -> Any:
         mspec.loader.exec_module(module)
     except RoscertError as exc:
         raise InputError(f"{path_s}: {exc}", field=exc.field, allowed=exc.allowed) from exc
+    except MemoryError:  # a limit reached (check-cert --max-memory), not a fault of the file
+        raise
     except (Exception, SystemExit) as exc:  # noqa: BLE001 — the user's file (even sys.exit()):
         # bad input, one line
         raise InputError(f"{path_s} failed to load: {_raised(exc)}",
                          field="system", allowed="a file that runs without error") from exc
+    from roscert.certify import CertifiableSystem
+
     if not hasattr(module, name):
-        found = [k for k, v in vars(module).items() if callable(getattr(v, "certify", None))
-                 and not isinstance(v, type)]
+        found = [k for k, v in vars(module).items() if isinstance(v, CertifiableSystem)]
         raise InputError(f"{path_s} has no {name!r}", field="system",
                          allowed=", ".join(found) or "a name bound to a CertifiableSystem")
     obj = getattr(module, name)
-    if not callable(getattr(obj, "certify", None)):
-        raise InputError(f"{path_s}:{name} is a {type(obj).__name__} without certify()",
-                         field="system", allowed="an object with certify() (CertifiableSystem)")
+    if not isinstance(obj, CertifiableSystem):
+        raise InputError(f"{path_s}:{name} is a {type(obj).__name__}, not a CertifiableSystem",
+                         field="system", allowed="a roscert.certify.CertifiableSystem")
     return obj
 
 
@@ -140,16 +145,62 @@ def _read(path: Path) -> bytes:
 
 
 def origin(spec: str) -> tuple[dict[str, Any], bytes]:
-    """A certificate's ``origin`` for ``FILE.py:NAME`` — the file's absolute path, ``NAME`` and
-    the sha256 of its bytes (``roscert check-cert`` re-imports only that file, only if it still
-    hashes to that) — and those bytes, to load with :func:`load_system`."""
+    """A certificate's ``origin`` for ``FILE.py:NAME`` — the file's name within its folder (the
+    source folder a certificate binds: ``roscert check-cert --trust-source DIR`` finds it
+    there, on any machine), ``NAME`` and the sha256 of its bytes (check-cert re-imports only
+    that file, only if it still hashes to that) — and those bytes, to load with
+    :func:`load_system`."""
     from roscert.verify import files_sha256
 
     rel, name = _parse_spec(spec)
     path = rel.resolve()
     data = _read(path)
-    return ({"kind": "file", "path": str(path), "name": name,
+    return ({"kind": "file", "path": path.name, "name": name,
              "sha256": files_sha256([path], contents=[data])}, data)
+
+
+def make_portable(binding: dict[str, Any], root: Path) -> dict[str, Any]:
+    """``binding`` (:func:`roscert.verify.binding`) with each user file named by its path
+    relative to the source folder ``root`` instead of its absolute path (the list order, which
+    the hashes follow, is kept): a certificate never names an absolute path, and checks after
+    the folder has moved. A file outside ``root`` is an :class:`InputError` (the certificate
+    could not bind it portably)."""
+    root = root.resolve()
+    out = dict(binding)
+    for key in ("program_modules", "specs_modules"):
+        labels = []
+        for lab in binding[key]:
+            p = Path(lab)
+            if p.is_absolute():
+                if not p.is_relative_to(root):
+                    raise InputError(f"the system uses {p.name} from outside its folder {root}",
+                                     field=key, allowed=f"the system's own files inside {root} "
+                                                        "(and installed packages)")
+                lab = p.relative_to(root).as_posix()
+                from roscert.integrity import is_source_label
+
+                if not is_source_label(lab):
+                    raise InputError(f"the system's file {lab!r} cannot be named portably",
+                                     field=key, allowed="file names of ASCII letters, digits, "
+                                                        "_ . - (a .py path inside the folder)")
+            labels.append(lab)
+        out[key] = labels
+    return out
+
+
+def rerun_user(path: Path, name: str, source: bytes, root: Path) -> Any:
+    """``roscert check-cert``'s re-run of a user's CPS (in its child process): the system
+    ``NAME`` of the file ``path`` loaded from exactly the bytes ``source`` already hashed,
+    validated and certified, its binding made :func:`make_portable` for the source folder
+    ``root``."""
+    spec = f"{path}:{name}"
+    cert = _certify_user(spec, load_system(spec, source=source))
+    from roscert.certify import SystemCertificate
+
+    if not isinstance(cert, SystemCertificate):
+        raise InputError(f"{path.name}:{name}: certify() now returns a {type(cert).__name__}",
+                         field="origin", allowed="a CertifiableSystem")
+    return dataclasses.replace(cert, binding=make_portable(cert.binding, root))
 
 
 def _raised(exc: BaseException) -> str:
@@ -163,25 +214,24 @@ def _raised(exc: BaseException) -> str:
 
 
 def _certify_user(spec: str, system: Any) -> Any:
-    """``system.validate()`` (if any) then ``system.certify()`` for a ``FILE.py:NAME`` object;
-    an error raised by the user's code, or a result that is not a certificate, is bad input
-    (one line naming the file, the exception and where it was raised)."""
+    """The pipeline (:func:`roscert.certify.certify_system`) on a ``FILE.py:NAME``
+    :class:`~roscert.certify.CertifiableSystem`; an error raised by the user's code (a handler,
+    a physical model, a property) is bad input (one line naming the file, the exception and
+    where it was raised)."""
+    from roscert.certify import CertifiableSystem, certify_system
+
+    if not isinstance(system, CertifiableSystem):
+        raise InputError(f"{spec} is a {type(system).__name__}, not a CertifiableSystem",
+                         field="system", allowed="a roscert.certify.CertifiableSystem")
     try:
-        if callable(getattr(system, "validate", None)):
-            system.validate()
-        cert = system.certify()
-    except RoscertError:
+        system.validate()
+        return certify_system(system)
+    except (RoscertError, MemoryError):
         raise
     except (Exception, SystemExit) as exc:  # noqa: BLE001 — the user's code
-        raise InputError(f"{spec}: certify() raised {_raised(exc)}", field="system",
-                         allowed="a system whose validate()/certify() return normally") from exc
-    missing = [a for a in ("label", "summary", "to_json") if not hasattr(cert, a)]
-    if missing:
-        raise InputError(f"{spec}: certify() returned a {type(cert).__name__} without "
-                         f"{', '.join(missing)}", field="system",
-                         allowed="a certificate with label, summary() and to_json() "
-                                 "(SystemCertificate)")
-    return cert
+        raise InputError(f"{spec}: certification raised {_raised(exc)}", field="system",
+                         allowed="a system whose handlers, models and property run normally"
+                         ) from exc
 
 
 def _pair_system(args: argparse.Namespace) -> Any:
@@ -226,7 +276,10 @@ def run_certify(args: argparse.Namespace) -> int:
     from roscert.certify import CertifiableSystem, SystemCertificate, write_pictures
 
     if isinstance(cert, SystemCertificate):  # how roscert check-cert rebuilds the system
-        cert.origin = {"kind": "pair", "mutant": bool(args.mutant)} if spec == "pair" else where
+        binding = (cert.binding if spec == "pair" else
+                   make_portable(cert.binding, Path(spec.rpartition(":")[0]).parent))
+        cert = dataclasses.replace(cert, origin={"kind": "pair", "mutant": bool(args.mutant)}
+                                   if spec == "pair" else where, binding=binding)
     files: list[str] = []
     if args.out:
 

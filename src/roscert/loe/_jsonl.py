@@ -21,7 +21,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
@@ -50,17 +49,22 @@ def encode_rational(q: Fraction | int) -> str:
 
 
 def decode_rational(s: Any, name: str = "rational") -> Fraction:
-    """Parse ``"p/q"`` or ``"p"`` (``q > 0``) exactly; anything else is an :class:`InputError`."""
-    if not isinstance(s, str) or not _RAT.fullmatch(s):
-        raise InputError(f"{name} must be a rational string \"p/q\", got {s!r}", field=name,
-                         allowed='"p/q" with integers p, q > 0')
+    """Parse ``"p/q"`` or ``"p"`` (``q > 0``, ASCII digits, at most
+    :data:`~roscert._checks.MAX_RATIONAL_DIGITS` each, so it can be printed again) exactly;
+    anything else is an :class:`InputError`."""
+    from roscert._checks import MAX_RATIONAL_DIGITS, echo
+
+    if not isinstance(s, str) or len(s) > 2 * MAX_RATIONAL_DIGITS + 2 or not _RAT.fullmatch(s):
+        raise InputError(f"{name} must be a rational string \"p/q\", got {echo(s)}", field=name,
+                         allowed=f'"p/q" with integers p, q > 0 of at most '
+                                 f'{MAX_RATIONAL_DIGITS} digits')
     num, _, den = s.partition("/")
-    try:
-        p, q = int(num), int(den) if den else 1
-    except ValueError:  # more digits than Python converts (sys.get_int_max_str_digits)
+    sign, num = (-1, num[1:]) if num.startswith("-") else (1, num)
+    num, den = num.lstrip("0") or "0", (den.lstrip("0") or "0") if den else "1"
+    if max(len(num), len(den)) > MAX_RATIONAL_DIGITS:  # int() counts leading zeros too
         raise InputError(f"{name} has too many digits ({len(s)} characters)", field=name,
-                         allowed=f"p and q of at most {sys.get_int_max_str_digits()} digits"
-                         ) from None
+                         allowed=f"p and q of at most {MAX_RATIONAL_DIGITS} digits")
+    p, q = sign * int(num), int(den)
     if q == 0:
         raise InputError(f"{name} has denominator 0", field=name, allowed="q > 0")
     return Fraction(p, q)
@@ -167,12 +171,23 @@ def _enc_loc(loc: Loc) -> Any:
                      allowed="str, int, bool or tuples of those")
 
 
-def _dec_loc(v: Any) -> Loc:
+#: deepest nesting of a location's lists (``["robot", ["wheel", 1]]`` is 2)
+MAX_LOC_DEPTH = 16
+
+
+def _dec_loc(v: Any, depth: int = 0) -> Loc:
     if isinstance(v, (str, int)):
         return v
     if isinstance(v, list):
-        return tuple(_dec_loc(x) for x in v)
-    raise InputError(f"bad location {v!r}", field="loc", allowed="string, integer, boolean or list")
+        if depth >= MAX_LOC_DEPTH:
+            raise InputError(f"location nested deeper than {MAX_LOC_DEPTH} lists", field="loc",
+                             allowed=f"string, integer, boolean or list, at most {MAX_LOC_DEPTH} "
+                                     "levels deep")
+        return tuple(_dec_loc(x, depth + 1) for x in v)
+    from roscert._checks import echo
+
+    raise InputError(f"bad location {echo(v)}", field="loc",
+                     allowed="string, integer, boolean or list")
 
 
 def event_to_json(e: Event) -> dict[str, Any]:

@@ -43,7 +43,6 @@ from roscert.robots.icreate._campaign import (
 from roscert.robots.icreate._certify import (
     EVENTS,
     ICreateCertificate,
-    WitnessProvider,
     certify_target,
     params_json,
     params_sha256,
@@ -51,7 +50,9 @@ from roscert.robots.icreate._certify import (
     sim_witness,
 )
 from roscert.robots.icreate._check_run import (
+    TRACE_ONLY_CHECKS,
     check_icreate_run,
+    check_icreate_topics,
     load_certificate,
     params_from_json,
     sim_odometry,
@@ -79,7 +80,6 @@ from roscert.robots.icreate._paramsfile import (
     params_from_mapping,
     params_from_toml,
     params_toml,
-    parse_toml,
 )
 from roscert.robots.icreate._program import (
     TARGETPOS,
@@ -132,12 +132,13 @@ __all__ = [
     "PaperBounds",
     "PaperBox",
     "TableMotorPrec",
-    "WitnessProvider",
     "adversarial_spread",
     "attack_and_report",
     "certify_region",
     "certify_target",
+    "TRACE_ONLY_CHECKS",
     "check_icreate_run",
+    "check_icreate_topics",
     "controller",
     "controller_handler",
     "default_motor_prec",
@@ -163,7 +164,6 @@ __all__ = [
     "params_json",
     "params_sha256",
     "params_toml",
-    "parse_toml",
     "program_sha256",
     "robot_pure_program",
     "ros_example",

@@ -11,15 +11,13 @@ refused, because ``0.1`` in binary is not 1/10.
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Mapping
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-from roscert._checks import parse_rational
-from roscert._io import read_input_text
 from roscert.errors import InputError
+from roscert.inputs import parse_rational, parse_toml, read_input_text
 from roscert.robots.icreate._params import (
     DEFAULT_PARAMS,
     AffineMotorPrec,
@@ -136,17 +134,8 @@ def _motor_prec(raw: Any) -> Any:
 
 def params_from_toml(text: str, source: str = "<params>") -> ICreateParams:
     """Parse a parameter file's text (see the module notes); ``source`` names it in errors."""
-    return params_from_mapping(parse_toml(text, source, "roscert params icreate"), source)
-
-
-def parse_toml(text: str, source: str, printer: str) -> dict[str, Any]:
-    """``text`` parsed as TOML; an :class:`InputError` naming ``source`` if it is not (the
-    allowed form is what the command ``printer`` prints)."""
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{source}: not valid TOML: {exc}", field="params",
-                         allowed=f"a TOML file as printed by `{printer}`") from None
+    return params_from_mapping(parse_toml(text, source, field="params", allowed=(
+        "a TOML file as printed by `roscert params icreate`")), source)
 
 
 def params_from_mapping(raw: Mapping[str, Any], source: str = "<params>") -> ICreateParams:

@@ -59,10 +59,10 @@ from roscert.physics import VelocityActuator
 from roscert.verify._kernel._balls import rational_bounds
 from roscert.verify._kernel._ivl import Ivl, cover, hull_of
 from roscert.verify._kernel._proved import _KERNEL_TOKEN, Proved, Witness
-from roscert.verify._kernel._sweep import SweptPiece
+from roscert.verify._kernel._sweep import SweptPiece, SweptTube
 from roscert.verify._kernel._timing import receive_intervals
 
-__all__ = ["ClosedLoopTube", "SampledLoop", "prove_closed_loop"]
+__all__ = ["ClosedLoopTube", "SampledLoop", "closed_loop_sweep", "prove_closed_loop"]
 
 Q = Fraction
 _METHOD = "closed-loop sampled reachability (line, changesTo)"
@@ -272,15 +272,15 @@ def _outward(x: QInterval) -> QInterval:
 
 def prove_closed_loop(loop: SampledLoop, *, max_cells: int = 48, max_split: int = 4,
                       min_width: Fraction | None = None,
-                      stop: Callable[[Proved[ClosedLoopTube]], bool] | None = None,
+                      stop: Callable[[ClosedLoopTube], bool] | None = None,
                       check_every: int = 5) -> Proved[ClosedLoopTube]:
     """The closed loop's reachable positions at every time (module notes), kernel-made.
 
     ``max_cells`` bounds the cells kept per instant, ``max_split`` the sub-cells one cell's
     reading is split into, ``min_width`` the narrowest reading box bisected for a branch on a
     derived value (default: the sensor error). ``stop`` — asked every ``check_every`` samples with
-    the proof so far (a claim up to that instant): ``True`` ends the computation there (e.g. the
-    property already fails on it), the result then covers that shorter horizon."""
+    the tube so far (data, not a proof): ``True`` ends the computation there (e.g. the property
+    already fails on it); the result then covers that shorter horizon."""
     motor, ctl = loop.motor, loop.controller
     if len(motor.signals) != 1:
         raise VerificationError("the motor must have one signal", field="motor.signals",
@@ -364,7 +364,7 @@ def prove_closed_loop(loop: SampledLoop, *, max_cells: int = 48, max_split: int 
         t = end
         if stop is not None and (i + 1) % check_every == 0 and i + 1 < len(times):
             partial = ClosedLoopTube(tuple(pieces), t, t, None, peak, i + 1)
-            if stop(Proved(partial, _METHOD, _KERNEL_TOKEN)):
+            if stop(partial):
                 return Proved(partial, _METHOD, _KERNEL_TOKEN)
     horizon: Fraction | None = t
     rest = t
@@ -397,3 +397,17 @@ def _contained(cells: list[_Cell], prev: list[_Cell]) -> bool:
                    and c.x.hi <= p.x.hi for p in prev):
             return False
     return True
+
+
+def closed_loop_sweep(proof: Proved[ClosedLoopTube]) -> Proved[SweptTube]:
+    """A closed-loop tube that covers all time (``horizon is None``: at rest or closed by an
+    invariant, notes 5–6) as the :class:`SweptTube` the property rules take: the same pieces,
+    consecutive from 0, the last one forever from ``rest_time``."""
+    if not isinstance(proof, Proved) or not isinstance(proof.claim, ClosedLoopTube):
+        raise SpecError("not a closed-loop proof", field="proof",
+                        allowed="the result of prove_closed_loop")
+    c = proof.claim
+    if c.horizon is not None or not c.pieces[-1].forever:
+        raise VerificationError(f"the closed-loop tube ends at t = {c.horizon} s",
+                                field="horizon", allowed="a tube covering all time")
+    return Proved(SweptTube(c.pieces, c.rest_time), "closed-loop sweep", _KERNEL_TOKEN)
