@@ -36,8 +36,8 @@ def _register(subparsers: Any, command: str, help_text: str, table: dict[str, st
         sub = robots.add_parser(name, help=f"{command} the {name} example")
         getattr(mod, f"add_{kind}_arguments")(sub)
         sub.set_defaults(func=getattr(mod, f"run_{kind}"))
-    if kind == "certify":  # also FILE.py:NAME, a user's own CPS
-        importlib.import_module("roscert.cli._user_cps").install(robots)
+    # also FILE.py:NAME, a user's own CPS
+    importlib.import_module("roscert.cli._user_cps").install(robots, kind)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

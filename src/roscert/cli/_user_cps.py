@@ -1,5 +1,6 @@
-"""``roscert certify FILE.py:NAME`` (a user's own CPS), ``roscert certify pair`` and
-``roscert simulate pair`` (the two-robot example); registered in ``cli._certify``.
+"""``roscert certify FILE.py:NAME`` and ``roscert simulate FILE.py:NAME`` (a user's own CPS),
+``roscert certify pair`` and ``roscert simulate pair`` (the two-robot example); registered in
+``cli._certify``.
 
 ``FILE.py:NAME`` — the file is loaded with :mod:`importlib` from its location (this runs the
 user's own file, at their request) and ``NAME`` is read from it: a
@@ -51,13 +52,17 @@ class _RoutingMap(dict):  # type: ignore[type-arg]
         return super().__getitem__(key)
 
 
-def install(robots: Any) -> None:
-    """Let ``roscert certify`` accept ``FILE.py:NAME`` besides the registered robot names
-    (``robots`` is its sub-parser action)."""
-    sub = robots.add_parser(FILE_SPEC, help="certify your own CPS: a Python file and the name "
+def install(robots: Any, kind: str = "certify") -> None:
+    """Let ``roscert certify`` (``kind``; or ``simulate``) accept ``FILE.py:NAME`` besides the
+    registered robot names (``robots`` is its sub-parser action)."""
+    sub = robots.add_parser(FILE_SPEC, help=f"{kind} your own CPS: a Python file and the name "
                             "of its CertifiableSystem (docs/tutorial.md)")
-    add_certify_arguments(sub)
-    sub.set_defaults(func=run_certify)
+    if kind == "certify":
+        add_certify_arguments(sub)
+        sub.set_defaults(func=run_certify)
+    else:
+        add_simulate_arguments(sub)
+        sub.set_defaults(func=run_simulate)
     table = _RoutingMap(robots._name_parser_map, sub)
     robots._name_parser_map = table
     robots.choices = table
@@ -307,7 +312,14 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     check_runs(args.runs)
     check_seed(args.seed)
-    system = _pair_system(args)
+    if args.robot == "pair":
+        system = _pair_system(args)
+    else:
+        if args.mutant or args.params:
+            raise InputError("--mutant and --params are for the pair example",
+                             field="--mutant" if args.mutant else "--params",
+                             allowed="roscert simulate pair --mutant|--params FILE.toml")
+        system = load_system(args.robot)
     robots = {r.loc: r for r in system.robots}
     rows = []
     t0 = time.perf_counter()
