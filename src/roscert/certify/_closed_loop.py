@@ -49,13 +49,10 @@ def _fails_on(prop: Any, tube: ClosedLoopTube, robots: Mapping[Loc, Robot]) -> b
 def certify_closed_loop(system: CertifiableSystem, base: SystemCertificate, *, refute: bool,
                         search_budget: int, shrink_budget: int) -> SystemCertificate:
     """The pipeline for a feedback loop (module doc), from ``base`` (binding filled in)."""
-    from roscert.cps import validate
-
     t_all = time.perf_counter()
     seconds = base.seconds
-    conflicts = tuple(str(c) for c in validate(system.cps))
+    conflicts = tuple(str(c) for c in system.validate().conflicts)
     robots = system._robots()
-    system._check_evaluable(robots)
     seconds["validate"] = time.perf_counter() - t_all
     if conflicts:
         return dataclasses.replace(base, conflicts=conflicts,

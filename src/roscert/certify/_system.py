@@ -343,6 +343,8 @@ class CertifiableSystem:
                                 f"not declared", field=f"property.{self.property.name}",
                                 allowed=", ".join(map(str, robots)))
         self._check_evaluable(robots)
+        if periodic_sensors(self.cps):   # a feedback loop: its messages depend on the physics
+            return Validation(MessageFlow({}, {}), tuple(dict.fromkeys(conflicts)))
         flow = cps_message_flow(self.cps)
         for r in self.robots:
             spec = self.cps.agents[r.loc]
