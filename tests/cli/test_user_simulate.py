@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parents[1]
-CART = HERE / "verify" / "sensor_cart.py"
+CART = HERE / "verify" / "loop_cart.py"
 
 
 def _roscert(*args: str) -> subprocess.CompletedProcess[str]:

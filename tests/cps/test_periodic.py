@@ -16,7 +16,7 @@ from roscert.loe import Topic, mk_imm_mesg
 from roscert.sim import simulate
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "verify"))
-from sensor_cart import BANG_BANG, POS, position, sensor  # noqa: E402
+from loop_cart import BANG_BANG, POS, position, sensor  # noqa: E402
 
 
 @pytest.mark.parametrize("plant", ["nominal", "random", "adversarial"])

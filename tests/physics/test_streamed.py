@@ -14,7 +14,7 @@ from roscert.physics import PiecewisePolynomial, RateLimitedActuator
 from roscert.sim import AdversarialPlant, Objective, simulate
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "verify"))
-from sensor_cart import PROPORTIONAL_STREAMED, SPEED, streamed_motor  # noqa: E402
+from loop_cart import PROPORTIONAL_STREAMED, SPEED, streamed_motor  # noqa: E402
 
 
 def _recv(index: int, t: Q, c: Q) -> Event:

@@ -9,7 +9,7 @@ from fractions import Fraction as Q
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from sensor_cart import (
+from loop_cart import (
     BANG_BANG,
     POS,
     PROPORTIONAL,
