@@ -13,6 +13,7 @@ from loop_cart import (
     BANG_BANG,
     POS,
     PROPORTIONAL,
+    PROPORTIONAL_STREAMED,
     STOP_AT,
     TRUE_MARGIN,
     BangBang,
@@ -136,3 +137,22 @@ def test_interval_refuses_truth_values_and_floats() -> None:
         Q(1) / Ivl(Q(-1), Q(1))
     assert Ivl(Q(0), Q(1)) < Q(2) and not Ivl(Q(3), Q(4)) < Q(2)
     assert QInterval(Q(0), Q(1)).width == 1
+
+
+def test_rate_limited_motor_tube_contains_simulated_runs() -> None:
+    proof = prove_closed_loop(closed_loop(PROPORTIONAL_STREAMED.cps, "MOTOR", position))
+    claim = proof.claim
+    assert claim.horizon is not None   # commands stay > 0: the robot may still creep at the end
+    for plant in ("nominal", "random", AdversarialPlant(Objective({"v": 1}, 1), seed=3),
+                  AdversarialPlant(Objective({"v": -1}, -1), seed=3)):
+        run = simulate(PROPORTIONAL_STREAMED.cps, plant, seed=2)
+        x = run.physics.x
+        for p in claim.pieces:
+            for t in (p.time.lo, (p.time.lo + p.time.hi) / 2, p.time.hi):
+                assert p.x.lo <= x(t) <= p.x.hi, (t, x(t), p)
+
+
+def test_rate_limited_loop_is_unknown_over_the_horizon() -> None:
+    cert = PROPORTIONAL_STREAMED.certify(search_budget=1, shrink_budget=2)
+    assert cert.label == "unknown", cert.summary()
+    assert "covers t <=" in cert.reason

@@ -57,7 +57,7 @@ from roscert.cps import (
 )
 from roscert.errors import InputError, RoscertError, SpecError
 from roscert.loe import Loc, Trace
-from roscert.physics import PiecewisePolynomial, VelocityActuator
+from roscert.physics import PiecewisePolynomial, RateLimitedActuator, VelocityActuator
 from roscert.verify import (
     Bound,
     MessageFlow,
@@ -332,7 +332,8 @@ class CertifiableSystem:
                             allowed="each location once")
         for r in self.robots:
             a = self.cps.agents.get(r.loc)
-            if not isinstance(a, DeviceAgent) or not isinstance(a.spec, VelocityActuator):
+            if not isinstance(a, DeviceAgent) or not isinstance(
+                    a.spec, VelocityActuator | RateLimitedActuator):
                 raise SpecError(f"robot {r.loc!r} is not a device location with a "
                                 f"VelocityActuator spec", field="robot.loc",
                                 allowed=", ".join(str(k) for k, v in self.cps.agents.items()

@@ -12,7 +12,8 @@ location or field (the certifier turns it into an ``unknown`` verdict with the r
   inputs the rule does not model);
 * the sensor's view is the identity and its ``measure`` is the very function the robot's
   ``position`` is (tied by construction: the rule bounds the position the property talks about);
-* the actuator is a one-signal :class:`~roscert.physics.VelocityActuator` (a robot on a line,
+* the actuator is a one-signal :class:`~roscert.physics.VelocityActuator` or
+  :class:`~roscert.physics.RateLimitedActuator` (a robot on a line,
   ``x' = v`` from ``x(0) = 0``, the same modelling assumption as :func:`cps_schedules`).
 
 Times: reading ``i`` is sent in ``t_i + delay`` and delivered after ``[lo, hi]`` of its link
@@ -30,7 +31,7 @@ from roscert.cps import CPS, DeviceAgent, PeriodicSensor
 from roscert.cps._parts import _identity
 from roscert.errors import VerificationError
 from roscert.loe import Loc
-from roscert.physics import VelocityActuator
+from roscert.physics import RateLimitedActuator, VelocityActuator
 from roscert.verify._kernel._sampled import SampledLoop
 
 __all__ = ["closed_loop", "periodic_sensors"]
@@ -91,12 +92,13 @@ def closed_loop(cps: CPS, robot: Loc, position: Callable[[Any], Any]) -> Sampled
         raise VerificationError(f"the controller's commands go to {m_loc!r}, not to the robot "
                                 f"{robot!r}", field=f"{c_loc}.publishes", allowed=str(robot))
     m_agent = cps.agents[m_loc]
-    if not isinstance(m_agent, DeviceAgent) or not isinstance(m_agent.spec, VelocityActuator) \
+    if not isinstance(m_agent, DeviceAgent) or \
+            not isinstance(m_agent.spec, VelocityActuator | RateLimitedActuator) \
             or len(m_agent.spec.signals) != 1 or tuple(m_agent.subscribes) != (cmd,) \
             or m_agent.publishes or m_agent.spec.topic != cmd:
         raise VerificationError(f"{m_loc!r} must be a one-signal VelocityActuator receiving "
                                 f"{cmd.name} only", field=f"{m_loc}.spec",
-                                allowed="VelocityActuator (a robot on a line)")
+                                allowed="VelocityActuator or RateLimitedActuator (a line)")
     extra = set(cps.agents) - {s_loc, c_loc, m_loc}
     if extra:
         raise VerificationError(f"agents {sorted(map(str, extra))} are outside the loop",

@@ -38,6 +38,14 @@ Review notes (the argument)
    arrives, the last phase governs forever. If every cell's last band is exactly ``{0}`` the
    position is constant from the latest settle time on: the last piece holds forever. Otherwise
    the claim covers ``[0, horizon]`` only.
+7. **Rate-limited motor** (:class:`~roscert.physics.RateLimitedActuator`). A cell also holds
+   the setpoint's interval ``G`` and the latest target's interval ``C``; ``approach`` is
+   monotone in the start value, the target and (towards it) the time, so the setpoint at a
+   receive time in ``[s_lo, s_hi]`` lies in the hull of the moved ends (``_moved``). The new
+   command's phase: ``before`` = the band's hull over that setpoint interval, the band's hull
+   over ``C'``, reaction time ``max |c − g| / max_accel`` over both intervals: during it the
+   setpoint is between ``g(tm)`` and ``c`` (band edges are monotone in the setpoint), after it
+   equals ``c``. So the ``changesTo`` phase contains every behaviour of the motor.
 6. **Invariant.** If every cell at ``t_{k+1}`` is contained in a cell at ``t_k`` (same state,
    equal canonical phases with band ``{0}``, ``X ⊆ X'``) and the steps are time-invariant
    (canonical phases, periodic sampling), every later sample's set is inside the cells at
@@ -55,7 +63,7 @@ from typing import Any
 from roscert.agents import EnvelopePhase, QInterval, SoftwareAgent, VelocityEnvelope
 from roscert.errors import SpecError, VerificationError
 from roscert.loe import Topic, mk_imm_mesg
-from roscert.physics import VelocityActuator
+from roscert.physics import RateLimitedActuator, VelocityActuator, approach
 from roscert.verify._kernel._balls import rational_bounds
 from roscert.verify._kernel._ivl import Ivl, cover, hull_of
 from roscert.verify._kernel._proved import _KERNEL_TOKEN, Proved, Witness
@@ -86,7 +94,7 @@ class SampledLoop:
     period: Fraction
     error: Fraction
     to_controller: QInterval
-    motor: VelocityActuator
+    motor: VelocityActuator | RateLimitedActuator
     to_motor: QInterval
 
 
@@ -138,6 +146,9 @@ class _Cell:
     x: QInterval
     phase: EnvelopePhase
     state: Any
+    #: rate-limited motor only: the setpoint's interval and the latest command's target interval
+    g: QInterval | None = None
+    cmd: QInterval | None = None
     key: str = field(default="")
 
     def __post_init__(self) -> None:
@@ -187,12 +198,14 @@ def _integrate(env: VelocityEnvelope, a: Fraction, b: Fraction, x: QInterval
 
 
 def _hull_cells(cs: Sequence[_Cell]) -> _Cell:
-    x, ph = cs[0].x, cs[0].phase
+    x, ph, g, cmd = cs[0].x, cs[0].phase, cs[0].g, cs[0].cmd
     for c in cs[1:]:
         x = x.hull(c.x)
         if c.phase != ph:
             ph = _hull_phase(ph, c.phase)
-    return _Cell(x, ph, cs[0].state)
+        if g is not None and c.g is not None and cmd is not None and c.cmd is not None:
+            g, cmd = g.hull(c.g), cmd.hull(c.cmd)
+    return _Cell(x, ph, cs[0].state, g, cmd)
 
 
 def _merge(cells: list[_Cell], max_cells: int) -> list[_Cell]:
@@ -228,11 +241,14 @@ def _commands(loop: SampledLoop, outs: Sequence[Any]) -> list[tuple[Fraction, Fr
                                     field="controller.publishes",
                                     allowed=f"{loop.command_topic.name} only")
         comps = list(loop.motor.components(m.payload))
-        precs = list(loop.motor.motor_prec(m.payload))
-        if len(comps) != 1 or len(precs) != 1:
+        if len(comps) != 1:
             raise VerificationError("the motor must have one signal", field="motor.signals",
                                     allowed="one (a robot on a line)")
         c_lo, c_hi = hull_of(comps[0])
+        if isinstance(loop.motor, RateLimitedActuator):   # the target itself (note 7)
+            res.append((m.header.delay, c_lo, c_hi))
+            continue
+        precs = list(loop.motor.motor_prec(m.payload))
         _, e_hi = hull_of(precs[0])
         if hull_of(precs[0])[0] < 0:
             raise SpecError(f"motor_prec({m.payload!r}) may be negative", field="motor_prec",
@@ -286,10 +302,19 @@ def prove_closed_loop(loop: SampledLoop, *, max_cells: int = 48, max_split: int 
         raise VerificationError("the motor must have one signal", field="motor.signals",
                                 allowed="one (a robot on a line)")
     assert motor.initial_values is not None
-    R = motor.reac_time
+    R = Q(0) if isinstance(motor, RateLimitedActuator) else motor.reac_time
     width = min_width if min_width is not None else max(loop.error, Q(1, 10**6))
-    init = motor.phases_for(Q(0), None, motor.initial_cmd, list(motor.initial_values))
-    cells = [_Cell(QInterval.point(0), init[motor.signals[0]], ctl.initial_state)]
+    if isinstance(motor, RateLimitedActuator):
+        g0, c0 = motor.initial_values[0], motor.targets(motor.initial_cmd)[0]
+        ph0 = EnvelopePhase(QInterval.point(0), None, _edges(motor, g0, g0), c0, Q(0),
+                            abs(c0 - g0) / motor.max_accel[0])
+        lo0, hi0 = _edges(motor, c0, c0).lo, _edges(motor, c0, c0).hi
+        ph0 = _phase(ph0.start, None, ph0.before, lo0, hi0, ph0.reaction_time)
+        cells = [_Cell(QInterval.point(0), ph0, ctl.initial_state, QInterval.point(g0),
+                       QInterval.point(c0))]
+    else:
+        init = motor.phases_for(Q(0), None, motor.initial_cmd, list(motor.initial_values))
+        cells = [_Cell(QInterval.point(0), init[motor.signals[0]], ctl.initial_state)]
     pieces: list[SweptPiece] = []
     prev: list[_Cell] | None = None
     peak = 1
@@ -303,8 +328,26 @@ def prove_closed_loop(loop: SampledLoop, *, max_cells: int = 48, max_split: int 
         sweep: QInterval | None = None
         for idx, c in enumerate(cs):
             phases = [c.phase]
+            g, cmd, since = c.g, c.cmd, a
             for start, lo, hi in (new[idx] if new is not None else []):
                 p = phases[-1]
+                if isinstance(motor, RateLimitedActuator):   # note 7
+                    assert g is not None and cmd is not None
+                    if start.lo < since:
+                        raise VerificationError(
+                            f"two commands of one reading may arrive in either order of time "
+                            f"({start} after {since} s)", field="controller",
+                            allowed="one command per reading, or disjoint arrival windows")
+                    rate = motor.max_accel[0]
+                    gt = _moved(g, cmd, rate, start.lo - since, start.hi - since)
+                    band = _edges(motor, lo, hi)
+                    r = max(abs(hi - gt.lo), abs(gt.hi - lo)) / rate
+                    phases[-1] = _ended(p, start)
+                    phases.append(_phase(start, None, _edges(motor, gt.lo, gt.hi), band.lo,
+                                         band.hi, r))
+                    g, cmd, since = gt, QInterval(lo, hi), start.hi
+                    g = _moved(gt, cmd, rate, Q(0), start.hi - start.lo)
+                    continue
                 before = (QInterval(*_band(p)) if start.lo >= p.settled_by()
                           else p.transition_bounds())
                 phases[-1] = _ended(p, start)
@@ -312,7 +355,9 @@ def prove_closed_loop(loop: SampledLoop, *, max_cells: int = 48, max_split: int 
             env = VelocityEnvelope("v", phases[0].transition_bounds(), tuple(phases))
             x_b, sw = _integrate(env, a, b, c.x)
             sweep = sw if sweep is None else sweep.hull(sw)
-            out.append(_Cell(_outward(x_b), _canonical(phases[-1], b), c.state))
+            if g is not None and cmd is not None and isinstance(motor, RateLimitedActuator):
+                g = _moved(g, cmd, motor.max_accel[0], b - since, b - since)
+            out.append(_Cell(_outward(x_b), _canonical(phases[-1], b), c.state, g, cmd))
         assert sweep is not None
         return out, sweep
 
@@ -353,7 +398,7 @@ def prove_closed_loop(loop: SampledLoop, *, max_cells: int = 48, max_split: int 
                             f"{start.hi} s, after the next sample", field="latency",
                             allowed=f"commands delivered within the period {loop.period} s")
                     starts.append((start, lo, hi))
-                expanded.append(_Cell(xs, c.phase, s2))
+                expanded.append(_Cell(xs, c.phase, s2, c.g, c.cmd))
                 news.append(starts)
         end = times[i + 1] if i + 1 < len(times) else ti + loop.period
         stepped, sw = step(expanded, ti, end, news)
@@ -388,13 +433,27 @@ def prove_closed_loop(loop: SampledLoop, *, max_cells: int = 48, max_split: int 
     return Proved(claim, _METHOD, _KERNEL_TOKEN)
 
 
+def _edges(motor: RateLimitedActuator, lo: Fraction, hi: Fraction) -> QInterval:
+    """The tracking band's hull over setpoints in ``[lo, hi]`` (its edges are monotone)."""
+    return QInterval(lo - motor.band(lo), hi + motor.band(hi))
+
+
+def _moved(g: QInterval, c: QInterval, rate: Fraction, d_lo: Fraction, d_hi: Fraction
+           ) -> QInterval:
+    """The setpoint after ``d ∈ [d_lo, d_hi]`` seconds from ``g`` towards a target in ``c``
+    (``approach`` is non-decreasing in ``g`` and ``c`` and monotone in ``d``)."""
+    lo = min(approach(g.lo, c.lo, rate, d_lo), approach(g.lo, c.lo, rate, d_hi))
+    hi = max(approach(g.hi, c.hi, rate, d_lo), approach(g.hi, c.hi, rate, d_hi))
+    return QInterval(lo, hi)
+
+
 def _contained(cells: list[_Cell], prev: list[_Cell]) -> bool:
     """Note 6: each cell inside a previous cell with the same state and canonical zero phase."""
     for c in cells:
         if _band(c.phase) != (Q(0), Q(0)) or c.phase.start != QInterval.point(0):
             return False
         if not any(p.key == c.key and p.phase == c.phase and p.x.lo <= c.x.lo
-                   and c.x.hi <= p.x.hi for p in prev):
+                   and c.x.hi <= p.x.hi and p.g == c.g and p.cmd == c.cmd for p in prev):
             return False
     return True
 
