@@ -1,4 +1,4 @@
-"""Certifying a sampled-data feedback loop (a CPS with a :class:`~roscert.cps.PeriodicSensor`):
+"""TRUSTED (the map to the property rules) — certifying a sampled-data feedback loop (a CPS with a :class:`~roscert.cps.PeriodicSensor`):
 the same pipeline and verdicts as every user system (:func:`roscert.certify.certify_system`),
 with the kernel's closed-loop rule (:func:`roscert.verify.prove_closed_loop`) in place of the
 open-loop schedules.

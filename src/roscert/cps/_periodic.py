@@ -1,4 +1,5 @@
-"""Parts of sampled-data feedback loops: a periodic sensor device spec and a controller timer.
+"""TRUSTED (``PeriodicSensor``'s numbers and ``samples``, read by the closed-loop rule) — parts
+of sampled-data feedback loops: a periodic sensor device spec and a controller timer.
 
 :class:`PeriodicSensor` is the device spec of a sensor that *samples* a quantity of the physics
 every ``period`` seconds and publishes each reading within ``delay`` of its sampling instant, off

@@ -1,4 +1,5 @@
-"""A motor model for *streamed* velocity commands: a rate-limited setpoint plus a tracking band.
+"""TRUSTED (``approach``, ``band``, read by the closed-loop rule) — a motor model for *streamed*
+velocity commands: a rate-limited setpoint plus a tracking band.
 
 Why a second motor model. :class:`~roscert.physics.VelocityActuator` is ROSCoq's ``HwAgent``:
 after each command the signal has ``reacTime`` to reach the command's band, and before that it

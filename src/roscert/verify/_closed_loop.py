@@ -1,4 +1,4 @@
-"""From a CPS with a periodic sensor to the closed-loop kernel rule's input
+"""TRUSTED — from a CPS with a periodic sensor to the closed-loop kernel rule's input
 (:class:`~roscert.verify.SampledLoop`).
 
 Review note (trusted base, like ``_cps_reach.py``): the mapping is sound only under the

@@ -1,4 +1,4 @@
-"""KERNEL — running a handler on a *set* of inputs: exact rational intervals whose comparisons
+"""KERNEL (TRUSTED) — running a handler on a *set* of inputs: exact rational intervals whose comparisons
 are decided or reported, and the exploration that turns one run on a box into a sound cover.
 
 Review notes

@@ -1,4 +1,4 @@
-"""KERNEL — closed-loop reachability of a sampled-data feedback loop on a line (design §3a,
+"""KERNEL (TRUSTED) — closed-loop reachability of a sampled-data feedback loop on a line (design §3a,
 extended to closed loops): a periodic sensor reads the robot's position, a software agent's
 handler turns each reading into velocity commands, a ``changesTo`` actuator obeys them.
 
