@@ -95,7 +95,7 @@ def test_sensor_must_measure_the_robots_position() -> None:
     other = CertifiableSystem("other", BANG_BANG.cps,
                               (dataclasses.replace(cart, position=lambda p: p.x),),
                               StaysBelow("MOTOR", Q(2)))
-    cert = other.certify()
+    cert = other.certify(refute=False)
     assert cert.label == "unknown" and "measure" in cert.reason
 
 
@@ -153,6 +153,6 @@ def test_rate_limited_motor_tube_contains_simulated_runs() -> None:
 
 
 def test_rate_limited_loop_is_unknown_over_the_horizon() -> None:
-    cert = PROPORTIONAL_STREAMED.certify(search_budget=1, shrink_budget=2)
+    cert = PROPORTIONAL_STREAMED.certify(refute=False)
     assert cert.label == "unknown", cert.summary()
     assert "covers t <=" in cert.reason

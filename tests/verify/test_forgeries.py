@@ -33,7 +33,7 @@ from roscert.robots.train import TrainParams
 from roscert.robots.train import certify as certify_train
 from roscert.verify import LeafBox, Proved, Witness, prove_region_cover
 
-_REAL = certify_target((1, 1), witness=False).proof   # a genuine kernel result (vacuous)
+_REAL = certify_target((1, 1), witness=False).proof   # a genuine kernel result (no witness)
 
 
 class Liar:
@@ -135,7 +135,7 @@ def test_labels_are_computed_not_stored() -> None:
     with pytest.raises(AttributeError):
         train.verdict = "proved"  # type: ignore[misc]
     target = certify_target((1, 1), witness=False)
-    assert target.label == "vacuous"
+    assert target.label == "unknown"   # no witness: no conflict is proved (issue 12)
     with pytest.raises(AttributeError):
         target.label = "proved"  # type: ignore[misc]
 
@@ -188,14 +188,15 @@ def test_cli_and_check_cert_never_confirm_the_liar(tmp_path: Path,
     js = json.loads(capsys.readouterr().out)
     assert js["label"] == "refuted"
     cert = _write(tmp_path, "liar.json", json.dumps(js))
-    # the user's own code runs only with --trust-source (issue 15); without it: NOT CHECKED
+    # without --trust-source the liar's code is not run: NOT CHECKED, exit 3 (issue 15)
     assert main(["check-cert", str(cert)]) == 3
     capsys.readouterr()
-    assert main(["check-cert", str(cert), "--trust-source", str(tmp_path)]) == 0  # honestly refuted
+    trust = ["--trust-source", str(tmp_path)]
+    assert main(["check-cert", str(cert), *trust]) == 0   # honestly refuted: what it says
     assert "refuted" in capsys.readouterr().out
     js["label"] = "proved"
     forged = _write(tmp_path, "forged.json", json.dumps(js))
-    assert main(["check-cert", str(forged), "--trust-source", str(tmp_path)]) != 0
+    assert main(["check-cert", str(forged), *trust]) not in (0, 3)
     out = capsys.readouterr()
     assert "label" in out.out + out.err
 

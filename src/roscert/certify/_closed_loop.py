@@ -24,7 +24,14 @@ from roscert.certify._rules import AllOf, StaysAbove, StaysBelow, _rule_proof, i
 from roscert.cps import DeviceAgent, Execution
 from roscert.errors import RoscertError, VerificationError
 from roscert.loe import Loc
-from roscert.verify import ClosedLoopTube, closed_loop, closed_loop_sweep, prove_closed_loop
+from roscert.verify import (
+    ClosedLoopTube,
+    SmtQuery,
+    closed_loop,
+    closed_loop_sweep,
+    prove_closed_loop,
+    prove_spec_conflict,
+)
 
 if TYPE_CHECKING:
     from roscert.certify._rules import PropertyProof, Robot
@@ -51,12 +58,20 @@ def certify_closed_loop(system: CertifiableSystem, base: SystemCertificate, *, r
     """The pipeline for a feedback loop (module doc), from ``base`` (binding filled in)."""
     t_all = time.perf_counter()
     seconds = base.seconds
-    conflicts = tuple(str(c) for c in system.validate().conflicts)
+    v = system.validate()
     robots = system._robots()
     seconds["validate"] = time.perf_counter() - t_all
-    if conflicts:
-        return dataclasses.replace(base, conflicts=conflicts,
-                                   reason="the specs admit no execution; nothing was verified")
+    if v.conflicts:   # as certify_system: vacuous only with the kernel's proof of a conflict
+        results = [prove_spec_conflict(SmtQuery(f"conflict:{i}", "QF_LRA", c.smt), c.specs,
+                                       c.reason)[0]
+                   for i, c in enumerate(v.conflicts) if c.smt]
+        proved = tuple(pr for pr in results if pr is not None)
+        if proved:
+            return dataclasses.replace(
+                base, vacuity=proved, reason="the specs admit no execution; nothing was verified")
+        return dataclasses.replace(base, reason=(
+            "validation found conflicting specs but no conflict is proved: "
+            + "; ".join(map(str, v.conflicts))))
     t0 = time.perf_counter()
     pp: PropertyProof | None = None
     reason = ""
@@ -86,8 +101,9 @@ def certify_closed_loop(system: CertifiableSystem, base: SystemCertificate, *, r
     w, infeasible = system._witness({}, robots)
     seconds["witness"] = time.perf_counter() - t0
     if infeasible is not None:
-        return dataclasses.replace(base, proof=pp, conflicts=(infeasible,),
-                                   reason="the simulator found no execution of these specs")
+        return dataclasses.replace(base, proof=pp, reason=(
+            f"the simulator found no execution of these specs ({infeasible}); no conflict "
+            f"between them is proved"))
     assert w is not None
     base = dataclasses.replace(base, proof=pp, witness=w, witness_execution=w.execution)
     if pp is not None and pp.proof is not None:
@@ -105,8 +121,10 @@ def certify_closed_loop(system: CertifiableSystem, base: SystemCertificate, *, r
         t0 = time.perf_counter()
         found, runs = _push_to_violation(system, robots, shrink_budget)
         if found is None:
-            found, more = system._refute(robots, search_budget, shrink_budget)
+            found, more, outcome = system._refute(robots, search_budget, shrink_budget)
             runs += more
+            if outcome:
+                reason = f"{reason}; {outcome}" if reason else outcome
         seconds["refute"] = time.perf_counter() - t0
     seconds["total"] = time.perf_counter() - t_all
     if found is not None:

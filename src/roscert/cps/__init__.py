@@ -17,6 +17,7 @@ from roscert.cps._validate import (
     Conflict,
     check_device_commands,
     check_output_timing,
+    jump_conflicts,
     validate,
 )
 from roscert.loe import DelayBounds  # the network model's delay bounds are loe's accDelDelay
@@ -41,5 +42,6 @@ __all__ = [
     "check_device_commands",
     "check_output_timing",
     "controller_timer",
+    "jump_conflicts",
     "validate",
 ]

@@ -13,7 +13,9 @@ Review notes
   are reported as :class:`~roscert.errors.VerificationError`, never silently accepted).
 * Non-vacuity (``spec/findings.md``): a proof about specs no execution satisfies is worthless, so
   :attr:`Proved.label` is ``"proved"`` only when a witness execution is attached whose checks all
-  passed, and ``"vacuous"`` otherwise.
+  passed. Without one it is ``"unknown"`` (issue 12: a missing witness proves no conflict), and
+  ``"vacuous"`` only for the vacuity rule's ``SpecConflict`` (``_vacuity.py``: every solver
+  answered ``unsat`` to the spec constraints).
 * A :class:`Witness` is made only by :func:`checked_witness`, which runs ``CPS.check`` on the
   execution itself (the caller can only *add* checks, which can only make it fail), so a witness
   cannot be written by hand: ``Witness("made up", {"nothing": ()})`` is refused.
@@ -206,10 +208,15 @@ class Proved(Generic[C]):
 
     @property
     def label(self) -> str:
-        """``"proved"`` when a passing witness execution is attached, else ``"vacuous"``
-        (the specs might admit no execution at all; spec/findings.md)."""
+        """``"proved"`` when a passing witness execution is attached; ``"vacuous"`` for a proof
+        that the specs admit no run (``SpecConflict``); else ``"unknown"`` (the specs might admit
+        no execution at all, and no conflict is proved; spec/findings.md)."""
         self._issued()
-        return "proved" if self._witness is not None and self._witness.ok else "vacuous"
+        from roscert.verify._kernel._vacuity import SpecConflict  # it imports this module
+
+        if type(self._claim) is SpecConflict:
+            return "vacuous"
+        return "proved" if self._witness is not None and self._witness.ok else "unknown"
 
     def with_witness(self, witness: Witness) -> Proved[C]:
         """This proof with ``witness`` attached. Raises :class:`VerificationError` if the witness

@@ -85,7 +85,7 @@ def prove_invariant(quantity: str, bound: Fraction, attained: bool,
                     timeout_ms: int = 10_000) -> SmtOutcome:
     """The SMT rule (module doc): ask ``primary`` (and each ``cross_check`` solver) every
     obligation; all ``unsat`` by ``primary`` gives a :class:`Proved` :class:`InvariantBound`
-    (label ``vacuous`` until a witness is attached). Raises :class:`VerificationError` when a
+    (label ``unknown`` until a passing witness is attached). Raises :class:`VerificationError` when a
     cross-check answers ``sat`` where ``primary`` answered ``unsat``."""
     obs = tuple(obligations)
     if not obs:
