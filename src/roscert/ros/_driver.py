@@ -117,6 +117,9 @@ class DriverAdapter:
         self._command = command
         self._twist = bind(CMD_VEL, cmd_vel, twist_polar2d())
         self._lock = threading.Lock()
+        # held from reading the command in force to publishing it: without it a keep-alive tick
+        # that read the old command could publish it just after a stop's zero Twist
+        self._send_lock = threading.RLock()
         self._current: Polar2D[Fraction] = Polar2D(Fraction(0), Fraction(0))
         self._last_seen = transport.now_ns()
         self.stopped_reason: str | None = None
@@ -155,13 +158,16 @@ class DriverAdapter:
         except Exception as exc:  # noqa: BLE001 — any bad command must stop the robot
             self.stop(f"bad velocity command: {exc}")
             return
-        with self._lock:
-            self._last_seen = max(self._last_seen, info.arrival_ns)
-            if self.stopped_reason is not None:
-                _log.warning("ignoring command %s: driver stopped (%s)", cmd, self.stopped_reason)
-                return
-            self._current = scaled
-        self._send(scaled)
+        with self._send_lock:
+            with self._lock:
+                self._last_seen = max(self._last_seen, info.arrival_ns)
+                stopped = self.stopped_reason
+                if stopped is None:
+                    self._current = scaled
+            if stopped is None:
+                self._send(scaled)
+        if stopped is not None:
+            _log.warning("ignoring command %s: driver stopped (%s)", cmd, stopped)
 
     def _send(self, cmd: Polar2D[Fraction]) -> None:
         self.transport.publish(self._twist, self._twist.to_ros(cmd))
@@ -169,28 +175,30 @@ class DriverAdapter:
 
     def _tick(self, now: int) -> None:
         lost = False
-        with self._lock:
-            if (self._timeout_ns is not None and self.stopped_reason is None
-                    and now - self._last_seen > self._timeout_ns):
-                lost = True
-            cmd = self._current
+        with self._send_lock:
+            with self._lock:
+                if (self._timeout_ns is not None and self.stopped_reason is None
+                        and now - self._last_seen > self._timeout_ns):
+                    lost = True
+                cmd = self._current
+            if not lost:
+                self._send(cmd)
         if lost:
             self.stop(f"controller lost: no command or heartbeat for more than "
                       f"{self._timeout_ns / NS_PER_S if self._timeout_ns else 0} s")
-        else:
-            self._send(cmd)
         self._next += self._period_ns
         if self._sched.running:
             self._sched.call_at(max(self._next, now + 1), self._tick)
 
     def stop(self, reason: str) -> None:
         """Latch a stop: publish zero velocity now and repeat it at the keep-alive rate."""
-        with self._lock:
-            first = self.stopped_reason is None
-            if first:
-                self.stopped_reason = reason
-            self._current = Polar2D(Fraction(0), Fraction(0))
-        self._send(Polar2D(Fraction(0), Fraction(0)))  # zero velocity first, then the words
+        with self._send_lock:
+            with self._lock:
+                first = self.stopped_reason is None
+                if first:
+                    self.stopped_reason = reason
+                self._current = Polar2D(Fraction(0), Fraction(0))
+            self._send(Polar2D(Fraction(0), Fraction(0)))  # zero velocity first, then the words
         if first:
             # the normal end of a run is not a warning
             _log.log(logging.INFO if reason == _SHUTDOWN else logging.WARNING,
@@ -201,9 +209,10 @@ class DriverAdapter:
     def halt(self, reason: str) -> None:
         """Publish zero velocity now and repeat it, *without* latching a stop: the next
         command is obeyed (a goal policy ends one program before starting the next)."""
-        with self._lock:
-            self._current = Polar2D(Fraction(0), Fraction(0))
-        self._send(Polar2D(Fraction(0), Fraction(0)))
+        with self._send_lock:
+            with self._lock:
+                self._current = Polar2D(Fraction(0), Fraction(0))
+            self._send(Polar2D(Fraction(0), Fraction(0)))
         _log.warning("driver %s halts the robot: %s", self.loc, reason)
 
     def add_stop_listener(self, fn: Callable[[str], None]) -> None:
