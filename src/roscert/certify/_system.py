@@ -64,7 +64,7 @@ from roscert.cps import (
 )
 from roscert.errors import InputError, RoscertError, SpecError
 from roscert.loe import Loc, Trace
-from roscert.physics import PiecewisePolynomial, VelocityActuator
+from roscert.physics import PiecewisePolynomial, RateLimitedActuator, VelocityActuator
 from roscert.verify import (
     Bound,
     MessageFlow,
@@ -77,6 +77,7 @@ from roscert.verify import (
     checked_witness,
     cps_message_flow,
     cps_schedules,
+    periodic_sensors,
     prove_spec_conflict,
     q_str,
 )
@@ -348,7 +349,8 @@ class CertifiableSystem:
                             allowed="each location once")
         for r in self.robots:
             a = self.cps.agents.get(r.loc)
-            if not isinstance(a, DeviceAgent) or not isinstance(a.spec, VelocityActuator):
+            if not isinstance(a, DeviceAgent) or not isinstance(
+                    a.spec, VelocityActuator | RateLimitedActuator):
                 raise SpecError(f"robot {r.loc!r} is not a device location with a "
                                 f"VelocityActuator spec", field="robot.loc",
                                 allowed=", ".join(str(k) for k, v in self.cps.agents.items()
@@ -359,6 +361,8 @@ class CertifiableSystem:
                                 f"not declared", field=f"property.{self.property.name}",
                                 allowed=", ".join(map(str, robots)))
         self._check_evaluable(robots)
+        if periodic_sensors(self.cps):   # a feedback loop: its messages depend on the physics
+            return Validation(MessageFlow({}, {}), tuple(dict.fromkeys(conflicts)))
         flow = cps_message_flow(self.cps)
         for r in self.robots:
             spec = self.cps.agents[r.loc]
@@ -596,6 +600,11 @@ def certify_system(system: CertifiableSystem, *, refute: bool = True, search_bud
     base = SystemCertificate(system.name, system.property.describe(),
                              binding=binding(program, specs, system.params_json()),
                              kernel_rule=is_kernel_rule(system.property), seconds=seconds)
+    if periodic_sensors(system.cps):   # a feedback loop: the kernel's closed-loop rule
+        from roscert.certify._closed_loop import certify_closed_loop
+
+        return certify_closed_loop(system, base, refute=refute, search_budget=search_budget,
+                                   shrink_budget=shrink_budget)
     v = system.validate()
     seconds["validate"] = time.perf_counter() - t_all
     if v.conflicts:

@@ -61,6 +61,7 @@ from roscert.verify._check_run import (
     check_sw_structure,
     q_decimal,
 )
+from roscert.verify._closed_loop import closed_loop, periodic_sensors
 from roscert.verify._cps_reach import Delivery, MessageFlow, cps_message_flow, cps_schedules
 from roscert.verify._format import interval_json, q_str
 from roscert.verify._kernel._proved import Claim, Proved, Witness, checked_witness
@@ -83,6 +84,12 @@ from roscert.verify._kernel._rules import (
     prove_keep_apart,
     prove_region_cover,
     prove_within_radius,
+)
+from roscert.verify._kernel._sampled import (
+    ClosedLoopTube,
+    SampledLoop,
+    closed_loop_sweep,
+    prove_closed_loop,
 )
 from roscert.verify._kernel._smt import (
     ALLOWED_SOLVERS,
@@ -131,6 +138,12 @@ from roscert.verify._train_reach import (
 )
 
 __all__ = [
+    "ClosedLoopTube",
+    "SampledLoop",
+    "closed_loop",
+    "periodic_sensors",
+    "closed_loop_sweep",
+    "prove_closed_loop",
     "Bound",
     "binding",
     "files_sha256",
