@@ -76,7 +76,12 @@ def main(argv: list[str] | None = None) -> int:
         print("-" * len(head))
         for f in FAULTS:
             r = run_live_fault(ros1, f, tmp, prefix=f"/bench_{f}", flood_n=args.flood)
-            good = (not r.detected) if f == "none" else (r.detected and r.stopped)
+            if f == "flood":  # the goal gate rejects every goal while the program runs: the
+                # certified run goes on unharmed (tests/reliability/test_faults.py)
+                good = not r.detected and any(n.endswith("rejected by the goal gate") and
+                                              not n.startswith("0 ") for n in r.notes)
+            else:
+                good = (not r.detected) if f == "none" else (r.detected and r.stopped)
             ok &= good and r.data_kept
             first = r.first.split(" ")[0] if r.first else "-"
             lat = f"{r.latency_s * 1e3:.0f}" if r.latency_s is not None else "-"
@@ -88,7 +93,8 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         master.stop()
     print()
-    print("all faults detected, robot stopped, data kept" if ok else "SOME FAULT WAS MISSED")
+    print("all faults detected, robot stopped, data kept (the goal flood rejected by the gate)"
+          if ok else "SOME FAULT WAS MISSED")
     return 0 if ok else 1
 
 
