@@ -11,6 +11,7 @@ imports (numpy, dask, the verifier) belong to the commands that need them.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -26,10 +27,15 @@ COMMANDS: tuple[tuple[str, ...], ...] = (("--version",), ("--help",), ("eval", "
 TARGET_S = 0.15
 
 
+# as an installed command starts: from cached bytecode (a PYTHONDONTWRITEBYTECODE inherited
+# from the shell would time the compiler instead)
+_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def _once(argv: list[str]) -> float:
     t0 = time.perf_counter()
     subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                   stdin=subprocess.DEVNULL)
+                   stdin=subprocess.DEVNULL, env=_ENV)
     return time.perf_counter() - t0
 
 

@@ -39,3 +39,25 @@ def test_eval_loads_the_reals_but_not_the_verifier() -> None:
     loaded = _loaded_after("import roscert.cli as c; c.main(['eval', '1+1'])")
     assert "flint" in loaded
     assert loaded.isdisjoint({"numpy", "dask", "roscert.verify", "scipy"}), loaded
+
+
+def test_the_command_table_names_the_module_that_registers_each_command() -> None:
+    """``roscert CMD`` builds only ``COMMANDS[CMD]``'s sub-parser: the table must match what the
+    modules register, or a command would parse differently alone than in the full parser."""
+    import argparse
+    import importlib
+
+    import roscert.cli as cli
+
+    registered: dict[str, str] = {}
+    for name in cli._COMMAND_MODULES:
+        sub = argparse.ArgumentParser().add_subparsers()
+        importlib.import_module(name).register(sub)
+        for cmd in sub.choices:
+            registered[cmd] = name
+    assert registered == cli.COMMANDS
+    for cmd, module in cli.COMMANDS.items():
+        alone = cli.build_parser(cmd)
+        action = next(a for a in alone._actions if isinstance(a, argparse._SubParsersAction))
+        assert cmd in action.choices  # and only what its module registers
+        assert set(action.choices) == {c for c, m in registered.items() if m == module}

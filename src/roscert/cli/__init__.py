@@ -25,6 +25,15 @@ _COMMAND_MODULES: tuple[str, ...] = ("roscert.cli._dds", "roscert.cli._eval", "r
                                      "roscert.cli._demo", "roscert.cli._params",
                                      "roscert.cli._check_cert")
 
+# Which module registers each command: `roscert eval …` builds only its own sub-parser (building
+# all of them is most of the start-up); a test checks this against what the modules register.
+COMMANDS: dict[str, str] = {
+    "dds": "roscert.cli._dds", "eval": "roscert.cli._eval", "run": "roscert.cli._run",
+    "certify": "roscert.cli._certify", "simulate": "roscert.cli._certify",
+    "check-trace": "roscert.cli._trace", "trace": "roscert.cli._trace",
+    "demo": "roscert.cli._demo", "params": "roscert.cli._params",
+    "check-cert": "roscert.cli._check_cert"}
+
 
 def one_line(message: str) -> str:
     """``message`` with every non-printable character (newlines, carriage returns, form feeds,
@@ -61,13 +70,16 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``roscert`` parser: every command, or only the module registering ``command`` (the
+    rest of the command line is then parsed exactly as by the full parser)."""
     parser = _Parser(prog="roscert", description="Certified robot programs (ROSCoq in Python).")
     from roscert import __version__
 
     parser.add_argument("--version", action="version", version=f"roscert {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in _COMMAND_MODULES:
+    modules = (COMMANDS[command],) if command in COMMANDS else _COMMAND_MODULES
+    for name in modules:
         importlib.import_module(name).register(sub)
     _plain_help(parser)
     return parser
@@ -98,8 +110,9 @@ def _quiet_stdout() -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(words[0] if words else None)
+    args = parser.parse_args(words)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

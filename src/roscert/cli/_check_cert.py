@@ -30,11 +30,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from roscert.integrity import CertCheck, check_certificate
+if TYPE_CHECKING:
+    from roscert.integrity import CertCheck
 
-__all__ = ["CertCheck", "check_certificate", "print_check", "register", "run"]
+__all__ = ["print_check", "register", "run"]
 
 MAX_SECONDS = 86_400
 """Largest ``--max-seconds`` (a day)."""
@@ -101,7 +102,7 @@ def print_check(res: CertCheck, *, every: bool = False) -> int:
 
 def run(args: argparse.Namespace) -> int:
     from roscert.cli._args import int_option
-    from roscert.integrity import load_json
+    from roscert.integrity import check_certificate, load_json
 
     limit = (None if args.max_seconds is None
              else int_option(args.max_seconds, "--max-seconds", 1, MAX_SECONDS))

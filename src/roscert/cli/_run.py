@@ -33,7 +33,6 @@ ROS 2 parameters (``--ros-args -p NAME:=VALUE``): ``cert`` (the certificate file
 from __future__ import annotations
 
 import argparse
-import logging
 import time
 from fractions import Fraction
 from typing import Any
@@ -267,31 +266,33 @@ class RunCertificate:
         return xlo <= x <= xhi and ylo <= y <= yhi
 
 
-class _RosLog(logging.Handler):
-    """roscert's warnings and errors during a run: to stderr and to the ROS log (``/rosout``).
-    ``ros`` is a callable ``(levelno, text)`` that logs through the middleware's own logger, which
-    prints to stderr itself (rclpy, rospy); without one the line goes to stderr here."""
+def _ros_log_handler(ros: Any = None) -> Any:
+    """A logging handler for roscert's warnings and errors during a run: to stderr and to the ROS
+    log (``/rosout``). ``ros`` is a callable ``(levelno, text)`` that logs through the
+    middleware's own logger, which prints to stderr itself (rclpy, rospy); without one the line
+    goes to stderr here. (Defined on use: ``logging`` stays out of the CLI's start-up.)"""
+    import logging
+    import sys
 
-    def __init__(self, ros: Any = None) -> None:
-        super().__init__(logging.WARNING)
-        self.ros = ros
+    class RosLog(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            try:
+                text = record.getMessage().splitlines()[0] if record.getMessage() else record.msg
+                if ros is not None:
+                    ros(record.levelno, str(text))
+                else:
+                    level = "error" if record.levelno >= logging.ERROR else "warning"
+                    sys.stderr.write(f"roscert: {level}: {text}\n")
+                    sys.stderr.flush()
+            except Exception:  # noqa: BLE001 — logging must never break the run
+                self.handleError(record)
 
-    def emit(self, record: logging.LogRecord) -> None:
-        import sys
-
-        try:
-            text = record.getMessage().splitlines()[0] if record.getMessage() else record.msg
-            if self.ros is not None:
-                self.ros(record.levelno, str(text))
-            else:
-                level = "error" if record.levelno >= logging.ERROR else "warning"
-                sys.stderr.write(f"roscert: {level}: {text}\n")
-                sys.stderr.flush()
-        except Exception:  # noqa: BLE001 — logging must never break the run
-            self.handleError(record)
+    return RosLog(logging.WARNING)
 
 
 def _ros2_logger(transport: Any) -> Any:
+    import logging
+
     logger = transport.logger
 
     def log(level: int, text: str) -> None:
@@ -304,6 +305,8 @@ def _ros2_logger(transport: Any) -> Any:
 
 
 def _ros1_logger() -> Any:
+    import logging
+
     import rospy
 
     def log(level: int, text: str) -> None:
@@ -398,7 +401,7 @@ def _run_on(args: argparse.Namespace, inner: Any, ros_log: Any, cert: RunCertifi
     records: queue.SimpleQueue[logging.LogRecord] = queue.SimpleQueue()
     handler = logging.handlers.QueueHandler(records)
     handler.setLevel(logging.WARNING)
-    listener = logging.handlers.QueueListener(records, _RosLog(ros_log))
+    listener = logging.handlers.QueueListener(records, _ros_log_handler(ros_log))
     listener.start()
     rlog = logging.getLogger("roscert")
     rlog.addHandler(handler)
