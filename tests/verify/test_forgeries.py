@@ -195,7 +195,7 @@ def test_cli_and_check_cert_never_confirm_the_liar(tmp_path: Path,
     assert "refuted" in capsys.readouterr().out
     js["label"] = "proved"
     forged = _write(tmp_path, "forged.json", json.dumps(js))
-    assert main(["check-cert", str(forged), "--trust-source", str(tmp_path)]) != 0
+    assert main(["check-cert", str(forged), "--trust-source", str(tmp_path)]) not in (0, 3)
     out = capsys.readouterr()
     assert "label" in out.out + out.err
 
