@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 from roscert.certify._rules import AllOf, StaysAbove, StaysBelow, _rule_proof, is_kernel_rule
 from roscert.cps import CPS, DeviceAgent, Execution
-from roscert.errors import RoscertError, VerificationError
+from roscert.errors import VerificationError
 from roscert.loe import Loc
 from roscert.verify import (
     ClosedLoopTube,
@@ -56,6 +56,8 @@ def _fails_on(prop: Any, tube: ClosedLoopTube, robots: Mapping[Loc, Robot]) -> b
 def certify_closed_loop(system: CertifiableSystem, base: SystemCertificate, *, refute: bool,
                         search_budget: int, shrink_budget: int) -> SystemCertificate:
     """The pipeline for a feedback loop (module doc), from ``base`` (binding filled in)."""
+    from roscert.certify._system import witness_step  # _system calls this module
+
     t_all = time.perf_counter()
     seconds = base.seconds
     v = system.validate()
@@ -97,24 +99,10 @@ def certify_closed_loop(system: CertifiableSystem, base: SystemCertificate, *, r
     except VerificationError as exc:
         reason = f"the closed-loop rule does not apply: {exc}"
     seconds["prove"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    w, infeasible = system._witness({}, robots)
-    seconds["witness"] = time.perf_counter() - t0
-    if infeasible is not None:
-        return dataclasses.replace(base, proof=pp, reason=(
-            f"the simulator found no execution of these specs ({infeasible}); no conflict "
-            f"between them is proved"))
-    assert w is not None
-    base = dataclasses.replace(base, proof=pp, witness=w, witness_execution=w.execution)
-    if pp is not None and pp.proof is not None:
-        try:
-            attached = pp.proof.with_witness(w)
-        except RoscertError as exc:
-            return dataclasses.replace(base, reason=str(exc))
-        seconds["total"] = time.perf_counter() - t_all
-        if attached.label != "proved":
-            reason = "no witness execution passed every check"
-        return dataclasses.replace(base, attached=attached, reason=reason)
+    base, done = witness_step(system, base, pp, {}, robots, seconds, t_all,
+                              "no witness execution passed every check", reason)
+    if done:
+        return base
     found: _Refutation | None = None
     runs = 0
     if refute:

@@ -583,6 +583,36 @@ class _Refutation:
     steps: int
 
 
+def witness_step(system: CertifiableSystem, base: SystemCertificate, pp: PropertyProof | None,
+                 schedules: Mapping[Loc, Any], robots: Mapping[Loc, Robot],
+                 seconds: dict[str, float], t_all: float, unwitnessed: str,
+                 reason: str = "") -> tuple[SystemCertificate, bool]:
+    """The pipeline's own witness, then the kernel's proof attached to it (one step of every
+    pipeline: :func:`certify_system` and the closed-loop one). Returns the certificate and
+    whether it is final: no run found (unknown, never vacuous), the witness refused, or a proof
+    with its witness attached (``unwitnessed`` the reason when the witness failed its checks,
+    else ``reason``); otherwise the certificate with the witness, for the falsifier."""
+    t0 = time.perf_counter()
+    w, infeasible = system._witness(schedules, robots)
+    seconds["witness"] = time.perf_counter() - t0
+    if infeasible is not None:
+        # not vacuous: only a proof that the specs conflict makes a system vacuous
+        return dataclasses.replace(base, proof=pp, reason=(
+            f"the simulator found no execution of these specs ({infeasible}); no conflict "
+            f"between them is proved")), True
+    assert w is not None
+    base = dataclasses.replace(base, proof=pp, witness=w, witness_execution=w.execution)
+    if pp is None or pp.proof is None:
+        return base, False
+    try:
+        attached = pp.proof.with_witness(w)
+    except RoscertError as exc:
+        return dataclasses.replace(base, reason=str(exc)), True
+    seconds["total"] = time.perf_counter() - t_all
+    return dataclasses.replace(base, attached=attached, reason=(
+        reason if attached.label == "proved" else unwitnessed)), True
+
+
 def certify_system(system: CertifiableSystem, *, refute: bool = True, search_budget: int = 30,
                    shrink_budget: int = 40) -> SystemCertificate:
     """The certification pipeline for a user's system (module doc): validate, run the program
@@ -638,26 +668,11 @@ def certify_system(system: CertifiableSystem, *, refute: bool = True, search_bud
     if base.kernel_rule:   # the trusted map: this system's property and schedules
         pp = prove_property(system.property, schedules, robots, system.sample_step)
         seconds["prove"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    w, infeasible = system._witness(schedules, robots)
-    seconds["witness"] = time.perf_counter() - t0
-    if infeasible is not None:
-        # not vacuous: only a proof that the specs conflict makes a system vacuous
-        return dataclasses.replace(base, proof=pp, reason=(
-            f"the simulator found no execution of these specs ({infeasible}); no conflict "
-            f"between them is proved"))
-    assert w is not None
-    base = dataclasses.replace(base, proof=pp, witness=w, witness_execution=w.execution)
-    if pp is not None and pp.proof is not None:
-        try:
-            attached = pp.proof.with_witness(w)
-        except RoscertError as exc:
-            return dataclasses.replace(base, reason=str(exc))
-        seconds["total"] = time.perf_counter() - t_all
-        reason = "" if attached.label == "proved" else (
-            "the property is proved but no witness execution passed every check, so the specs "
-            "are not shown satisfiable (no conflict is proved either)")
-        return dataclasses.replace(base, attached=attached, reason=reason)
+    base, done = witness_step(system, base, pp, schedules, robots, seconds, t_all, (
+        "the property is proved but no witness execution passed every check, so the specs "
+        "are not shown satisfiable (no conflict is proved either)"))
+    if done:
+        return base
     found_run: _Refutation | None = None
     runs, outcome = 0, ""
     if refute:
