@@ -318,6 +318,21 @@ def _tolerance(v: Fraction | int, name: str) -> Fraction:
     return Fraction(v)
 
 
+def _run_inputs(cert: Mapping[str, Any], odometry: Any, odom_tolerance: Fraction | int,
+                time_tolerance: Fraction | int) -> tuple[Any, Cart2D[Fraction], Fraction,
+                                                         Fraction, list[Any]]:
+    """What both run checks read first: the certificate's parameters and target, the two
+    tolerances, the odometry in time order (bad data: :class:`InputError`)."""
+    if _get(cert, "schema") != SCHEMA:
+        raise InputError(f"certificate schema {cert['schema']!r} is not supported",
+                         field="schema", allowed=SCHEMA)
+    params = params_from_json(_get(cert, "params"))
+    tx, ty = _get(cert, "target")
+    target = Cart2D(_rat(tx, "target[0]"), _rat(ty, "target[1]"))
+    return (params, target, _tolerance(odom_tolerance, "odom_tolerance"),
+            _tolerance(time_tolerance, "time_tolerance"), sorted(odometry, key=lambda r: r[0]))
+
+
 def check_icreate_run(cert: Mapping[str, Any], trace: Trace, odometry: Sequence[OdomRecord], *,
                       odom_tolerance: Fraction | int = 0,
                       time_tolerance: Fraction | int = DEFAULT_TIME_TOLERANCE,
@@ -328,15 +343,8 @@ def check_icreate_run(cert: Mapping[str, Any], trace: Trace, odometry: Sequence[
     ``"checked"`` when every check of the module notes passed, else ``"failed"`` with each broken
     one named (events and excess in its findings). Bad certificate data is an
     :class:`InputError`."""
-    if _get(cert, "schema") != SCHEMA:
-        raise InputError(f"certificate schema {cert['schema']!r} is not supported",
-                         field="schema", allowed=SCHEMA)
-    tol = _tolerance(odom_tolerance, "odom_tolerance")
-    ttol = _tolerance(time_tolerance, "time_tolerance")
-    params = params_from_json(_get(cert, "params"))
-    tx, ty = _get(cert, "target")
-    target = Cart2D(_rat(tx, "target[0]"), _rat(ty, "target[1]"))
-    odom = sorted(odometry, key=lambda r: r[0])
+    params, target, tol, ttol, odom = _run_inputs(cert, odometry, odom_tolerance, time_tolerance)
+    tx, ty = _get(cert, "target")  # as the certificate writes them, for the report
     results = [_program_check(cert, params, target)]
     tgt, recv0 = _target_check(trace, target)
     results.append(tgt)
@@ -367,15 +375,8 @@ def check_icreate_topics(cert: Mapping[str, Any], trace: Trace, odometry: Sequen
     ``target``, ``HwAgent`` (sampled) and ``property``, each as in :func:`check_icreate_run`.
     :data:`TRACE_ONLY_CHECKS` are not made; ``info["not_checked"]`` names them, and the caller
     must say so (the label covers only the checks made)."""
-    if _get(cert, "schema") != SCHEMA:
-        raise InputError(f"certificate schema {cert['schema']!r} is not supported",
-                         field="schema", allowed=SCHEMA)
-    tol = _tolerance(odom_tolerance, "odom_tolerance")
-    ttol = _tolerance(time_tolerance, "time_tolerance")
-    params = params_from_json(_get(cert, "params"))
-    tx, ty = _get(cert, "target")
-    target = Cart2D(_rat(tx, "target[0]"), _rat(ty, "target[1]"))
-    odom = sorted(odometry, key=lambda r: r[0])
+    params, target, tol, ttol, odom = _run_inputs(cert, odometry, odom_tolerance, time_tolerance)
+    tx, ty = _get(cert, "target")  # as the certificate writes them, for the report
     tgt, recv0 = _target_check(trace, target)
     t0 = recv0.time if recv0 is not None else None
     results = (_program_check(cert, params, target), tgt,
